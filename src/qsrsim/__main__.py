@@ -1,0 +1,5 @@
+import sys
+
+from qsrsim.cli import main
+
+sys.exit(main())
