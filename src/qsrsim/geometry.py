@@ -1,0 +1,331 @@
+"""Shapes, surface markers and xy-projection measurements (pure numpy).
+
+A *marker* is a point on an object's surface with a face label from
+``FACES`` (the paper's set D).  Object1 gets random surface points;
+object2 gets points on the boundary of its concerned surface (a support's
+top, a container's rim and floor).  Nothing here decides a qualitative
+predicate: functions return numbers that :mod:`qsrsim.measure` turns into
+integer facts for the ASP vocabulary.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+import trimesh
+from shapely.geometry import MultiPoint, Polygon
+from shapely.ops import unary_union
+
+from qsrsim.scene import Body, Shape
+
+
+class Tol:
+    """Geometric tolerances, kept in one place."""
+
+    #: cosine above which a surface normal counts as along a local axis
+    AXIS_COS = np.cos(np.radians(3.0))
+    #: normal z above which a triangle counts as facing up
+    UP_COS = np.cos(np.radians(3.0))
+    #: heights (m) closer than this belong to one horizontal surface
+    HEIGHT = 1e-3
+    #: sections used to tessellate round primitives
+    SECTIONS = 48
+
+
+FACES = ("top", "bottom", "front", "back", "left", "right", "none")
+#: outward unit normal of each named face in object1's local frame
+FACE_NORMALS = {
+    "top": (0.0, 0.0, 1.0), "bottom": (0.0, 0.0, -1.0),
+    "front": (1.0, 0.0, 0.0), "back": (-1.0, 0.0, 0.0),
+    "left": (0.0, 1.0, 0.0), "right": (0.0, -1.0, 0.0),
+}
+_AXES = np.array([FACE_NORMALS[f] for f in FACES[:6]])
+
+
+# ----------------------------------------------------------------------
+# rotations (pybullet conventions: quaternion x, y, z, w; Euler = extrinsic
+# rotations about x, then y, then z)
+
+def euler_to_matrix(rpy) -> np.ndarray:
+    """Rotation matrix of pybullet Euler angles.
+
+    rpy : (3,) float  roll, pitch, yaw (rad)
+    returns : (3, 3) float, ``Rz(yaw) @ Ry(pitch) @ Rx(roll)``
+    """
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def quat_to_matrix(q) -> np.ndarray:
+    """Rotation matrix of a unit quaternion.
+
+    q : (4,) float  x, y, z, w
+    returns : (3, 3) float
+    """
+    x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def matrix_to_euler(R) -> np.ndarray:
+    """Inverse of :func:`euler_to_matrix` (pitch in [-pi/2, pi/2]).
+
+    R : (3, 3) float
+    returns : (3,) float roll, pitch, yaw (rad)
+    """
+    pitch = np.arcsin(np.clip(-R[2, 0], -1.0, 1.0))
+    if abs(R[2, 0]) < 1 - 1e-9:
+        roll = np.arctan2(R[2, 1], R[2, 2])
+        yaw = np.arctan2(R[1, 0], R[0, 0])
+    else:  # gimbal lock: put everything into yaw
+        roll = 0.0
+        yaw = np.arctan2(-R[0, 1], R[1, 1])
+    return np.array([roll, pitch, yaw])
+
+
+def euler_to_quat(rpy) -> np.ndarray:
+    """Quaternion (x, y, z, w) of pybullet Euler angles (as getQuaternionFromEuler)."""
+    r, p, y = np.asarray(rpy, dtype=float) / 2.0
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array([
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    ])
+
+
+# ----------------------------------------------------------------------
+# shapes as meshes
+
+def shape_mesh(shape: Shape, placed: bool = True) -> trimesh.Trimesh:
+    """Triangle mesh of one shape, in its object's frame when ``placed``."""
+    if shape.type == "box":
+        mesh = trimesh.creation.box(extents=shape.size)
+    elif shape.type == "cylinder":
+        mesh = trimesh.creation.cylinder(radius=shape.radius, height=shape.length,
+                                         sections=Tol.SECTIONS)
+    elif shape.type == "sphere":
+        mesh = trimesh.creation.icosphere(subdivisions=3, radius=shape.radius)
+    elif shape.type == "half_cylinder":
+        angles = np.linspace(0.0, np.pi, Tol.SECTIONS // 2 + 1)
+        ring = np.column_stack([shape.radius * np.cos(angles), shape.radius * np.sin(angles)])
+        mesh = trimesh.creation.extrude_polygon(Polygon(ring), height=shape.length)
+        mesh.apply_translation([0.0, 0.0, -shape.length / 2.0])
+    else:
+        loaded = trimesh.load(shape.file, force="mesh")
+        mesh = loaded.copy()
+        mesh.apply_scale(shape.scale)
+    if placed:
+        T = np.eye(4)
+        T[:3, :3] = euler_to_matrix(shape.rpy)
+        T[:3, 3] = shape.offset
+        mesh.apply_transform(T)
+    return mesh
+
+
+def _local_face_labels(shape: Shape, normals: np.ndarray) -> np.ndarray:
+    """Face label index (into FACES) of triangles, in the shape's own frame.
+
+    normals : (k, 3) float  unit triangle normals (unplaced shape)
+    returns : (k,) int; 6 ('none') for curved surface
+    """
+    k = len(normals)
+    none = np.full(k, 6)
+    if shape.type == "sphere":
+        return none
+    if shape.type in ("cylinder", "half_cylinder"):
+        labels = none.copy()
+        labels[normals[:, 2] > Tol.AXIS_COS] = 0
+        labels[normals[:, 2] < -Tol.AXIS_COS] = 1
+        if shape.type == "half_cylinder":
+            labels[normals[:, 1] < -Tol.AXIS_COS] = 5  # the flat side faces -y
+        return labels
+    dots = normals @ _AXES.T  # box and mesh: by normal direction
+    best = np.argmax(dots, axis=1)
+    return np.where(dots[np.arange(k), best] > Tol.AXIS_COS, best, 6)
+
+
+def body_mesh(body: Body) -> trimesh.Trimesh:
+    """All shapes of a body in one mesh (object frame)."""
+    return trimesh.util.concatenate([shape_mesh(s) for s in body.shapes])
+
+
+@dataclass(frozen=True)
+class Markers:
+    """Marker points with face labels.
+
+    points : (n, 3) float, object frame for object1, world for object2
+    faces : (n,) int, indices into :data:`FACES`
+    """
+
+    points: np.ndarray
+    faces: np.ndarray
+
+    def face_names(self) -> list[str]:
+        return [FACES[i] for i in self.faces]
+
+
+def object1_markers(body: Body, seed: int) -> Markers:
+    """Random surface markers of a released object (object frame).
+
+    Points are drawn uniformly over the surface of all shapes (seeded);
+    each gets the label of the local axis its surface normal points along
+    (after the shape's ``rpy``), or ``none`` on curved surface.
+    """
+    meshes, labels = [], []
+    for shape in body.shapes:
+        raw = shape_mesh(shape, placed=False)
+        local = _local_face_labels(shape, raw.face_normals)
+        R = euler_to_matrix(shape.rpy)
+        normals = raw.face_normals @ R.T
+        dots = normals @ _AXES.T
+        best = np.argmax(dots, axis=1)
+        aligned = dots[np.arange(len(best)), best] > Tol.AXIS_COS
+        labels.append(np.where((local != 6) & aligned, best, 6))
+        meshes.append(shape_mesh(shape))
+    mesh = trimesh.util.concatenate(meshes)
+    face_label = np.concatenate(labels)
+    points, tri = trimesh.sample.sample_surface(mesh, body.markers, seed=seed)
+    return Markers(points=np.asarray(points, dtype=float), faces=face_label[tri])
+
+
+def _up_surfaces(mesh: trimesh.Trimesh) -> dict[float, "shapely.Geometry"]:
+    """Upward-facing horizontal surfaces of a mesh, grouped by height.
+
+    returns : {height (m): union of the xy projections of its triangles}
+    """
+    up = mesh.face_normals[:, 2] > Tol.UP_COS
+    tris = mesh.triangles[up]
+    if len(tris) == 0:
+        return {}
+    heights = tris[:, :, 2].mean(axis=1)
+    order = np.argsort(-heights)
+    groups: dict[float, list] = {}
+    current = None
+    for i in order:
+        h = heights[i]
+        if current is None or current - h > Tol.HEIGHT:
+            current = h
+            groups[current] = []
+        groups[current].append(Polygon(tris[i][:, :2]))
+    return {h: unary_union([p.buffer(1e-9) for p in polys]).buffer(-1e-9)
+            for h, polys in groups.items()}
+
+
+def _boundary_points(geom, n: int, z: float) -> np.ndarray:
+    """``n`` points on the outer boundary of ``geom`` at height ``z``.
+
+    The ring's corners come first (so the hull of the markers is the hull
+    of the surface), the rest evenly spaced along the ring.
+
+    returns : (n, 3) float
+    """
+    if geom.geom_type == "MultiPolygon":
+        geom = max(geom.geoms, key=lambda g: g.area)
+    ring = geom.exterior.simplify(1e-6)
+    corners = np.array(ring.coords[:-1])
+    if len(corners) >= n:
+        pts = corners[np.linspace(0, len(corners) - 1, n).astype(int)]
+    else:
+        d = np.linspace(0.0, ring.length, n - len(corners), endpoint=False)
+        spaced = np.array([ring.interpolate(t).coords[0] for t in d])
+        pts = np.vstack([corners, spaced])
+    return np.column_stack([pts, np.full(len(pts), z)])
+
+
+@dataclass(frozen=True)
+class Surface:
+    """Object2's concerned surface, measured once per scene model.
+
+    markers : boundary markers (world frame)
+    height : top surface height (support) or rim height (container), m
+    floor : inner floor height of a container (None for a support), m
+    hull : shapely Polygon, convex hull of the xy projection of the rim/top
+    """
+
+    markers: Markers
+    height: float
+    floor: float | None
+    hull: "shapely.Polygon"
+
+
+def object2_surface(body: Body) -> Surface:
+    """Markers on the boundary of object2's concerned surface (world frame).
+
+    A support's surface is its highest upward-facing face set (a table
+    top).  A container's rim is its highest upward-facing face set (the
+    tops of its walls) and its floor the largest upward-facing face set
+    below the rim.
+    """
+    mesh = body_mesh(body)
+    surfaces = _up_surfaces(mesh)
+    if not surfaces:
+        raise ValueError(f"object2 {body.name!r} has no upward-facing surface")
+    heights = sorted(surfaces, reverse=True)
+    top_h = heights[0]
+    top = surfaces[top_h]
+    n = body.markers
+    if body.kind == "support":
+        pts = _boundary_points(top, n, top_h)
+        markers = Markers(points=pts, faces=np.zeros(n, dtype=int))
+        floor = None
+    else:
+        below = [h for h in heights[1:]]
+        if not below:
+            raise ValueError(f"container {body.name!r} has no floor below its rim")
+        floor = max(below, key=lambda h: surfaces[h].area)
+        n_rim = n // 2
+        rim = _boundary_points(top, n_rim, top_h)
+        fl = _boundary_points(surfaces[floor], n - n_rim, floor)
+        markers = Markers(points=np.vstack([rim, fl]),
+                          faces=np.concatenate([np.zeros(n_rim, int), np.ones(n - n_rim, int)]))
+        pts = rim
+    hull = MultiPoint(pts[:, :2]).convex_hull
+    return Surface(markers=markers, height=float(top_h), floor=floor, hull=hull)
+
+
+# ----------------------------------------------------------------------
+# measurements of xy projections
+
+def hull_vertices(points: np.ndarray) -> np.ndarray:
+    """Vertices of the 3-D convex hull of marker points.
+
+    The xy projection of a rotated point set has the same convex hull as
+    the projection of its 3-D hull vertices, so states are measured with
+    these few points only.
+
+    points : (n, 3) float
+    returns : (k, 3) float, k <= n
+    """
+    try:
+        from scipy.spatial import ConvexHull
+        return points[ConvexHull(points).vertices]
+    except Exception:  # flat or degenerate marker sets
+        return points
+
+
+def xy_relation(points: np.ndarray, other: "shapely.Polygon") -> tuple[float, float, float, float, float]:
+    """Areas and distances between the xy hull of ``points`` and ``other``.
+
+    points : (n, 2|3) float  world points of object1 (only x, y are used)
+    other : shapely Polygon  object2's xy hull
+    returns : (area1, area2, overlap area, gap, boundary gap) in m, m^2
+    """
+    hull = MultiPoint(points[:, :2]).convex_hull
+    area1 = hull.area
+    overlap = hull.intersection(other).area if hull.intersects(other) else 0.0
+    gap = hull.distance(other)
+    b1 = hull.exterior if hull.geom_type == "Polygon" else hull
+    boundary_gap = b1.distance(other.exterior)
+    return area1, other.area, overlap, gap, boundary_gap

@@ -1,0 +1,386 @@
+"""Scene files (``scenes/*.toml``): loading and validation.
+
+A scene is one experiment: object1 (released), object2 (released over),
+optional clutter added after the example (the model update), and the
+example release.  Every problem is reported as a :class:`SceneError`
+naming the file, the key and what was expected.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from qsrsim import PARAMETERS
+from qsrsim.errors import SceneError
+
+SHAPE_TYPES = ("box", "cylinder", "sphere", "half_cylinder", "mesh")
+KINDS = ("support", "container")
+_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class Shape:
+    """One primitive of an object, placed by ``offset`` (m) and ``rpy`` (rad).
+
+    ``size`` is the full extent of a box; ``radius``/``length`` describe
+    cylinders (axis z), half cylinders (the y >= 0 half) and spheres;
+    ``file`` is an OBJ/STL mesh, ``scale`` its scale, ``concave`` whether
+    collision uses the triangles rather than their convex hull.
+    """
+
+    type: str
+    size: tuple[float, float, float] | None = None
+    radius: float | None = None
+    length: float | None = None
+    file: Path | None = None
+    scale: float = 1.0
+    concave: bool = False
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid object of the scene."""
+
+    name: str
+    shapes: tuple[Shape, ...]
+    mass: float = 0.0
+    friction: float = 0.6
+    restitution: float = 0.2
+    rolling_friction: float = 0.0
+    spinning_friction: float = 0.0
+    markers: int = 200
+    surface: str = "top"
+    kind: str = "support"
+    color: tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
+
+
+@dataclass(frozen=True)
+class Example:
+    """The example release (mu): 12 parameters (SI) and a time budget."""
+
+    state: tuple[float, ...]
+    duration: float = 3.0
+
+    @property
+    def vector(self) -> np.ndarray:
+        return np.array(self.state, dtype=float)
+
+
+@dataclass(frozen=True)
+class Physics:
+    """Simulation settings shared by the example and the sampled releases."""
+
+    time_step: float = 1.0 / 240.0
+    solver_iterations: int = 10
+    rest_speed: float = 0.005        # m/s: below this (and rest_spin) the
+    rest_spin: float = 0.05          # rad/s: object counts as settled
+    rest_time: float = 0.1           # s the object must stay settled
+    max_duration: float = 3.0        # s, default budget for sampled runs
+    gravity: float = -9.81
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A loaded, validated scene file."""
+
+    path: Path
+    name: str
+    action: str
+    object1: Body
+    object2: Body
+    clutter: tuple[Body, ...]
+    example: Example
+    physics: Physics
+    operator: Path | None = None
+    problem: Path | None = None
+    label_aspects: tuple[str, ...] = ("p1", "p3")
+    consts: dict = field(default_factory=dict)
+    digest: str = ""
+
+    @property
+    def marker_seed(self) -> int:
+        """Seed of the marker placement, fixed by the scene's name."""
+        return int.from_bytes(hashlib.sha256(self.name.encode()).digest()[:4], "little")
+
+
+# ----------------------------------------------------------------------
+# validation helpers
+
+class _Reader:
+    """Typed access to one TOML table, with errors naming file and key."""
+
+    def __init__(self, path: Path, table: dict, prefix: str):
+        self.path, self.table, self.prefix = path, table, prefix
+        self.used: set[str] = set()
+
+    def key(self, name: str) -> str:
+        return f"{self.prefix}.{name}" if self.prefix else name
+
+    def fail(self, name: str | None, problem: str):
+        raise SceneError(self.path, self.key(name) if name else self.prefix or None, problem)
+
+    def get(self, name, default=None, required=False):
+        self.used.add(name)
+        if name not in self.table:
+            if required:
+                self.fail(name, "missing (required)")
+            return default
+        return self.table[name]
+
+    def number(self, name, default=None, required=False, positive=False,
+               nonnegative=False, minimum=None):
+        value = self.get(name, default, required)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(name, f"expected a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            self.fail(name, f"expected a finite number, got {value!r}")
+        if positive and value <= 0:
+            self.fail(name, f"expected a positive number, got {value:g}")
+        if nonnegative and value < 0:
+            self.fail(name, f"expected a number >= 0, got {value:g}")
+        if minimum is not None and value < minimum:
+            self.fail(name, f"expected a number >= {minimum:g}, got {value:g}")
+        return value
+
+    def integer(self, name, default=None, minimum=None):
+        value = self.get(name, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(name, f"expected an integer, got {value!r}")
+        if minimum is not None and value < minimum:
+            self.fail(name, f"expected an integer >= {minimum}, got {value}")
+        return value
+
+    def string(self, name, default=None, required=False, choices=None, ident=False):
+        value = self.get(name, default, required)
+        if value is None:
+            return None
+        if not isinstance(value, str):
+            self.fail(name, f"expected a string, got {value!r}")
+        if choices is not None and value not in choices:
+            self.fail(name, f"expected one of {', '.join(choices)}, got {value!r}")
+        if ident and not _NAME.match(value):
+            self.fail(name, "expected a lower-case name of letters, digits and _ "
+                            f"starting with a letter (usable as an ASP constant), got {value!r}")
+        return value
+
+    def vector(self, name, n, default=None, positive=False, required=False):
+        value = self.get(name, default, required)
+        if value is None:
+            return None
+        if (not isinstance(value, (list, tuple)) or len(value) != n
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+            self.fail(name, f"expected a list of {n} numbers, got {value!r}")
+        value = tuple(float(v) for v in value)
+        if not all(math.isfinite(v) for v in value):
+            self.fail(name, f"expected finite numbers, got {value!r}")
+        if positive and any(v <= 0 for v in value):
+            self.fail(name, f"expected positive numbers, got {list(value)}")
+        return value
+
+    def boolean(self, name, default=False):
+        value = self.get(name, default)
+        if not isinstance(value, bool):
+            self.fail(name, f"expected true or false, got {value!r}")
+        return value
+
+    def table_of(self, name, required=False) -> "_Reader | None":
+        value = self.get(name, None, required)
+        if value is None:
+            return None
+        if not isinstance(value, dict):
+            self.fail(name, "expected a table")
+        return _Reader(self.path, value, self.key(name))
+
+    def finish(self):
+        extra = sorted(set(self.table) - self.used)
+        if extra:
+            self.fail(extra[0], "unknown key (misspelt?)")
+
+
+def _shape(path: Path, raw, prefix: str) -> Shape:
+    if not isinstance(raw, dict):
+        raise SceneError(path, prefix, "expected a table such as { type = \"box\", size = [...] }")
+    r = _Reader(path, raw, prefix)
+    kind = r.string("type", required=True, choices=SHAPE_TYPES)
+    offset = r.vector("offset", 3, (0.0, 0.0, 0.0))
+    rpy = r.vector("rpy", 3, (0.0, 0.0, 0.0))
+    args: dict = {"type": kind, "offset": offset, "rpy": rpy}
+    if kind == "box":
+        args["size"] = r.vector("size", 3, required=True, positive=True)
+    elif kind in ("cylinder", "half_cylinder"):
+        args["radius"] = r.number("radius", required=True, positive=True)
+        args["length"] = r.number("length", required=True, positive=True)
+    elif kind == "sphere":
+        args["radius"] = r.number("radius", required=True, positive=True)
+    else:  # mesh
+        file = r.string("file", required=True)
+        mesh_path = (path.parent / file).resolve()
+        if not mesh_path.is_file():
+            r.fail("file", f"mesh file not found: {mesh_path}")
+        if mesh_path.suffix.lower() not in (".obj", ".stl"):
+            r.fail("file", f"expected an .obj or .stl file, got {mesh_path.name}")
+        args["file"] = mesh_path
+        args["scale"] = r.number("scale", 1.0, positive=True)
+        args["concave"] = r.boolean("concave", False)
+    r.finish()
+    return Shape(**args)
+
+
+def _shapes(path: Path, r: _Reader) -> tuple[Shape, ...]:
+    raw = r.get("shapes", required=True)
+    if not isinstance(raw, list) or not raw:
+        r.fail("shapes", "expected a non-empty list of shape tables")
+    return tuple(_shape(path, s, f"{r.key('shapes')}[{i}]") for i, s in enumerate(raw))
+
+
+def _color(r: _Reader, default):
+    value = r.vector("color", 4, default) if isinstance(r.table.get("color", None), list) \
+        and len(r.table.get("color")) == 4 else r.vector("color", 3, default[:3])
+    value = tuple(value) + ((1.0,) if len(value) == 3 else ())
+    if any(not 0.0 <= c <= 1.0 for c in value):
+        r.fail("color", f"expected components between 0 and 1, got {list(value)}")
+    return value
+
+
+def _body(path: Path, r: _Reader, dynamic: bool, default_color) -> Body:
+    name = r.string("name", required=True, ident=True)
+    shapes = _shapes(path, r)
+    # Bullet multiplies the coefficients of the two bodies in contact, so
+    # static bodies default to 1 and object1's values are the effective ones.
+    common = dict(
+        friction=r.number("friction", 0.6 if dynamic else 1.0, nonnegative=True),
+        restitution=r.number("restitution", 0.2 if dynamic else 1.0, nonnegative=True),
+        rolling_friction=r.number("rolling_friction", 0.0, nonnegative=True),
+        spinning_friction=r.number("spinning_friction", 0.0, nonnegative=True),
+        color=_color(r, default_color),
+    )
+    if common["restitution"] > 1.0:
+        r.fail("restitution", f"expected a number between 0 and 1, got {common['restitution']:g}")
+    if dynamic:
+        mass = r.number("mass", required=True, positive=True)
+        markers = r.integer("markers", 200, minimum=20)
+        if any(s.concave for s in shapes):
+            r.fail("shapes", "a released object cannot have a concave mesh (pybullet "
+                             "simulates concave meshes only for static bodies)")
+        body = Body(name=name, shapes=shapes, mass=mass, markers=markers, **common)
+    else:
+        surface = r.string("surface", "top", choices=("top",))
+        kind = r.string("kind", "support", choices=KINDS)
+        markers = r.integer("markers", 200, minimum=20)
+        body = Body(name=name, shapes=shapes, surface=surface, kind=kind,
+                    markers=markers, **common)
+    r.finish()
+    return body
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Load and validate a scene file.
+
+    Raises
+    ------
+    SceneError
+        For an unreadable file, bad TOML, a missing or unknown key, a value
+        of the wrong type or range, or a missing mesh file.
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise SceneError(path, None, "no such scene file") from None
+    except OSError as exc:
+        raise SceneError(path, None, f"cannot read ({exc.strerror})") from None
+    try:
+        raw = tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise SceneError(path, None, "not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(path, None, f"invalid TOML: {exc}") from None
+
+    top = _Reader(path, raw, "")
+    name = top.string("name", path.stem, ident=True)
+    action = top.string("action", "release", ident=True)
+    operator = top.string("operator", None)
+    problem = top.string("problem", None)
+    op_path = pr_path = None
+    if operator is not None:
+        op_path = (path.parent / operator).resolve()
+        if not op_path.is_file():
+            top.fail("operator", f"PDDL domain not found: {op_path}")
+    if problem is not None:
+        pr_path = (path.parent / problem).resolve()
+        if not pr_path.is_file():
+            top.fail("problem", f"PDDL problem not found: {pr_path}")
+    aspects = top.get("label_aspects", ["p1", "p3"])
+    if (not isinstance(aspects, list) or not aspects
+            or any(a not in ("p1", "p2", "p3", "p4", "p5") for a in aspects)):
+        top.fail("label_aspects", f"expected a non-empty list drawn from p1..p5, got {aspects!r}")
+
+    o1 = _body(path, top.table_of("object1", required=True), True, (0.85, 0.1, 0.1, 1.0))
+    o2 = _body(path, top.table_of("object2", required=True), False, (0.55, 0.4, 0.25, 1.0))
+    if o1.name == o2.name:
+        top.fail("object2.name", f"must differ from object1.name ({o1.name!r})")
+
+    clutter_raw = top.get("clutter", [])
+    if not isinstance(clutter_raw, list):
+        top.fail("clutter", "expected [[clutter]] tables")
+    clutter = []
+    for i, c in enumerate(clutter_raw):
+        if not isinstance(c, dict):
+            top.fail("clutter", "expected [[clutter]] tables")
+        cr = _Reader(path, c, f"clutter[{i}]")
+        cname = cr.string("name", f"clutter{i}", ident=True)
+        shapes = _shapes(path, cr)
+        color = _color(cr, (0.3, 0.45, 0.8, 1.0))
+        friction = cr.number("friction", 1.0, nonnegative=True)
+        restitution = cr.number("restitution", 1.0, nonnegative=True)
+        cr.finish()
+        clutter.append(Body(name=cname, shapes=shapes, color=color,
+                            friction=friction, restitution=restitution))
+
+    ex = top.table_of("example", required=True)
+    state = tuple(ex.number(p, 0.0) for p in PARAMETERS)
+    duration = ex.number("duration", 3.0, positive=True)
+    ex.finish()
+
+    ph = top.table_of("physics")
+    physics = Physics()
+    if ph is not None:
+        physics = Physics(
+            time_step=ph.number("time_step", physics.time_step, positive=True),
+            solver_iterations=ph.integer("solver_iterations", physics.solver_iterations, minimum=1),
+            rest_speed=ph.number("rest_speed", physics.rest_speed, positive=True),
+            rest_spin=ph.number("rest_spin", physics.rest_spin, positive=True),
+            rest_time=ph.number("rest_time", physics.rest_time, positive=True),
+            max_duration=ph.number("max_duration", physics.max_duration, positive=True),
+        )
+        ph.finish()
+
+    consts_raw = top.get("consts", {})
+    if not isinstance(consts_raw, dict) or any(
+            not _NAME.match(k) or isinstance(v, bool) or not isinstance(v, int)
+            for k, v in consts_raw.items()):
+        top.fail("consts", "expected a table of ASP constant names to integers")
+    top.finish()
+
+    digest = hashlib.sha256(data).hexdigest()
+    for body in (o1, o2, *clutter):
+        for s in body.shapes:
+            if s.file is not None:
+                digest = hashlib.sha256((digest + hashlib.sha256(s.file.read_bytes())
+                                         .hexdigest()).encode()).hexdigest()
+    return Scene(path=path, name=name, action=action, object1=o1, object2=o2,
+                 clutter=tuple(clutter), example=Example(state, duration),
+                 physics=physics, operator=op_path, problem=pr_path,
+                 label_aspects=tuple(aspects), consts=dict(consts_raw), digest=digest)

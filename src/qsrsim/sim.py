@@ -1,0 +1,280 @@
+"""The pybullet world of a scene and releases of object1 in it.
+
+One :class:`Simulator` owns one pybullet client (DIRECT mode, no GUI) and
+builds the world once: the ground plane, object2 (static), the clutter of
+the model update when asked for, and object1.  :meth:`Simulator.release`
+resets object1 to a 12-parameter state, steps at a fixed time step until
+object1 has settled or the time budget is spent, and returns the initial
+and final states.  The same state gives the same result whatever was
+simulated before (checked by the tests).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as pb
+
+from qsrsim.geometry import euler_to_quat, shape_mesh
+from qsrsim.measure import BodyState
+from qsrsim.scene import Body, Scene, Shape
+
+#: an object farther than this from the origin (m) has been shot away
+ESCAPE_DISTANCE = 20.0
+#: interpenetration deeper than this (m) at the start makes a state unusable
+PENETRATION = 1e-3
+
+
+@dataclass
+class Rollout:
+    """The outcome of one release.
+
+    reason : "" when the simulation is usable, else one of "nan",
+        "escaped", "penetrating"
+    trajectory : when recorded, (times (k,), positions (k, 3),
+        orientations (k, 4) x y z w)
+    """
+
+    initial: BodyState
+    final: BodyState
+    steps: int
+    settled: bool
+    reason: str = ""
+    trajectory: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    @property
+    def ok(self) -> bool:
+        return not self.reason
+
+
+@dataclass
+class _Built:
+    ids: list = field(default_factory=list)
+
+
+class Simulator:
+    """A pybullet DIRECT client holding one scene's world.
+
+    Parameters
+    ----------
+    scene : Scene
+    updated : bool
+        Include the ``[[clutter]]`` solids (the model update).  The example
+        simulation uses the scene as it was (False); sampling uses the
+        updated model (True).
+    """
+
+    def __init__(self, scene: Scene, updated: bool = True):
+        self.scene = scene
+        self.updated = updated
+        self.physics = scene.physics
+        self._tmp = tempfile.TemporaryDirectory(prefix="qsrsim-mesh-")
+        self.client = pb.connect(pb.DIRECT)
+        c = self.client
+        pb.resetSimulation(physicsClientId=c)
+        pb.setGravity(0, 0, scene.physics.gravity, physicsClientId=c)
+        pb.setPhysicsEngineParameter(fixedTimeStep=scene.physics.time_step,
+                                     numSolverIterations=scene.physics.solver_iterations,
+                                     numSubSteps=0, deterministicOverlappingPairs=1,
+                                     physicsClientId=c)
+        plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
+        self.ground = pb.createMultiBody(0, plane, physicsClientId=c)
+        pb.changeDynamics(self.ground, -1, lateralFriction=1.0, restitution=1.0,
+                          physicsClientId=c)
+        self.object2_ids = self._static_body(scene.object2)
+        self.clutter_ids = []
+        if updated:
+            for body in scene.clutter:
+                self.clutter_ids += self._static_body(body)
+        self.object1 = self._dynamic_body(scene.object1)
+
+    # -- building ------------------------------------------------------
+    def _mesh_file(self, shape: Shape) -> str:
+        mesh = shape_mesh(shape, placed=False)
+        path = os.path.join(self._tmp.name, f"m{len(os.listdir(self._tmp.name))}.obj")
+        mesh.export(path)
+        return path
+
+    def _collision(self, shape: Shape, static: bool) -> int:
+        c = self.client
+        pos, orn = list(shape.offset), list(euler_to_quat(shape.rpy))
+        if shape.type == "box":
+            return pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[s / 2 for s in shape.size],
+                                           collisionFramePosition=pos,
+                                           collisionFrameOrientation=orn, physicsClientId=c)
+        if shape.type == "sphere":
+            return pb.createCollisionShape(pb.GEOM_SPHERE, radius=shape.radius,
+                                           collisionFramePosition=pos,
+                                           collisionFrameOrientation=orn, physicsClientId=c)
+        if shape.type == "cylinder":
+            return pb.createCollisionShape(pb.GEOM_CYLINDER, radius=shape.radius,
+                                           height=shape.length, collisionFramePosition=pos,
+                                           collisionFrameOrientation=orn, physicsClientId=c)
+        flags = pb.GEOM_FORCE_CONCAVE_TRIMESH if (static and shape.concave) else 0
+        return pb.createCollisionShape(pb.GEOM_MESH, fileName=self._mesh_file(shape),
+                                       flags=flags, collisionFramePosition=pos,
+                                       collisionFrameOrientation=orn, physicsClientId=c)
+
+    def _static_body(self, body: Body) -> list[int]:
+        """Each shape of a static body becomes a static pybullet body."""
+        ids = []
+        for shape in body.shapes:
+            col = self._collision(shape, static=True)
+            bid = pb.createMultiBody(0, col, physicsClientId=self.client)
+            pb.changeDynamics(bid, -1, lateralFriction=body.friction,
+                              restitution=body.restitution,
+                              rollingFriction=body.rolling_friction,
+                              spinningFriction=body.spinning_friction,
+                              physicsClientId=self.client)
+            ids.append(bid)
+        return ids
+
+    def _dynamic_body(self, body: Body) -> int:
+        c = self.client
+        if len(body.shapes) == 1:
+            col = self._collision(body.shapes[0], static=False)
+        else:
+            types, radii, halves, lengths, files, poss, orns = [], [], [], [], [], [], []
+            for s in body.shapes:
+                poss.append(list(s.offset))
+                orns.append(list(euler_to_quat(s.rpy)))
+                radii.append(s.radius or 0.0)
+                lengths.append(s.length or 0.0)
+                halves.append([v / 2 for v in s.size] if s.size else [0.0, 0.0, 0.0])
+                if s.type in ("box", "sphere", "cylinder"):
+                    types.append({"box": pb.GEOM_BOX, "sphere": pb.GEOM_SPHERE,
+                                  "cylinder": pb.GEOM_CYLINDER}[s.type])
+                    files.append("")
+                else:
+                    types.append(pb.GEOM_MESH)
+                    files.append(self._mesh_file(s))
+            col = pb.createCollisionShapeArray(
+                shapeTypes=types, radii=radii, halfExtents=halves, lengths=lengths,
+                fileNames=files, meshScales=[[1, 1, 1]] * len(types),
+                collisionFramePositions=poss, collisionFrameOrientations=orns,
+                physicsClientId=c)
+        if col < 0:
+            raise RuntimeError(f"pybullet could not build object1 {body.name!r}")
+        bid = pb.createMultiBody(body.mass, col, basePosition=[0, 0, 10], physicsClientId=c)
+        pb.changeDynamics(bid, -1, lateralFriction=body.friction, restitution=body.restitution,
+                          rollingFriction=body.rolling_friction,
+                          spinningFriction=body.spinning_friction,
+                          linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        return bid
+
+    # -- running -------------------------------------------------------
+    def state(self) -> BodyState:
+        """Object1's current state."""
+        c = self.client
+        pos, orn = pb.getBasePositionAndOrientation(self.object1, physicsClientId=c)
+        lin, ang = pb.getBaseVelocity(self.object1, physicsClientId=c)
+        return BodyState(np.array(pos), np.array(orn), np.array(lin), np.array(ang))
+
+    def reset(self, params) -> None:
+        """Put object1 at a release state (12 parameters, SI)."""
+        v = np.asarray(params, dtype=float)
+        c = self.client
+        pb.resetBasePositionAndOrientation(self.object1, v[0:3].tolist(),
+                                           euler_to_quat(v[3:6]).tolist(), physicsClientId=c)
+        pb.resetBaseVelocity(self.object1, v[6:9].tolist(), v[9:12].tolist(),
+                             physicsClientId=c)
+
+    def penetration(self) -> float:
+        """Deepest interpenetration (m, >= 0) of object1 with anything now."""
+        c = self.client
+        pb.performCollisionDetection(physicsClientId=c)
+        depth = 0.0
+        for cp in pb.getContactPoints(bodyA=self.object1, physicsClientId=c):
+            depth = max(depth, -cp[8])
+        return depth
+
+    def release(self, params, duration: float | None = None,
+                record: bool = False, check_rest: int = 4) -> Rollout:
+        """Release object1 at ``params`` and simulate until it settles.
+
+        Parameters
+        ----------
+        params : (12,) float
+            x y z roll pitch yaw vx vy vz wx wy wz (SI).
+        duration : float, optional
+            Simulated seconds at most (default: the scene's physics budget).
+        record : bool
+            Keep the pose at every physics step (for recordings).
+        check_rest : int
+            Test for rest every this many steps.
+        """
+        ph = self.physics
+        c = self.client
+        obj = self.object1
+        duration = ph.max_duration if duration is None else duration
+        self.reset(params)
+        initial = BodyState.from_params(params)
+        if not initial.is_finite():
+            return Rollout(initial, initial, 0, False, "nan")
+        if self.penetration() > PENETRATION:
+            return Rollout(initial, initial, 0, False, "penetrating")
+        max_steps = int(round(duration / ph.time_step))
+        need = max(1, int(np.ceil(ph.rest_time / (ph.time_step * check_rest))))
+        rest2, spin2 = ph.rest_speed ** 2, ph.rest_spin ** 2
+        calm = 0
+        times, poses, orns = [], [], []
+        if record:
+            pos, orn = pb.getBasePositionAndOrientation(obj, physicsClientId=c)
+            times.append(0.0); poses.append(pos); orns.append(orn)
+        steps, settled, reason = 0, False, ""
+        step = pb.stepSimulation
+        while steps < max_steps:
+            step(physicsClientId=c)
+            steps += 1
+            if record:
+                pos, orn = pb.getBasePositionAndOrientation(obj, physicsClientId=c)
+                times.append(steps * ph.time_step); poses.append(pos); orns.append(orn)
+            if steps % check_rest == 0:
+                lin, ang = pb.getBaseVelocity(obj, physicsClientId=c)
+                l2 = lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2]
+                a2 = ang[0] * ang[0] + ang[1] * ang[1] + ang[2] * ang[2]
+                if l2 != l2 or a2 != a2:
+                    reason = "nan"
+                    break
+                if l2 < rest2 and a2 < spin2:
+                    calm += 1
+                    if calm >= need:
+                        settled = True
+                        break
+                else:
+                    calm = 0
+                    pos, _ = pb.getBasePositionAndOrientation(obj, physicsClientId=c)
+                    if pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2] > ESCAPE_DISTANCE ** 2:
+                        reason = "escaped"
+                        break
+        final = self.state()
+        if not reason and not final.is_finite():
+            reason = "nan"
+        traj = None
+        if record:
+            traj = (np.array(times), np.array(poses), np.array(orns))
+        return Rollout(initial, final, steps, settled, reason, traj)
+
+    def close(self) -> None:
+        if self.client is not None:
+            try:
+                pb.disconnect(physicsClientId=self.client)
+            except pb.error:
+                pass
+            self.client = None
+            self._tmp.cleanup()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:
+            pass
