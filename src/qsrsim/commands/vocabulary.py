@@ -1,0 +1,39 @@
+"""``qsrsim vocabulary``: list the predicates of the description vocabulary."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "list the description vocabulary: aspect, predicate/arity and meaning"
+
+_ASPECT_NAMES = {
+    "p1": "connectedness",
+    "p2": "direction",
+    "p3": "orientation",
+    "p4": "linear velocity",
+    "p5": "angular velocity",
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--aspect", choices=sorted(_ASPECT_NAMES),
+                        help="list only this aspect (p1 connectedness, p2 direction, "
+                             "p3 orientation, p4 linear velocity, p5 angular velocity)")
+    parser.add_argument("--format", choices=("text", "asp"), default="text",
+                        help="text: one aligned line per predicate (default); "
+                             "asp: the vocabulary/4 facts")
+
+
+def run(args: argparse.Namespace) -> int:
+    from qsrsim.vocabulary import load_vocabulary
+
+    preds = [p for p in load_vocabulary()
+             if args.aspect is None or p.aspect == args.aspect]
+    if args.format == "asp":
+        for p in preds:
+            print(p.as_fact())
+        return 0
+    width = max((len(p.signature) for p in preds), default=0)
+    for p in preds:
+        print(f"{p.aspect}  {p.signature:<{width}}  {p.meaning}")
+    return 0

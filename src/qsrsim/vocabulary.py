@@ -1,0 +1,112 @@
+"""The description vocabulary of ``logic/``: which files derive what.
+
+The encodings live in the top-level ``logic/`` folder (see
+:func:`qsrsim.paths.logic_dir`).  Each list below is complete for its
+job and ends with ``show.lp``, so ``asp.solve(encoding_paths(LIST), facts)``
+returns exactly the interface atoms:
+
+``DESCRIPTION_FILES``
+    measurement facts -> ``holds(S, Aspect, Pred)`` for every state S.
+``LABEL_FILES``
+    plus ``labels.lp``: ``label(I, 0|1)`` and ``label_mismatch(I, A)``
+    for every ``instance(I)`` against the state ``goal``.
+``LIMIT_FILES``
+    plus ``limits.lp``: ``limit(Param, Lo, Hi)`` / ``limit_error(Param)``
+    from the state ``init`` and the scene facts.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import clingo
+from clingo import ast
+
+from qsrsim import asp
+from qsrsim.paths import logic_dir, logic_file
+
+#: the five aspects of Table I of the paper, in order
+ASPECTS = ("p1", "p2", "p3", "p4", "p5")
+
+#: files that define a vocabulary/4 fact for each predicate, in the
+#: order ``qsrsim vocabulary`` lists them
+ASPECT_FILES = ("connectedness.lp", "direction.lp", "orientation.lp",
+                "linear_velocity.lp", "angular_velocity.lp")
+
+DESCRIPTION_FILES = ["schema.lp", "params.lp", "rcc8.lp", *ASPECT_FILES,
+                     "show.lp"]
+LABEL_FILES = DESCRIPTION_FILES + ["labels.lp"]
+LIMIT_FILES = DESCRIPTION_FILES + ["limits.lp"]
+
+
+@dataclass(frozen=True)
+class Predicate:
+    """One predicate of the vocabulary, e.g. ``p1 over/2``."""
+
+    aspect: str
+    name: str
+    arity: int
+    meaning: str
+
+    def __iter__(self):  # unpack as (aspect, name, arity, meaning)
+        return iter((self.aspect, self.name, self.arity, self.meaning))
+
+    @property
+    def signature(self) -> str:
+        return f"{self.name}/{self.arity}"
+
+    def as_fact(self) -> str:
+        meaning = self.meaning.replace("\\", "\\\\").replace('"', '\\"')
+        return f'vocabulary({self.aspect},{self.name},{self.arity},"{meaning}").'
+
+
+def _fact_positions() -> dict[tuple[str, str], tuple[int, int]]:
+    """(aspect, name) -> (file index, line) of each vocabulary/4 fact."""
+    positions: dict[tuple[str, str], tuple[int, int]] = {}
+    for index, name in enumerate(ASPECT_FILES):
+        def on_statement(stm, index=index):
+            if stm.ast_type != ast.ASTType.Rule or stm.body:
+                return
+            head = stm.head
+            if head.ast_type != ast.ASTType.Literal:
+                return
+            atom = head.atom
+            if atom.ast_type != ast.ASTType.SymbolicAtom:
+                return
+            term = atom.symbol
+            if (term.ast_type == ast.ASTType.Function and term.name == "vocabulary"
+                    and len(term.arguments) == 4):
+                key = (str(term.arguments[0]), str(term.arguments[1]))
+                positions.setdefault(key, (index, stm.location.begin.line))
+        ast.parse_files([str(logic_file(name))], on_statement)
+    return positions
+
+
+def load_vocabulary() -> list[Predicate]:
+    """All predicates of the vocabulary, derived by clingo.
+
+    The ``vocabulary(Aspect, Name, Arity, Meaning)`` atoms of a grounding
+    of ``DESCRIPTION_FILES`` (with no facts), sorted by aspect and then
+    by where they are declared in ``logic/``.
+    """
+    symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES), "",
+                        extra_text="#show vocabulary/4.")
+    positions = _fact_positions()
+    found = []
+    for sym in asp.atoms(symbols, "vocabulary", 4):
+        aspect, name, arity, meaning = sym.arguments
+        if arity.type != clingo.SymbolType.Number or meaning.type != clingo.SymbolType.String:
+            raise ValueError(f"malformed vocabulary fact: {sym}")
+        found.append(Predicate(str(aspect), str(name), arity.number, meaning.string))
+    far = (len(ASPECT_FILES), 0)
+    found.sort(key=lambda p: (p.aspect, positions.get((p.aspect, p.name), far), p.name))
+    return found
+
+
+def vocabulary_hash() -> str:
+    """sha256 (hex) over the bytes of all ``logic/*.lp`` files, by name."""
+    digest = hashlib.sha256()
+    for path in sorted(logic_dir().glob("*.lp"), key=lambda p: p.name):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
