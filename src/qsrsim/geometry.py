@@ -120,8 +120,10 @@ def shape_mesh(shape: Shape, placed: bool = True) -> trimesh.Trimesh:
     elif shape.type == "half_cylinder":
         angles = np.linspace(0.0, np.pi, Tol.SECTIONS // 2 + 1)
         ring = np.column_stack([shape.radius * np.cos(angles), shape.radius * np.sin(angles)])
-        mesh = trimesh.creation.extrude_polygon(Polygon(ring), height=shape.length)
-        mesh.apply_translation([0.0, 0.0, -shape.length / 2.0])
+        h = shape.length / 2.0
+        pts = np.vstack([np.column_stack([ring, np.full(len(ring), -h)]),
+                         np.column_stack([ring, np.full(len(ring), h)])])
+        mesh = trimesh.convex.convex_hull(pts)  # the half slab is convex
     else:
         loaded = trimesh.load(shape.file, force="mesh")
         mesh = loaded.copy()
@@ -177,11 +179,12 @@ class Markers:
 
 
 def object1_markers(body: Body, seed: int) -> Markers:
-    """Random surface markers of a released object (object frame).
+    """Surface markers of a released object (object frame).
 
-    Points are drawn uniformly over the surface of all shapes (seeded);
-    each gets the label of the local axis its surface normal points along
-    (after the shape's ``rpy``), or ``none`` on curved surface.
+    ``body.markers`` points are drawn uniformly over the surface of all
+    shapes (seeded); each gets the label of the local axis its surface
+    normal points along (after the shape's ``rpy``), or ``none`` on curved
+    surface.  The eight corners of each box are added with label ``none``.
     """
     meshes, labels = [], []
     for shape in body.shapes:
@@ -197,7 +200,15 @@ def object1_markers(body: Body, seed: int) -> Markers:
     mesh = trimesh.util.concatenate(meshes)
     face_label = np.concatenate(labels)
     points, tri = trimesh.sample.sample_surface(mesh, body.markers, seed=seed)
-    return Markers(points=np.asarray(points, dtype=float), faces=face_label[tri])
+    points, faces = np.asarray(points, dtype=float), face_label[tri]
+    # The corners of boxes are markers too (label none: a corner faces no
+    # single axis), so that the lowest point of a box is measured exactly.
+    corners = [shape_mesh(s).vertices for s in body.shapes if s.type == "box"]
+    if corners:
+        corners = np.vstack(corners)
+        points = np.vstack([points, corners])
+        faces = np.concatenate([faces, np.full(len(corners), 6)])
+    return Markers(points=points, faces=faces)
 
 
 def _up_surfaces(mesh: trimesh.Trimesh) -> dict[float, "shapely.Geometry"]:

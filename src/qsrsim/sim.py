@@ -16,7 +16,7 @@ import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet as pb
+from qsrsim._pybullet import pb
 
 from qsrsim.geometry import euler_to_quat, shape_mesh
 from qsrsim.measure import BodyState

@@ -1,0 +1,48 @@
+"""``qsrsim describe SCENE``: step 1, S_init and S_goal of the example."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from qsrsim.describe import ASPECTS, describe
+from qsrsim.errors import InputError
+from qsrsim.scene import load_scene
+from qsrsim.util import write_text_atomic
+
+HELP = "run the example simulation and print S_init and S_goal (step 1)"
+
+ASPECT_NAMES = {"p1": "connectedness", "p2": "direction", "p3": "orientation",
+                "p4": "linear velocity", "p5": "angular velocity"}
+
+
+def add_arguments(p):
+    p.add_argument("scene", help="scene file (scenes/*.toml)")
+    p.add_argument("--facts", metavar="FILE",
+                   help="write the measurement facts; `python -m clingo logic/*.lp FILE` "
+                        "then prints the same holds/3 atoms")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def run(args) -> int:
+    scene = load_scene(args.scene)
+    if args.facts and Path(args.facts).is_dir():
+        raise InputError(f"--facts {args.facts}: is a directory")
+    d = describe(scene)
+    if args.facts:
+        write_text_atomic(Path(args.facts), d.facts, what="--facts")
+    if args.json:
+        print(json.dumps({"scene": scene.name, "S_init": d.s_init, "S_goal": d.s_goal,
+                          "settled": d.rollout.settled,
+                          "simulated_s": d.rollout.steps * scene.physics.time_step},
+                         indent=2))
+        return 0
+    print(f"scene {scene.name}: {scene.object1.name} released over {scene.object2.name} "
+          f"({scene.object2.kind}); example settled={d.rollout.settled} after "
+          f"{d.rollout.steps * scene.physics.time_step:.3f} s")
+    width = max(len(v) for v in (*d.s_init.values(), *d.s_goal.values(), "S_init"))
+    print(f"{'aspect':<22} {'S_init':<{width}}  S_goal")
+    for a in ASPECTS:
+        print(f"{a + ' ' + ASPECT_NAMES[a]:<22} {d.s_init.get(a, '?'):<{width}}  "
+              f"{d.s_goal.get(a, '?')}")
+    return 0

@@ -1,0 +1,83 @@
+"""Step 1: run the example simulation and describe it in ASP.
+
+The example uses the scene's models as they were (no clutter).  Python
+measures the initial and the final state; the vocabulary of ``logic/``
+decides the predicates: S_init from state ``init``, S_goal from ``goal``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import clingo
+
+from qsrsim import asp, schema
+from qsrsim.measure import SceneModel
+from qsrsim.scene import Scene
+from qsrsim.sim import Rollout, Simulator
+
+ASPECTS = ("p1", "p2", "p3", "p4", "p5")
+
+
+@dataclass
+class Description:
+    """S_init and S_goal of a scene's example simulation.
+
+    holds : {state term: {aspect: predicate text}}
+    facts : the measurement facts (scene + init + goal) as ASP text
+    """
+
+    scene: Scene
+    model: SceneModel
+    rollout: Rollout
+    facts: str
+    holds: dict[str, dict[str, str]]
+
+    @property
+    def s_init(self) -> dict[str, str]:
+        return self.holds["init"]
+
+    @property
+    def s_goal(self) -> dict[str, str]:
+        return self.holds["goal"]
+
+
+def holds_by_state(symbols) -> dict[str, dict[str, str]]:
+    """Group ``holds(S, Aspect, Pred)`` atoms: {str(S): {aspect: str(Pred)}}."""
+    out: dict[str, dict[str, str]] = {}
+    for sym in asp.atoms(symbols, "holds", 3):
+        s, a, p = sym.arguments
+        out.setdefault(str(s), {})[str(a)] = str(p)
+    return out
+
+
+def run_example(scene: Scene, model: SceneModel | None = None, record: bool = False) -> Rollout:
+    """Simulate the example release in the model as it was (no clutter)."""
+    with Simulator(scene, updated=False) as sim:
+        return sim.release(scene.example.vector, duration=scene.example.duration,
+                           record=record)
+
+
+def example_facts(scene: Scene, model: SceneModel, rollout: Rollout) -> str:
+    """Scene facts plus the measured ``init`` and ``goal`` states."""
+    return (schema.scene_facts(model)
+            + schema.state_facts("init", model, rollout.initial)
+            + schema.state_facts("goal", model, rollout.final))
+
+
+def describe(scene: Scene, record: bool = False) -> Description:
+    """Run and describe the example simulation of ``scene``."""
+    from qsrsim.vocabulary import DESCRIPTION_FILES
+    model = SceneModel.from_scene(scene)
+    rollout = run_example(scene, model, record=record)
+    facts = example_facts(scene, model, rollout)
+    symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES), facts, scene.consts)
+    return Description(scene, model, rollout, facts, holds_by_state(symbols))
+
+
+def conjunction(preds: dict[str, str]) -> str:
+    """``P1 & P2 & ... & P5`` in aspect order."""
+    return " & ".join(preds.get(a, "?") for a in ASPECTS)
+
+
+__all__ = ["Description", "describe", "holds_by_state", "conjunction", "clingo"]
