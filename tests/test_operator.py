@@ -1,0 +1,327 @@
+"""Step 4, PDDL side: ``qsrsim operator`` and ``qsrsim.operator``.
+
+Everything goes through the real ``pddl`` parser and the real pyperplan
+planner (library and command line).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from pddl.logic.base import And
+from pddl.logic.predicates import Predicate
+from pddl.parser.domain import DomainParser
+from pddl.parser.problem import ProblemParser
+
+from qsrsim.errors import InputError
+from qsrsim.operator import (add_allowed, add_allowed_file, add_init_facts,
+                             edit_domain)
+
+ROOT = Path(__file__).resolve().parents[1]
+DOMAIN = ROOT / "scenes" / "release.pddl"
+PROBLEM = ROOT / "scenes" / "release_problem.pddl"
+DATA = ROOT / "tests" / "data" / "pddl"
+VARIANTS = DATA / "variants.pddl"
+TWO_SURFACES = DATA / "two_surfaces_problem.pddl"
+PYTHON = sys.executable
+PYPERPLAN = Path(sys.executable).with_name("pyperplan")
+
+pyperplan_planner = pytest.importorskip("pyperplan.planner")
+from pyperplan.pddl.parser import Parser as PyperplanParser  # noqa: E402
+from pyperplan.search import breadth_first_search  # noqa: E402
+
+
+# ---------------------------------------------------------------- helpers
+
+def action_of(domain_text: str, name: str):
+    dom = DomainParser()(domain_text)
+    return next(a for a in dom.actions if a.name == name)
+
+
+def conjuncts(action) -> list:
+    pre = action.precondition
+    return list(pre.operands) if isinstance(pre, And) else [pre]
+
+
+def allowed_literals(action, predicate: str = "allowed") -> list[tuple[str, ...]]:
+    return [tuple("?" + t.name for t in c.terms) for c in conjuncts(action)
+            if isinstance(c, Predicate) and c.name == predicate]
+
+
+def plan(domain: Path, problem: Path) -> list[str] | None:
+    """Solve with pyperplan (breadth-first, no heuristic): operator names."""
+    logging.disable(logging.INFO)
+    try:
+        found = pyperplan_planner.search_plan(str(domain), str(problem),
+                                              breadth_first_search, None)
+    finally:
+        logging.disable(logging.NOTSET)
+    return None if found is None else [op.name for op in found]
+
+
+def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    return subprocess.run([PYTHON, "-m", "qsrsim", "operator", *args],
+                          capture_output=True, text=True, cwd=cwd, env=env,
+                          timeout=60)
+
+
+@pytest.fixture
+def allowed_domain(tmp_path) -> Path:
+    out = tmp_path / "release_allowed.pddl"
+    add_allowed_file(DOMAIN, "release", out)
+    return out
+
+
+def write_problem(tmp_path: Path, source: Path, facts, name: str) -> Path:
+    out = tmp_path / name
+    out.write_text(add_init_facts(source.read_text(), facts))
+    return out
+
+
+# ---------------------------------------------------------------- domain
+
+def test_output_parses_and_release_has_allowed(allowed_domain):
+    text = allowed_domain.read_text()
+    dom = DomainParser()(text)
+    decl = [p for p in dom.predicates if p.name == "allowed"]
+    assert len(decl) == 1
+    assert [sorted(t.type_tags) for t in decl[0].terms] == [["movable"], ["surface"]]
+    release = action_of(text, "release")
+    params = tuple("?" + v.name for v in release.parameters)
+    assert allowed_literals(release) == [params[:2]]
+    # the old conjuncts are still there
+    names = [c.name for c in conjuncts(release)]
+    assert names == ["holding", "above", "allowed"]
+    # pyperplan reads the domain too
+    PyperplanParser(str(allowed_domain)).parse_domain()
+
+
+def test_rest_of_domain_is_kept_verbatim(allowed_domain):
+    before = DOMAIN.read_text()
+    after = allowed_domain.read_text()
+    # exactly two insertions, everything else (comments, layout) byte for byte
+    assert after.count("\n    (allowed ?o - movable ?s - surface)") == 1
+    assert after.count(" (allowed ?o ?s)") == 1
+    assert after.replace("\n    (allowed ?o - movable ?s - surface)", "") \
+                .replace(" (allowed ?o ?s)", "") == before
+    other = {a.name: a for a in DomainParser()(before).actions}
+    for a in DomainParser()(after).actions:
+        if a.name != "release":
+            assert a == other[a.name]
+
+
+def test_idempotent(allowed_domain):
+    once = allowed_domain.read_text()
+    edit = edit_domain(once, "release")
+    assert edit.text == once
+    assert edit.declaration is None and edit.literal is None
+    assert not edit.changed
+    assert add_allowed(add_allowed(DOMAIN.read_text(), "release"), "release") == once
+
+
+def test_single_literal_and_empty_preconditions_become_conjunctions():
+    text = VARIANTS.read_text()
+    text = add_allowed(text, "release-single")
+    text = add_allowed(text, "release-empty")
+    for name in ("release-single", "release-empty"):
+        assert allowed_literals(action_of(text, name)) == [("?o", "?s")]
+    # (pddl reads a one-conjunct (and ...) as its conjunct, so look at the text)
+    assert ":precondition (and (holding ?o) (allowed ?o ?s))" in text
+    assert ":precondition (and (allowed ?o ?s))" in text
+    assert [c.name for c in conjuncts(action_of(text, "release-single"))] == \
+        ["holding", "allowed"]
+    # declared once, even though two actions use it
+    assert text.count("(allowed ?o - movable ?s - surface)") == 1
+    # a second pass changes nothing
+    assert add_allowed(add_allowed(text, "release-single"), "release-empty") == text
+
+
+def test_named_params_and_subtype_reuse_the_declaration(tmp_path):
+    text = add_allowed(VARIANTS.read_text(), "release-single")
+    text = add_allowed(text, "robot-release", params=("?o", "s"))
+    text = add_allowed(text, "release-empty")  # pyperplan cannot read "()"
+    act = action_of(text, "robot-release")
+    assert allowed_literals(act) == [("?o", "?s")]
+    # robot-release's precondition is multi-line with comments: kept
+    assert "; held" in text and "; over the surface" in text
+    # everything the planner needs: pyperplan reads the edited domain
+    out = tmp_path / "variants.pddl"
+    out.write_text(text)
+    PyperplanParser(str(out)).parse_domain()
+
+
+def test_declaration_typed_from_named_params():
+    text = add_allowed(VARIANTS.read_text(), "robot-release",
+                       predicate="safe-drop", params=["?r", "?o"])
+    assert "(safe-drop ?r - robot ?o - die)" in text
+    assert allowed_literals(action_of(text, "robot-release"), "safe-drop") == [("?r", "?o")]
+
+
+def test_untyped_domain_and_disjunctive_precondition():
+    text = """(define (domain plain)
+  (:requirements :strips :disjunctive-preconditions)
+  (:predicates (holding ?o) (above ?o ?s) (on ?o ?s))
+  (:action release :parameters (?o ?s)
+    :precondition (or (holding ?o) (above ?o ?s))
+    :effect (on ?o ?s)))"""
+    out = add_allowed(text, "release")
+    assert "(:predicates (holding ?o) (above ?o ?s) (on ?o ?s) (allowed ?o ?s))" in out
+    assert "(and (or (holding ?o) (above ?o ?s)) (allowed ?o ?s))" in out
+    assert allowed_literals(action_of(out, "release")) == [("?o", "?s")]
+
+
+def test_domain_without_predicates_section_gets_one():
+    text = """(define (domain bare)
+  (:requirements :strips)
+  (:action release :parameters (?o ?s) :precondition () :effect ()))"""
+    out = add_allowed(text, "release")
+    dom = DomainParser()(out)
+    assert [p.name for p in dom.predicates] == ["allowed"]
+    assert allowed_literals(action_of(out, "release")) == [("?o", "?s")]
+
+
+def test_bad_inputs_raise_input_error():
+    text = VARIANTS.read_text()
+    with pytest.raises(InputError, match="no such action"):
+        add_allowed(text, "throw")
+    with pytest.raises(InputError, match="has 1 parameter"):
+        add_allowed(text, "wave")
+    with pytest.raises(InputError, match=r"no parameter \?x"):
+        add_allowed(text, "robot-release", params=("?o", "?x"))
+    with pytest.raises(InputError, match="does not fit"):
+        # allowed declared over (movable, surface); a robot is not movable
+        add_allowed(add_allowed(text, "release-single"), "robot-release",
+                    params=("?r", "?s"))
+    with pytest.raises(InputError, match="already declared with 1"):
+        add_allowed(text, "release-single", predicate="holding")
+    with pytest.raises(InputError, match="not a usable PDDL predicate name"):
+        add_allowed(text, "release-single", predicate="not")
+    with pytest.raises(InputError, match="no :precondition"):
+        add_allowed(text.replace(":precondition (holding ?o)", ""), "release-single")
+
+
+# ---------------------------------------------------------------- problem
+
+def test_add_init_facts():
+    text = PROBLEM.read_text()
+    out = add_init_facts(text, [("allowed", "die", "table")])
+    prob = ProblemParser()(out)
+    atoms = {(p.name, *(str(t) for t in p.terms)) for p in prob.init}
+    assert ("allowed", "die", "table") in atoms
+    assert add_init_facts(out, [("allowed", "die", "table")]) == out
+    assert add_init_facts(text, []) == text
+    assert out.count(";") == text.count(";")
+    with pytest.raises(InputError, match="not an object of the problem"):
+        add_init_facts(text, [("allowed", "die", "basket")])
+    with pytest.raises(InputError, match="non-empty tuple"):
+        add_init_facts(text, ["allowed die table"])
+    with pytest.raises(InputError, match="not a PDDL problem"):
+        add_init_facts("(define (problem x)", [("allowed", "die", "table")])
+
+
+# ---------------------------------------------------------------- planning
+
+def test_control_original_domain_plans_release():
+    assert plan(DOMAIN, PROBLEM) == ["(move-above die table)", "(release die table)"]
+
+
+def test_allowed_fact_lets_pyperplan_release(tmp_path, allowed_domain):
+    problem = write_problem(tmp_path, PROBLEM, [("allowed", "die", "table")], "p.pddl")
+    assert plan(allowed_domain, problem) == [
+        "(move-above die table)", "(release die table)"]
+
+
+def test_without_allowed_fact_there_is_no_plan(allowed_domain):
+    assert plan(allowed_domain, PROBLEM) is None
+
+
+def test_allowed_only_elsewhere_is_no_plan(tmp_path, allowed_domain):
+    basket_only = write_problem(tmp_path, TWO_SURFACES,
+                                [("allowed", "die", "basket")], "basket.pddl")
+    assert plan(allowed_domain, basket_only) is None
+    both = write_problem(tmp_path, TWO_SURFACES,
+                         [("allowed", "die", "basket"), ("allowed", "die", "table")],
+                         "both.pddl")
+    found = plan(allowed_domain, both)
+    assert found is not None and found[-1] == "(release die table)"
+    assert "(pick-up die basket)" in found
+
+
+def test_pyperplan_cli_solves_and_reports_no_solution(tmp_path, allowed_domain):
+    problem = write_problem(tmp_path, PROBLEM, [("allowed", "die", "table")], "p.pddl")
+    ok = subprocess.run([str(PYPERPLAN), str(allowed_domain), str(problem)],
+                        capture_output=True, text=True, timeout=60)
+    assert ok.returncode == 0, ok.stderr
+    soln = Path(str(problem) + ".soln").read_text()
+    assert "(release die table)" in soln
+    none = subprocess.run([str(PYPERPLAN), str(allowed_domain), str(PROBLEM)],
+                          capture_output=True, text=True, timeout=60,
+                          cwd=tmp_path)
+    assert "No solution could be found" in none.stdout + none.stderr
+    assert not Path(str(PROBLEM) + ".soln").exists()
+
+
+# ---------------------------------------------------------------- CLI
+
+def test_cli_writes_out_and_reports(tmp_path):
+    out = tmp_path / "sub" / "release_allowed.pddl"
+    before = DOMAIN.read_bytes()
+    r = cli(str(DOMAIN), "--action", "release", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "(allowed ?o - movable ?s - surface)" in r.stdout
+    assert "(allowed ?o ?s)" in r.stdout
+    assert DOMAIN.read_bytes() == before
+    assert allowed_literals(action_of(out.read_text(), "release")) == [("?o", "?s")]
+    assert [p.name for p in tmp_path.joinpath("sub").iterdir()] == [out.name]
+    again = cli(str(out), "-o", str(out), "--params", "o,s")
+    assert again.returncode == 0, again.stderr
+    assert "already" in again.stdout
+    assert out.read_text() == add_allowed(before.decode(), "release")
+
+
+def test_cli_in_place_when_out_is_domain(tmp_path):
+    dom = tmp_path / "d.pddl"
+    dom.write_text(DOMAIN.read_text())
+    r = cli(str(dom), "-o", str(dom))
+    assert r.returncode == 0, r.stderr
+    assert "(allowed ?o ?s)" in dom.read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.pddl"]
+
+
+@pytest.mark.parametrize("make, args, words", [
+    (lambda d: d.write_text("(define (domain broken)\n  (:action"), [],
+     ["not a PDDL domain"]),
+    (lambda d: d.write_text(DOMAIN.read_text()), ["--action", "throw"],
+     ["throw", "no such action"]),
+    (lambda d: d.write_text(VARIANTS.read_text()), ["--action", "wave"],
+     ["wave", "has 1 parameter"]),
+    (lambda d: d.write_text(DOMAIN.read_text()), ["--params", "?o,?x"],
+     ["release", "no parameter ?x"]),
+    (lambda d: d.write_text(DOMAIN.read_text()), ["--params", "?o"],
+     ["--params"]),
+    (lambda d: None, [], ["no such PDDL domain file"]),
+])
+def test_cli_bad_input_exit_2_one_line_out_untouched(tmp_path, make, args, words):
+    dom = tmp_path / "in.pddl"
+    make(dom)
+    out = tmp_path / "out.pddl"
+    out.write_text("keep me\n")
+    r = cli(str(dom), "-o", str(out), *args)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert "Traceback" not in r.stderr
+    assert lines[0].startswith("qsrsim operator: error:")
+    for w in words:
+        assert w in lines[0]
+    if words != ["--params"]:
+        assert str(dom) in lines[0]  # names the file
+    assert out.read_text() == "keep me\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        {"out.pddl"} | ({"in.pddl"} if dom.exists() else set()))
