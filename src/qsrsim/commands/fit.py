@@ -1,0 +1,109 @@
+"""``qsrsim fit DATA -o RESULTS.lp``: step 3, N-Bins on a labelled dataset.
+
+Reads the labelled rows and the step-2 limits of a dataset, fits
+:class:`qsrsim.nbins.NBinsClassifier` in integer units (SI x 1000), prints
+per parameter the weight, number of bins, sVal, SValLim and the worst
+value (SI units), and writes the ASP facts ``RESULTS.lp`` with the JSON
+twin ``RESULTS.json`` (each written to a temporary file, then renamed, so
+an existing result is never half overwritten).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from qsrsim import PARAMETERS
+from qsrsim.dataset import load_training
+from qsrsim.errors import InputError
+from qsrsim.nbins import NBinsClassifier
+from qsrsim.results import UNIT_SCALE, si_unit, twin_paths, write_results
+
+HELP = "step 3: fit N-Bins on a labelled dataset; write sVal, SValLim, worst as ASP facts"
+
+
+def _positive_float(text: str) -> float:
+    import argparse
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    import argparse
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer: {text!r}")
+    return value
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("data", metavar="DATA", type=Path,
+                        help="labelled dataset (Parquet) written by `qsrsim label`")
+    parser.add_argument("-o", "--output", metavar="RESULTS.lp", type=Path, required=True,
+                        help="ASP facts to write; the JSON twin gets the suffix .json")
+    parser.add_argument("--bin-mul", type=_positive_float, default=1.8,
+                        help="binMul of the paper (default 1.8)")
+    parser.add_argument("--aug-bin", type=_positive_int, default=4,
+                        help="augBin of the paper (default 4)")
+
+
+def _fmt(v: float) -> str:
+    # Bin centres of a range symmetric about 0 come out as ~1e-17: show 0.
+    return f"{0.0 if abs(v) < 1e-12 else v:.4g}"
+
+
+def format_table(result) -> str:
+    """The per-parameter table, in SI units."""
+    u = float(result.unit_scale)
+    header = ("param", "unit", "weight", "rank", "bins", "sVal", "SValLim", "worst")
+    rows = []
+    for f, name in enumerate(result.parameters):
+        lo, hi = result.sval_limits[f]
+        rows.append((name, si_unit(name), f"{result.weights[f]:.4f}", str(result.ranks[f]),
+                     str(result.n_bins[f]), _fmt(result.sval[f] / u),
+                     f"[{_fmt(lo / u)}, {_fmt(hi / u)}]", _fmt(result.worst[f] / u)))
+    widths = [max(len(r[i]) for r in rows + [header]) for i in range(len(header))]
+    line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()
+    out = [line(header), line(tuple("-" * w for w in widths))]
+    out += [line(r) for r in rows]
+    return "\n".join(out)
+
+
+def run(args) -> int:
+    data = load_training(args.data)
+    if data.X.shape[0] == 0:
+        raise InputError(f"{args.data}: no labelled instances")
+    lp, js = twin_paths(args.output)
+    if not lp.parent.is_dir():
+        raise InputError(f"{lp}: output folder {lp.parent} does not exist")
+    for name, (lo, hi) in zip(PARAMETERS, data.limits):
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise InputError(f"{args.data}: limits of {name} must satisfy lo < hi, "
+                             f"got [{lo!r}, {hi!r}]")
+    model = NBinsClassifier(bin_mul=args.bin_mul, aug_bin=args.aug_bin,
+                            limits=data.limits * UNIT_SCALE)
+    try:
+        model.fit(data.X * UNIT_SCALE, data.y)
+    except ValueError as exc:
+        raise InputError(f"{args.data}: cannot fit N-Bins: {exc}") from None
+    result = write_results(model, PARAMETERS, data.action, data.object1,
+                           data.object2, lp)
+    n0, n1 = (int(c) for c in model.class_counts_)
+    print(f"N-Bins for {data.action}({data.object1}, {data.object2}): "
+          f"{n0 + n1} instances, {n1} desired, {n0} undesired; "
+          f"binMul {args.bin_mul:g}, augBin {args.aug_bin}")
+    print(format_table(result))
+    acc = float(np.mean(model.predict(data.X * UNIT_SCALE) == data.y))
+    print(f"training accuracy {acc:.3f}")
+    print(f"wrote {lp} and {js}")
+    return 0
