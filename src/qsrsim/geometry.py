@@ -10,6 +10,7 @@ integer facts for the ASP vocabulary.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,7 +70,9 @@ def quat_to_matrix(q) -> np.ndarray:
     q : (4,) float  x, y, z, w
     returns : (3, 3) float
     """
-    x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    x, y, z, w = (float(c) for c in q)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
@@ -83,13 +86,14 @@ def matrix_to_euler(R) -> np.ndarray:
     R : (3, 3) float
     returns : (3,) float roll, pitch, yaw (rad)
     """
-    pitch = np.arcsin(np.clip(-R[2, 0], -1.0, 1.0))
-    if abs(R[2, 0]) < 1 - 1e-9:
-        roll = np.arctan2(R[2, 1], R[2, 2])
-        yaw = np.arctan2(R[1, 0], R[0, 0])
+    r20 = float(R[2, 0])
+    pitch = math.asin(min(1.0, max(-1.0, -r20)))
+    if abs(r20) < 1 - 1e-9:
+        roll = math.atan2(R[2, 1], R[2, 2])
+        yaw = math.atan2(R[1, 0], R[0, 0])
     else:  # gimbal lock: put everything into yaw
         roll = 0.0
-        yaw = np.arctan2(-R[0, 1], R[1, 1])
+        yaw = math.atan2(-R[0, 1], R[1, 1])
     return np.array([roll, pitch, yaw])
 
 

@@ -9,6 +9,7 @@ facts is :mod:`qsrsim.schema`'s job.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -66,6 +67,11 @@ class SceneModel:
     half_size: np.ndarray       # (3,) half extents of the markers, local axes
     surface: Surface            # object2
 
+    @property
+    def face_axes(self) -> np.ndarray:
+        """(k, 3) local outward normals of :attr:`faces`."""
+        return _face_axes(self.faces)
+
     @classmethod
     def from_scene(cls, scene: Scene) -> "SceneModel":
         markers = object1_markers(scene.object1, scene.marker_seed)
@@ -85,12 +91,9 @@ class SceneModel:
         return self.markers.points @ R.T + state.position
 
 
-def _r(value: float, scale: float = MM) -> int:
-    return int(np.round(value * scale))
-
-
-def _angle(cos_value: float) -> int:
-    return _r(float(np.arccos(np.clip(cos_value, -1.0, 1.0))))
+@lru_cache(maxsize=16)
+def _face_axes(faces: tuple[str, ...]) -> np.ndarray:
+    return np.array([FACE_NORMALS[f] for f in faces], dtype=float).reshape(-1, 3)
 
 
 def measure(model: SceneModel, state: BodyState) -> dict:
@@ -110,19 +113,31 @@ def measure(model: SceneModel, state: BodyState) -> dict:
     axis = R[:, 2]
     horiz = float(np.hypot(axis[0], axis[1]))
     heading = float(np.arctan2(axis[1], axis[0])) if horiz > 1e-9 else 0.0
+    faces = model.faces
+    face_cos = model.face_axes @ R[2]
+    lin, ang = state.linear, state.angular
+    # everything in one vector, scaled and rounded once (this runs per instance)
+    v = np.concatenate([
+        state.position, matrix_to_euler(R),
+        [z_all.min(), z_all.max(), np.arccos(np.clip(axis[2], -1.0, 1.0)), heading],
+        np.arccos(np.clip(face_cos, -1.0, 1.0)),
+        lin, [np.sqrt(lin @ lin)], ang, [np.sqrt(ang @ ang)],
+    ])
+    iv = np.rint(v * MM).astype(np.int64).tolist()
     area1, area2, overlap, gap, bgap = xy_relation(hull, model.surface.hull)
+    k = 10 + len(faces)
     return {
-        "position": [_r(v) for v in state.position],
-        "euler": [_r(v) for v in matrix_to_euler(R)],
-        "lowest": _r(z_all.min()),
-        "highest": _r(z_all.max()),
-        "tilt": _angle(axis[2]),
-        "tilt_heading": _r(heading),
-        "face_angle": {f: _angle(float(R[2] @ np.array(FACE_NORMALS[f])))
-                       for f in model.faces},
-        "lin_vel": [_r(v) for v in state.linear],
-        "speed": _r(float(np.linalg.norm(state.linear))),
-        "ang_vel": [_r(v) for v in state.angular],
-        "ang_speed": _r(float(np.linalg.norm(state.angular))),
-        "xy": (_r(area1, MM2), _r(area2, MM2), _r(overlap, MM2), _r(gap), _r(bgap)),
+        "position": iv[0:3],
+        "euler": iv[3:6],
+        "lowest": iv[6],
+        "highest": iv[7],
+        "tilt": iv[8],
+        "tilt_heading": iv[9],
+        "face_angle": dict(zip(faces, iv[10:k])),
+        "lin_vel": iv[k:k + 3],
+        "speed": iv[k + 3],
+        "ang_vel": iv[k + 4:k + 7],
+        "ang_speed": iv[k + 7],
+        "xy": (round(area1 * MM2), round(area2 * MM2), round(overlap * MM2),
+               round(gap * MM), round(bgap * MM)),
     }

@@ -1,0 +1,53 @@
+"""Step 1 end to end: the die example, and plain clingo agreeing with qsrsim."""
+
+import re
+import subprocess
+import sys
+
+from conftest import ROOT
+
+from qsrsim.describe import describe
+
+
+def test_die_example_description(die_scene):
+    d = describe(die_scene)
+    assert d.rollout.settled and d.rollout.ok
+    assert d.s_init["p1"] == "over(die,table)"
+    assert d.s_init["p3"] == "straight_along_z(die)"
+    assert d.s_goal["p1"] == "on(die,table)"
+    assert d.s_goal["p3"] == "straight_along_z(die)"
+    assert d.s_init["p4"] == "at_rest(die)" and d.s_goal["p4"] == "at_rest(die)"
+    assert d.s_goal["p2"] == "central_to(die,table)"
+    assert set(d.s_init) == set(d.s_goal) == {"p1", "p2", "p3", "p4", "p5"}
+
+
+def _holds(text):
+    return sorted(set(re.findall(r"holds\((?:[^()]|\([^()]*\))*\)", text)))
+
+
+def test_cli_describe_and_plain_clingo_agree(tmp_path, cli):
+    facts = tmp_path / "facts.lp"
+    r = cli("describe", ROOT / "scenes" / "die_table.toml", "--facts", facts)
+    assert r.returncode == 0, r.stderr
+    assert "over(die,table)" in r.stdout and "on(die,table)" in r.stdout
+    lp = sorted(str(p) for p in (ROOT / "logic").glob("*.lp"))
+    out = subprocess.run([sys.executable, "-m", "clingo", *lp, str(facts)],
+                         capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode in (10, 30), out.stderr  # clingo: SAT
+    plain = _holds(out.stdout)
+    assert "holds(init,p1,over(die,table))" in plain
+    assert "holds(goal,p1,on(die,table))" in plain
+    j = cli("describe", ROOT / "scenes" / "die_table.toml", "--json")
+    import json
+    data = json.loads(j.stdout)
+    ours = sorted(f"holds({s},{a},{p})" for s, key in (("init", "S_init"), ("goal", "S_goal"))
+                  for a, p in data[key].items())
+    assert plain == ours
+
+
+def test_describe_facts_unwritable(tmp_path, cli):
+    r = cli("describe", ROOT / "scenes" / "die_table.toml", "--facts", tmp_path / "no" / "x" / "f.lp")
+    # parent folders are created; a path under a file cannot be
+    (tmp_path / "file").write_text("x")
+    r = cli("describe", ROOT / "scenes" / "die_table.toml", "--facts", tmp_path / "file" / "f.lp")
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "--facts" in r.stderr
