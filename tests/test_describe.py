@@ -33,7 +33,7 @@ def test_cli_describe_and_plain_clingo_agree(tmp_path, cli):
     lp = sorted(str(p) for p in (ROOT / "logic").glob("*.lp"))
     out = subprocess.run([sys.executable, "-m", "clingo", *lp, str(facts)],
                          capture_output=True, text=True, cwd=ROOT)
-    assert out.returncode in (10, 30), out.stderr  # clingo: SAT
+    assert out.returncode in (0, 10, 30), out.stderr  # SAT (python -m clingo exits 0)
     plain = _holds(out.stdout)
     assert "holds(init,p1,over(die,table))" in plain
     assert "holds(goal,p1,on(die,table))" in plain

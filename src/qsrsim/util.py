@@ -21,5 +21,8 @@ def write_text_atomic(path: Path, text: str, what: str = "output") -> None:
         tmp.write_text(text)
         tmp.replace(path)
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
         raise InputError(f"{what} {path}: cannot write ({exc.strerror})") from None
