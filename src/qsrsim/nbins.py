@@ -91,14 +91,14 @@ def class_moments(X: np.ndarray) -> np.ndarray:
     mean = X.mean(axis=0)
     d = X - mean
     m2 = np.mean(d ** 2, axis=0)
-    m3 = np.mean(d ** 3, axis=0)
-    m4 = np.mean(d ** 4, axis=0)
     # scipy treats a column as constant when m2 is below this (round-off).
     degenerate = m2 <= (np.finfo(np.float64).resolution * np.abs(mean)) ** 2
     degenerate |= m2 == 0.0
-    safe = np.where(degenerate, 1.0, m2)
-    skew = np.where(degenerate, 0.0, m3 / safe ** 1.5)
-    kurt = np.where(degenerate, 0.0, m4 / safe ** 2 - 3.0)
+    # m3 / m2**1.5 and m4 / m2**2 through standardised deviations, which
+    # neither underflow nor overflow for tiny or huge variances.
+    z = d / np.sqrt(np.where(degenerate, 1.0, m2))
+    skew = np.where(degenerate, 0.0, np.mean(z ** 3, axis=0))
+    kurt = np.where(degenerate, 0.0, np.mean(z ** 4, axis=0) - 3.0)
     return np.vstack([mean, m2, skew, kurt])
 
 
