@@ -47,6 +47,10 @@ spinning_axes(S,O1,|Sx|+|Sy|+|Sz|) :- ang_sign(S,O1,Sx,Sy,Sz).
 %*! holds(S,p5,P)
 P is the angular-velocity predicate of state S (exactly one per state).
 *%
+%*! vocabulary(Aspect,Name,Arity,Meaning)
+Predicate Name/Arity of aspect Aspect belongs to the description
+vocabulary; Meaning says what it means (listed by qsrsim vocabulary).
+*%
 vocabulary(p5,not_rotating,1,"no angular velocity component beyond spin_tol").
 holds(S,p5,not_rotating(O)) :- spinning_axes(S,O,0).
 vocabulary(p5,rotating_pos_x,1,"spinning about world +x only (right-hand sense)").

@@ -91,6 +91,10 @@ P is the connectedness predicate of state S (exactly one per state).
 *%
 
 % --- above object2 (its top, or a container's rim) -------------------
+%*! vocabulary(Aspect,Name,Arity,Meaning)
+Predicate Name/Arity of aspect Aspect belongs to the description
+vocabulary; Meaning says what it means (listed by qsrsim vocabulary).
+*%
 vocabulary(p1,over,2,"lowest point above object2's height and xy projection a non-tangential proper part of object2's (the paper's Over)").
 holds(S,p1,over(O1,O2)) :- vband(S,O1,O2,above), rcc8(S,O1,O2,ntpp).
 vocabulary(p1,over_edge,2,"above object2 with the xy projection inside object2's but touching its boundary (tpp or eq)").

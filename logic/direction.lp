@@ -41,6 +41,10 @@ tile(S,O1,O2,C,R) :- column(S,O1,O2,C), row(S,O1,O2,R), object2(O2,_).
 %*! holds(S,p2,P)
 P is the direction predicate of state S (exactly one per state).
 *%
+%*! vocabulary(Aspect,Name,Arity,Meaning)
+Predicate Name/Arity of aspect Aspect belongs to the description
+vocabulary; Meaning says what it means (listed by qsrsim vocabulary).
+*%
 vocabulary(p2,north_of,2,"object1 is north of object2 (y beyond its extent, x within it)").
 holds(S,p2,north_of(O1,O2)) :- tile(S,O1,O2,mid,north).
 vocabulary(p2,south_of,2,"object1 is south of object2 (y before its extent, x within it)").

@@ -44,6 +44,10 @@ lin_sign(S,O1,Sx,Sy,Sz) :- lin_component_sign(S,O1,x,Sx),
 %*! holds(S,p4,P)
 P is the linear-velocity predicate of state S (exactly one per state).
 *%
+%*! vocabulary(Aspect,Name,Arity,Meaning)
+Predicate Name/Arity of aspect Aspect belongs to the description
+vocabulary; Meaning says what it means (listed by qsrsim vocabulary).
+*%
 vocabulary(p4,at_rest,1,"no velocity component beyond move_tol").
 holds(S,p4,at_rest(O)) :- lin_sign(S,O,0,0,0).
 vocabulary(p4,falling,1,"moving straight down").

@@ -111,6 +111,10 @@ leaning(S,O1,H) :- no_face_up(S,O1,T,H), not lying(S,O1), T < half_pi.
 %*! holds(S,p3,P)
 P is the orientation predicate of state S (exactly one per state).
 *%
+%*! vocabulary(Aspect,Name,Arity,Meaning)
+Predicate Name/Arity of aspect Aspect belongs to the description
+vocabulary; Meaning says what it means (listed by qsrsim vocabulary).
+*%
 vocabulary(p3,orientation_free,1,"object1 has no distinguished face (a sphere): any pose is the same orientation").
 holds(S,p3,orientation_free(O1)) :- state(S), object1(O1), not faced(O1),
     position(S,O1,_,_,_).

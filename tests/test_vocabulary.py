@@ -15,6 +15,7 @@ from pathlib import Path
 
 import clingo
 import pytest
+from clingo import ast
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -500,6 +501,19 @@ def test_style_of_logic_files():
         assert "#show" not in text, name
         for const in re.findall(r"#const\s+(\w+)", text):
             assert f"%*! {const}\n" in text, (name, const)
+        heads = set()
+
+        def on_statement(stm, heads=heads):
+            if (stm.ast_type == ast.ASTType.Rule
+                    and stm.head.ast_type == ast.ASTType.Literal
+                    and stm.head.atom.ast_type == ast.ASTType.SymbolicAtom):
+                term = stm.head.atom.symbol
+                heads.add((term.name, len(term.arguments)))
+
+        ast.parse_files([str(logic_file(name))], on_statement)
+        documented = {(m[1], len(m[2].split(",")) if m[2] else 0)
+                      for m in re.finditer(r"%\*! (\w+)(?:\(([^)]*)\))?", text)}
+        assert heads <= documented, (name, sorted(heads - documented))
     assert set(DESCRIPTION_FILES) <= {p.name for p in logic_dir().glob("*.lp")}
     assert "show.lp" in DESCRIPTION_FILES and "labels.lp" in LABEL_FILES
     assert "limits.lp" in LIMIT_FILES
