@@ -21,6 +21,15 @@
 
 #include "params.lp".
 
+% Inputs that a given run may lack (no warning when absent).
+#defined release_state/5.
+#defined candidate_state/6.
+#defined nbins_model/3.
+#defined nbins/5.
+#defined bin/8.
+#defined sval/5.
+#defined svallim/6.
+
 %*! #const sval_tol_mm=1.
 Condition 1 tolerance (mm) of positions x, y, z: |V - sVal| <= this.
 *%

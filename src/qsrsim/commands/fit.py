@@ -13,13 +13,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numpy as np
-
 from qsrsim import PARAMETERS
-from qsrsim.dataset import load_training
 from qsrsim.errors import InputError
-from qsrsim.nbins import NBinsClassifier
-from qsrsim.results import UNIT_SCALE, si_unit, twin_paths, write_results
 
 HELP = "step 3: fit N-Bins on a labelled dataset; write sVal, SValLim, worst as ASP facts"
 
@@ -64,6 +59,8 @@ def _fmt(v: float) -> str:
 
 def format_table(result) -> str:
     """The per-parameter table, in SI units."""
+    from qsrsim.results import si_unit
+
     u = float(result.unit_scale)
     header = ("param", "unit", "weight", "rank", "bins", "sVal", "SValLim", "worst")
     rows = []
@@ -80,6 +77,13 @@ def format_table(result) -> str:
 
 
 def run(args) -> int:
+    # Imported here so that building the CLI parser stays cheap.
+    import numpy as np
+
+    from qsrsim.dataset import load_training
+    from qsrsim.nbins import NBinsClassifier
+    from qsrsim.results import UNIT_SCALE, twin_paths, write_results
+
     data = load_training(args.data)
     if data.X.shape[0] == 0:
         raise InputError(f"{args.data}: no labelled instances")
