@@ -3,7 +3,9 @@
 One row per sampled instance: ``instance`` (int), the twelve parameters in
 SI units (columns named as :data:`qsrsim.PARAMETERS`), ``label`` (1 desired,
 0 undesired, null when the simulation went wrong), ``reason`` (empty, or
-why the instance is unusable), and the final-state predicates ``p1`` ..
+why the instance is unusable: ``penetrating`` at the start, ``nan``,
+``escaped``), ``steps`` (physics steps simulated), ``settled`` (came to
+rest within the time budget), and the final-state predicates ``p1`` ..
 ``p5`` as ASP text.  The file's schema metadata key ``qsrsim`` holds a JSON
 object: ``scene``, ``scene_hash``, ``vocabulary_hash``, ``seed``, ``n``,
 ``version``, ``action``, ``object1``, ``object2``, ``label_aspects`` and
@@ -31,7 +33,8 @@ def schema(meta: dict | None = None) -> pa.Schema:
     """The Arrow schema of a dataset, with ``meta`` attached."""
     fields = [pa.field("instance", pa.int64())]
     fields += [pa.field(p, pa.float64()) for p in PARAMETERS]
-    fields += [pa.field("label", pa.int8()), pa.field("reason", pa.string())]
+    fields += [pa.field("label", pa.int8()), pa.field("reason", pa.string()),
+               pa.field("steps", pa.int32()), pa.field("settled", pa.bool_())]
     fields += [pa.field(a, pa.string()) for a in ASPECTS]
     s = pa.schema(fields)
     if meta is not None:

@@ -1,0 +1,303 @@
+"""Step 2b: sample releases inside the limits, simulate them in parallel,
+describe their final states and label them in ASP, batch by batch.
+
+Workers (one pybullet client each, the updated world built once) simulate
+chunks of instances and measure each final state; the parent labels a
+whole batch in one clingo grounding and appends it to the dataset's part
+folder.  An interrupted run keeps every finished batch; the same command
+resumes it.  Same seed, same rows, whatever ``jobs`` is.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from qsrsim import PARAMETERS, __version__, asp, schema
+from qsrsim.dataset import ASPECTS, read_meta, rows_to_table, write_table
+from qsrsim.errors import InputError
+from qsrsim.limits import Limits, compute_limits, sample
+from qsrsim.measure import SceneModel, measure
+from qsrsim.scene import Scene
+
+#: instances per clingo grounding and per part file
+BATCH = 500
+#: instances per task sent to a worker
+CHUNK = 25
+
+
+# ----------------------------------------------------------------------
+# worker side
+
+_WORKER: dict = {}
+
+
+def _init_worker(scene: Scene, model: SceneModel) -> None:
+    from qsrsim.sim import Simulator
+    _WORKER["sim"] = Simulator(scene, updated=True)
+    _WORKER["model"] = model
+
+
+def simulate_chunk(task) -> list[tuple]:
+    """Simulate a chunk; returns (index, reason, steps, settled, facts) each."""
+    start, states = task
+    sim, model = _WORKER["sim"], _WORKER["model"]
+    out = []
+    for k, params in enumerate(states):
+        i = start + k
+        r = sim.release(params)
+        facts = None
+        if r.ok:
+            facts = schema.measurement_facts(schema.term_final(i), model, measure(model, r.final))
+        out.append((i, r.reason, r.steps, r.settled, facts))
+    return out
+
+
+# ----------------------------------------------------------------------
+# labelling
+
+def label_facts(scene: Scene, results: list[tuple]) -> str:
+    """The ASP input of one batch: instances and their final states."""
+    parts = [f"instance({i}).\n{facts}" for i, reason, _, _, facts in results if not reason]
+    if tuple(scene.label_aspects) != ("p1", "p3"):
+        parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
+    return "".join(parts)
+
+
+def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int, dict]:
+    """Label a batch in one grounding: {index: {"label": 0|1, "p1".."p5": text}}."""
+    from qsrsim.vocabulary import LABEL_FILES
+    symbols = asp.solve(asp.encoding_paths(LABEL_FILES),
+                        base_facts + label_facts(scene, results), scene.consts)
+    out: dict[int, dict] = {}
+    for s in asp.atoms(symbols, "label", 2):
+        out.setdefault(s.arguments[0].number, {})["label"] = s.arguments[1].number
+    for s in asp.atoms(symbols, "holds", 3):
+        term = s.arguments[0]
+        if term.name == "final":
+            out.setdefault(term.arguments[0].number, {})[str(s.arguments[1])] = str(s.arguments[2])
+    return out
+
+
+def batch_rows(states: np.ndarray, results: list[tuple], labels: dict[int, dict]) -> list[dict]:
+    rows = []
+    for i, reason, steps, settled, _ in results:
+        row = {"instance": i, **dict(zip(PARAMETERS, states[i].tolist())),
+               "reason": reason, "steps": steps, "settled": settled, "label": None}
+        if not reason:
+            got = labels.get(i, {})
+            if "label" not in got:
+                row["reason"] = "undescribed"  # never silently labelled
+            else:
+                row["label"] = got["label"]
+                row.update({a: got.get(a) for a in ASPECTS})
+        rows.append(row)
+    return rows
+
+
+# ----------------------------------------------------------------------
+# the run
+
+@dataclass
+class LabelResult:
+    path: Path
+    n: int
+    desired: int
+    undesired: int
+    unusable: int
+    resumed: int
+    seconds: float
+    limits: Limits
+
+
+def _parts_dir(out: Path) -> Path:
+    return out.with_name(out.name + ".parts")
+
+
+def _check_output(out: Path) -> None:
+    if out.is_dir():
+        raise InputError(f"-o {out}: is a directory")
+    parent = out.parent if str(out.parent) else Path(".")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"-o {out}: cannot create its folder ({exc.strerror})") from None
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"-o {out}: folder {parent} is not writable")
+
+
+def run_meta(scene: Scene, n: int, seed: int, limits: Limits) -> dict:
+    from qsrsim.vocabulary import vocabulary_hash
+    return {"scene": scene.name, "scene_path": str(scene.path), "scene_hash": scene.digest,
+            "vocabulary_hash": vocabulary_hash(), "seed": seed, "n": n,
+            "version": __version__, "action": scene.action,
+            "object1": scene.object1.name, "object2": scene.object2.name,
+            "label_aspects": list(scene.label_aspects), "limits": limits.as_dict(),
+            "consts": scene.consts}
+
+
+_IDENTITY = ("scene_hash", "seed", "vocabulary_hash", "label_aspects", "consts")
+
+
+def _same_run(old: dict, new: dict, where: Path) -> None:
+    for key in _IDENTITY:
+        if old.get(key) != new.get(key):
+            what = {"scene_hash": "another scene (or an edited scene file)",
+                    "seed": f"seed {old.get('seed')}", "vocabulary_hash": "another vocabulary",
+                    "label_aspects": f"label aspects {old.get('label_aspects')}",
+                    "consts": f"constants {old.get('consts')}"}[key]
+            raise InputError(f"{where}: holds a run of {what}; refusing to mix it with "
+                             f"this one (use another -o, or delete it)")
+
+
+def _read_parts(parts: Path) -> list[pa.Table]:
+    tables = []
+    for f in sorted(parts.glob("part-*.parquet")):
+        try:
+            tables.append(pq.read_table(f))
+        except (pa.ArrowInvalid, OSError):
+            f.unlink()  # a part cut short by a kill: redo its instances
+    return tables
+
+
+def _progress(total: int, initial: int, enabled: bool | None):
+    from tqdm import tqdm
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    return tqdm(total=total, initial=initial, unit="inst", disable=not enabled,
+                desc="simulating", smoothing=0.1, dynamic_ncols=True)
+
+
+def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
+                  progress: bool | None = None, description=None) -> LabelResult:
+    """Sample, simulate and label ``n`` releases of ``scene`` into ``out``.
+
+    Resumes a run interrupted earlier (same scene, seed, vocabulary);
+    extends a finished dataset when ``n`` grew.
+    """
+    from qsrsim.describe import describe
+    if n <= 0:
+        raise InputError(f"-n {n}: the number of instances must be positive")
+    if jobs <= 0:
+        raise InputError(f"--jobs {jobs}: must be positive")
+    out = Path(out)
+    _check_output(out)
+    t0 = time.perf_counter()
+    d = description or describe(scene)
+    limits = compute_limits(d)
+    meta = run_meta(scene, n, seed, limits)
+    parts = _parts_dir(out)
+
+    done_tables: list[pa.Table] = []
+    if out.exists():
+        old = read_meta(out)
+        _same_run(old, meta, out)
+        done_tables.append(pq.read_table(out))
+    if parts.exists():
+        manifest = parts / "manifest.json"
+        if manifest.exists():
+            _same_run(json.loads(manifest.read_text()), meta, parts)
+        done_tables += _read_parts(parts)
+    parts.mkdir(exist_ok=True)
+    (parts / "manifest.json").write_text(json.dumps(meta, sort_keys=True))
+
+    done: set[int] = set()
+    for t in done_tables:
+        done.update(t.column("instance").to_pylist())
+    states = sample(limits.si, n, seed)
+    todo = [i for i in range(n) if i not in done]
+    resumed = len(done & set(range(n)))
+
+    model = d.model
+    base = schema.scene_facts(model) + schema.state_facts("goal", model, d.rollout.final)
+    bar = _progress(n, resumed, progress)
+    runs = _contiguous_chunks(todo, CHUNK)
+    tasks = [(start, states[start:start + size]) for start, size in runs]
+    try:
+        pending: list[tuple] = []
+        for res in _map(scene, model, tasks, jobs):
+            pending.extend(res)
+            bar.update(len(res))
+            while len(pending) >= BATCH:
+                _flush(scene, base, states, pending[:BATCH], parts, meta)
+                pending = pending[BATCH:]
+        if pending:
+            _flush(scene, base, states, pending, parts, meta)
+    finally:
+        bar.close()
+
+    # merge: everything finished, sorted by instance, written atomically
+    tables = ([pq.read_table(out)] if out.exists() else []) + _read_parts(parts)
+    merged = pa.concat_tables([t.select(rows_to_table([], meta).column_names).cast(
+        rows_to_table([], meta).schema.remove_metadata()) for t in tables])
+    merged = merged.sort_by("instance")
+    ids = merged.column("instance").to_numpy()
+    keep = np.concatenate([[True], ids[1:] != ids[:-1]]) if len(ids) else np.zeros(0, bool)
+    merged = merged.filter(pa.array(keep)).replace_schema_metadata(
+        rows_to_table([], meta).schema.metadata)
+    write_table(merged, out)
+    shutil.rmtree(parts, ignore_errors=True)
+
+    labels = merged.column("label").to_numpy(zero_copy_only=False)
+    labels = np.asarray([np.nan if v is None else v for v in labels], dtype=float)
+    return LabelResult(path=out, n=len(merged), desired=int(np.sum(labels == 1)),
+                       undesired=int(np.sum(labels == 0)),
+                       unusable=int(np.sum(np.isnan(labels))), resumed=resumed,
+                       seconds=time.perf_counter() - t0, limits=limits)
+
+
+def _contiguous_chunks(indices: list[int], size: int) -> list[tuple[int, int]]:
+    """Runs of consecutive indices cut into pieces of at most ``size``."""
+    runs = []
+    k = 0
+    while k < len(indices):
+        start = indices[k]
+        length = 1
+        while (k + length < len(indices) and length < size
+               and indices[k + length] == start + length):
+            length += 1
+        runs.append((start, length))
+        k += length
+    return runs
+
+
+def _map(scene: Scene, model: SceneModel, tasks: list, jobs: int):
+    """Results of ``simulate_chunk`` over ``tasks``, in task order."""
+    if not tasks:
+        return
+    if jobs == 1:
+        _init_worker(scene, model)
+        try:
+            for t in tasks:
+                yield simulate_chunk(t)
+        finally:
+            _WORKER.pop("sim").close()
+        return
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    ctx = mp.get_context(method)
+    pool = ctx.Pool(jobs, initializer=_init_worker, initargs=(scene, model))
+    try:
+        yield from pool.imap(simulate_chunk, tasks, chunksize=1)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+
+
+def _flush(scene, base, states, results, parts: Path, meta: dict) -> None:
+    labels = label_batch(scene, base, results)
+    table = rows_to_table(batch_rows(states, results, labels), meta)
+    first = results[0][0]
+    write_table(table, parts / f"part-{first:09d}.parquet")

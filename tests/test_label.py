@@ -1,0 +1,149 @@
+"""Step 2 sampling and labelling: labels, determinism, resume, bad input."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from conftest import ROOT
+
+from qsrsim import schema
+from qsrsim.dataset import load_training, read_meta
+from qsrsim.describe import describe
+from qsrsim.label import _init_worker, label_batch, label_dataset, simulate_chunk, _WORKER
+
+DIE = ROOT / "scenes" / "die_table.toml"
+
+
+@pytest.fixture(scope="module")
+def die_description(die_scene):
+    return describe(die_scene)
+
+
+def test_small_run_has_both_labels(tmp_path, die_scene, die_description):
+    out = tmp_path / "d.parquet"
+    res = label_dataset(die_scene, 200, 7, 2, out, progress=False, description=die_description)
+    assert res.n == 200 and res.desired > 0 and res.undesired > 0
+    t = pq.read_table(out)
+    assert t.column("instance").to_pylist() == list(range(200))
+    rows = t.to_pylist()
+    for r in rows:
+        if r["label"] == 1:
+            assert r["p1"] == "on(die,table)" and r["p3"] == "straight_along_z(die)"
+        elif r["label"] == 0:
+            assert (r["p1"], r["p3"]) != ("on(die,table)", "straight_along_z(die)")
+    meta = read_meta(out)
+    assert meta["seed"] == 7 and meta["n"] == 200 and meta["scene"] == "die_table"
+    lim = meta["limits"]
+    assert lim["yaw"] == pytest.approx([-0.785, 0.785])
+    td = load_training(out)
+    X = td.X
+    for k, p in enumerate(["x", "y", "z"]):
+        assert np.all(X[:, k] >= lim[p][0]) and np.all(X[:, k] <= lim[p][1])
+
+
+def test_die_beyond_the_edge_is_undesired_and_centre_desired(die_scene, die_description):
+    d = die_description
+    _init_worker(die_scene, d.model)
+    try:
+        beyond = [0.6, 0.0, 0.80] + [0.0] * 9      # 10 cm past the table's edge
+        centre = [0.1, -0.1, 0.80] + [0.0] * 9
+        res = simulate_chunk((0, np.array([beyond, centre])))
+    finally:
+        _WORKER.pop("sim").close()
+    base = schema.scene_facts(d.model) + schema.state_facts("goal", d.model, d.rollout.final)
+    labels = label_batch(die_scene, base, res)
+    assert labels[0]["label"] == 0 and labels[0]["p1"] == "fallen_off(die,table)"
+    assert labels[1]["label"] == 1 and labels[1]["p1"] == "on(die,table)"
+
+
+def _run(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "qsrsim", *map(str, args)],
+                          capture_output=True, text=True, cwd=ROOT, **kw)
+
+
+def test_same_seed_same_rows_whatever_jobs(tmp_path):
+    a, b = tmp_path / "a.parquet", tmp_path / "b.parquet"
+    ra = _run("label", DIE, "-n", 300, "--seed", 3, "--jobs", 1, "-o", a)
+    rb = _run("label", DIE, "-n", 300, "--seed", 3, "--jobs", 2, "-o", b)
+    assert ra.returncode == 0 and rb.returncode == 0, ra.stderr + rb.stderr
+    ta, tb = pq.read_table(a), pq.read_table(b)
+    assert ta.num_rows == 300
+    assert ta.equals(tb)
+
+
+def test_resume_after_kill(tmp_path):
+    out = tmp_path / "r.parquet"
+    parts = tmp_path / "r.parquet.parts"
+    cmd = [sys.executable, "-m", "qsrsim", "label", str(DIE), "-n", "1500", "--seed", "5",
+           "--jobs", "2", "-o", str(out)]
+    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list(parts.glob("part-*.parquet")):
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    assert not out.exists(), "the run finished before it could be killed"
+    finished = sum(pq.read_table(f).num_rows for f in parts.glob("part-*.parquet"))
+    assert 0 < finished < 1500
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert f"({finished} resumed)" in r.stdout
+    t = pq.read_table(out)
+    assert t.column("instance").to_pylist() == list(range(1500))  # complete, no duplicates
+    assert not parts.exists()
+    fresh = tmp_path / "fresh.parquet"
+    assert _run("label", DIE, "-n", 1500, "--seed", 5, "--jobs", 2, "-o", fresh).returncode == 0
+    assert pq.read_table(fresh).equals(t)
+
+
+@pytest.mark.parametrize("args,words", [
+    (["-n", "0"], "-n 0"),
+    (["-n", "-5"], "-n -5"),
+    (["--jobs", "0"], "--jobs 0"),
+])
+def test_bad_numbers(tmp_path, args, words):
+    r = _run("label", DIE, *args, "-o", tmp_path / "x.parquet")
+    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
+
+
+def test_unwritable_output_and_bad_scene(tmp_path):
+    (tmp_path / "file").write_text("keep me")
+    r = _run("label", DIE, "-n", "10", "-o", tmp_path / "file" / "x.parquet")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert (tmp_path / "file").read_text() == "keep me"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = 'x'\n[object1]\nname='die'\n")
+    r = _run("label", bad, "-n", "10", "-o", tmp_path / "y.parquet")
+    assert r.returncode == 2 and str(bad) in r.stderr and "Traceback" not in r.stderr
+
+
+def test_resume_onto_other_seed_refused(tmp_path):
+    out = tmp_path / "d.parquet"
+    assert _run("label", DIE, "-n", 50, "--seed", 1, "-o", out).returncode == 0
+    before = out.read_bytes()
+    r = _run("label", DIE, "-n", 50, "--seed", 2, "-o", out)
+    assert r.returncode == 2 and "seed 1" in r.stderr and "Traceback" not in r.stderr
+    assert out.read_bytes() == before
+    other = tmp_path / "other.toml"
+    text = "\n".join(l for l in DIE.read_text().splitlines()
+                     if not l.startswith(("operator", "problem")))
+    other.write_text(text.replace("z = 0.80", "z = 0.81"))
+    r = _run("label", other, "-n", 50, "--seed", 1, "-o", out)
+    assert r.returncode == 2 and "another scene" in r.stderr
+    assert out.read_bytes() == before
+
+
+def test_extending_a_finished_dataset(tmp_path):
+    out = tmp_path / "d.parquet"
+    assert _run("label", DIE, "-n", 40, "--seed", 1, "-o", out).returncode == 0
+    first = pq.read_table(out)
+    r = _run("label", DIE, "-n", 60, "--seed", 1, "-o", out)
+    assert r.returncode == 0 and "(40 resumed)" in r.stdout
+    t = pq.read_table(out)
+    assert t.num_rows == 60 and t.slice(0, 40).equals(first)
