@@ -138,8 +138,10 @@ def number_of_bins(ranks: np.ndarray, bin_mul: float, aug_bin: int) -> np.ndarra
     """``NB_f = floor(bin_mul * n_features / R_f) + aug_bin`` (paper, Fig. 6)."""
     ranks = np.asarray(ranks)
     n = ranks.size
-    return np.array([math.floor(bin_mul * n / int(r)) + int(aug_bin) for r in ranks],
-                    dtype=np.int64)
+    # The tiny allowance keeps e.g. 0.29 * 100 / 1 (28.999999999999996 in
+    # floating point) at the floor of the exact quotient, 29.
+    return np.array([math.floor(bin_mul * n / int(r) + 1e-9) + int(aug_bin)
+                     for r in ranks], dtype=np.int64)
 
 
 def _bin_index(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
