@@ -33,12 +33,15 @@ CONDITIONS = {1: "state equals sVal within tolerance",
 
 def add_arguments(parser) -> None:
     parser.add_argument("results", metavar="RESULTS", type=Path,
-                        help="RESULTS.lp (or .json) written by `qsrsim fit`")
+                        help="RESULTS.lp or RESULTS.json written by `qsrsim fit` "
+                             "(the JSON twin is read)")
     parser.add_argument("--state", required=True, metavar="P=V,...",
                         help="release state in SI units, e.g. x=0.1,z=0.8,yaw=0.3; "
-                             "omitted parameters are 0")
+                             "omitted parameters are 0; values are rounded to "
+                             "mm, mrad, mm/s, mrad/s")
     parser.add_argument("--check", action="store_true",
-                        help=f"exit with status {EXIT_REFUSED} when the state is refused")
+                        help=f"exit with status {EXIT_REFUSED} (not 0) when the state is "
+                             "refused; bad input always exits 2")
     parser.add_argument("--json", action="store_true", help="print the answer as JSON")
     parser.add_argument("-c", "--const", action="append", default=[], metavar="NAME=INT",
                         help="override a #const of allowed.lp, e.g. -c sval_tol_mm=5")
