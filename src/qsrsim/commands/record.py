@@ -1,0 +1,159 @@
+"""``qsrsim record SCENE [--state ...] -o FILE.rrd``: record one release.
+
+The release is simulated (the example's state by default), its initial
+and final states are described with the vocabulary, it is labelled
+against the example's S_goal by ``logic/labels.lp`` (desired when the
+scene's labelling aspects, p1 and p3 by default, match), and it is logged
+to a rerun recording under ``rollouts/<name>``.  ``rerun FILE.rrd`` opens it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from qsrsim import PARAMETERS
+from qsrsim.errors import InputError
+
+# Heavy modules (rerun, pybullet, trimesh, clingo) are imported in the
+# functions: the CLI imports every verb module to build its parser.
+
+HELP = "simulate one release and write a rerun recording (.rrd) of it"
+
+
+def parse_state(text: str, what: str = "--state") -> np.ndarray:
+    """Parse ``x=0.1,y=0,z=0.8,...`` into the 12-parameter vector (SI).
+
+    Omitted parameters are 0.  An unknown name, a pair that is not
+    ``NAME=VALUE``, a value that is not a finite number, or a name given
+    twice is an :class:`InputError` naming the item.
+    """
+    values: dict[str, float] = {}
+    if not text.strip():
+        raise InputError(f"{what}: empty; expected NAME=VALUE pairs separated by commas, "
+                         f"names from {', '.join(PARAMETERS)}")
+    for raw in text.split(","):
+        item = raw.strip()
+        name, sep, value = item.partition("=")
+        name, value = name.strip(), value.strip()
+        if not sep or not name or not value:
+            raise InputError(f"{what}: malformed item {item!r}; expected NAME=VALUE "
+                             f"such as x=0.1")
+        if name not in PARAMETERS:
+            raise InputError(f"{what}: unknown parameter {name!r} in {item!r}; "
+                             f"expected one of {', '.join(PARAMETERS)}")
+        if name in values:
+            raise InputError(f"{what}: parameter {name!r} given twice")
+        try:
+            number = float(value)
+        except ValueError:
+            raise InputError(f"{what}: value of {name!r} is not a number: {value!r}") from None
+        if not math.isfinite(number):
+            raise InputError(f"{what}: value of {name!r} is not finite: {value!r}")
+        values[name] = number
+    return np.array([values.get(p, 0.0) for p in PARAMETERS], dtype=float)
+
+
+def add_arguments(p):
+    p.add_argument("scene", help="scene file (scenes/*.toml)")
+    p.add_argument("--state", metavar="x=..,y=..,...",
+                   help="release state, SI units (m, rad, m/s, rad/s), omitted parameters 0; "
+                        f"names: {', '.join(PARAMETERS)}.  Default: the scene's example")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.rrd",
+                   help="recording to write (replaced only once complete)")
+    model = p.add_mutually_exclusive_group()
+    model.add_argument("--updated", dest="updated", action="store_true", default=None,
+                       help="simulate in the updated model (with the clutter); "
+                            "the default when --state is given")
+    model.add_argument("--original", dest="updated", action="store_false",
+                       help="simulate in the model as it was in the example (no clutter); "
+                            "the default without --state")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="simulated seconds at most (default: the example's duration "
+                        "for the example, the scene's physics budget otherwise)")
+    p.add_argument("--name", help="name of the rollout's subtree rollouts/NAME "
+                                  "(default: example, or release with --state)")
+    p.add_argument("--png", metavar="FILE.png",
+                   help="also render the initial pose to this PNG")
+
+
+def label_release(scene, description, rollout):
+    """Describe a release's initial and final state and label it, in one grounding.
+
+    scene : Scene; description : Description of its example (for S_goal);
+    rollout : Rollout of the release.
+    Returns (initial holds, final holds, label or None when unusable).
+    """
+    from qsrsim import asp, schema
+    from qsrsim.describe import holds_by_state
+    from qsrsim.vocabulary import LABEL_FILES
+    model = description.model
+    facts = (description.facts
+             + schema.state_facts(schema.term_initial(0), model, rollout.initial)
+             + schema.state_facts(schema.term_final(0), model, rollout.final)
+             + schema.instance_facts([0])
+             + "".join(f"user_label_aspect({a}).\n" for a in scene.label_aspects))
+    symbols = asp.solve(asp.encoding_paths(LABEL_FILES), facts, scene.consts)
+    holds = holds_by_state(symbols)
+    labels = {int(s.arguments[1].number) for s in asp.atoms(symbols, "label", 2)}
+    label = labels.pop() if len(labels) == 1 and rollout.ok else None
+    return (holds.get(schema.term_initial(0), {}), holds.get(schema.term_final(0), {}), label)
+
+
+def run(args) -> int:
+    from qsrsim.describe import describe
+    from qsrsim.record import Recorder, rollout_path
+    from qsrsim.scene import load_scene
+    from qsrsim.sim import Simulator
+
+    state = parse_state(args.state) if args.state is not None else None
+    out = Path(args.output)
+    if out.is_dir():
+        raise InputError(f"-o {out}: is a directory")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise InputError(f"--duration {args.duration:g}: expected a positive number of seconds")
+    scene = load_scene(args.scene)
+    params = state if state is not None else scene.example.vector
+    updated = (args.state is not None) if args.updated is None else args.updated
+    name = args.name or ("example" if args.state is None else "release")
+    try:
+        rollout_path(name)
+    except ValueError as exc:
+        raise InputError(f"--name: {exc}") from None
+
+    t0 = time.perf_counter()
+    is_example = args.state is None and not updated and args.duration is None
+    d = describe(scene, record=is_example)
+    if is_example:
+        rollout = d.rollout
+    else:
+        duration = args.duration
+        if duration is None:
+            duration = scene.example.duration if args.state is None else scene.physics.max_duration
+        with Simulator(scene, updated=updated) as sim:
+            rollout = sim.release(params, duration=duration, record=True)
+    initial, final, label = label_release(scene, d, rollout)
+    t1 = time.perf_counter()
+    with Recorder(out, recording_name=f"{scene.name} {name}") as rec:
+        rec.add(name, scene, d.model, rollout, initial, final, label,
+                updated=updated, params=params)
+    t2 = time.perf_counter()
+    if args.png:
+        from qsrsim.render import render_state
+        render_state(scene, params, args.png, updated=updated)
+
+    dt = scene.physics.time_step
+    what = {None: "not labelled (" + (rollout.reason or "no label") + ")",
+            1: "label 1 (desired)", 0: "label 0 (undesired)"}[label]
+    print(f"{rollout_path(name)}: {what}; {rollout.steps} steps ({rollout.steps * dt:.3f} s), "
+          f"settled={rollout.settled}, model={'updated' if updated else 'original'}")
+    print(f"  initial: {' & '.join(initial.get(a, '?') for a in ('p1', 'p2', 'p3', 'p4', 'p5'))}")
+    print(f"  final:   {' & '.join(final.get(a, '?') for a in ('p1', 'p2', 'p3', 'p4', 'p5'))}")
+    print(f"wrote {out} (simulate+describe {t1 - t0:.2f} s, record {t2 - t1:.2f} s); "
+          f"open it with: rerun {out}")
+    if args.png:
+        print(f"wrote {args.png}")
+    return 0
