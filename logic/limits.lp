@@ -23,15 +23,18 @@ object1 over or on it.  Default 0: the whole extent.
 
 %*! z_above_lo
 Lowest height (mm) of object1's lowest point above object2's top (or
-rim) when P1 is over/over_edge.  Default 50.
+rim) when P1 is over/over_edge.  Default 10.
 *%
-#const z_above_lo = 50.
+#const z_above_lo = 10.
 
 %*! z_above_hi
 Highest height (mm) of object1's lowest point above object2's top (or
-rim) when P1 is over/over_edge.  Default 350.
+rim) when P1 is over/over_edge.  Default 60: with the die scene
+(restitution 0.2) releases 1-6 cm above the top give about 11 % undesired
+outcomes (measured, see docs/decisions.md), near the paper's 7.6 %; a
+5-35 cm band gives about half (the die lands on another face).
 *%
-#const z_above_hi = 350.
+#const z_above_hi = 60.
 
 %*! pos_band
 Half width (mm) of the band around the init position for the other P1

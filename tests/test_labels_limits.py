@@ -179,8 +179,8 @@ def test_die_over_table_limits():
     assert lim["yaw"] == (-785, 785)
     assert lim["roll"] == lim["pitch"] == (-196, 196)
     assert lim["x"] == (-500, 500) and lim["y"] == (-300, 300)
-    # lowest point 50..350 mm above the top; origin 20 mm above the lowest point
-    assert lim["z"] == (750 + 20 + 50, 750 + 20 + 350)
+    # lowest point 10..60 mm above the top; origin 20 mm above the lowest point
+    assert lim["z"] == (750 + 20 + 10, 750 + 20 + 60)
     for p in ("vx", "vy", "vz"):
         assert lim[p] == (-100, 100)
     for p in ("wx", "wy", "wz"):

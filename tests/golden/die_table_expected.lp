@@ -40,4 +40,4 @@ limit(wz,-500,500).
 limit(x,-500,500).
 limit(y,-300,300).
 limit(yaw,-785,785).
-limit(z,820,1120).
+limit(z,780,830).
