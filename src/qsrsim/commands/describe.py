@@ -5,10 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from qsrsim.describe import ASPECTS, describe
 from qsrsim.errors import InputError
-from qsrsim.scene import load_scene
-from qsrsim.util import write_text_atomic
 
 HELP = "run the example simulation and print S_init and S_goal (step 1)"
 
@@ -25,6 +22,10 @@ def add_arguments(p):
 
 
 def run(args) -> int:
+    from qsrsim.describe import ASPECTS, describe
+    from qsrsim.scene import load_scene
+    from qsrsim.util import write_text_atomic
+
     scene = load_scene(args.scene)
     if args.facts and Path(args.facts).is_dir():
         raise InputError(f"--facts {args.facts}: is a directory")
