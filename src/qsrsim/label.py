@@ -301,3 +301,28 @@ def _flush(scene, base, states, results, parts: Path, meta: dict) -> None:
     table = rows_to_table(batch_rows(states, results, labels), meta)
     first = results[0][0]
     write_table(table, parts / f"part-{first:09d}.parquet")
+
+
+def describe_rollouts(scene: Scene, description, rollouts) -> list[tuple[dict, dict, int | None]]:
+    """Describe and label finished rollouts (outside a dataset) in one grounding.
+
+    Returns, per rollout, (initial-state holds, final-state holds, label);
+    the label is None for a rollout whose simulation went wrong.
+    """
+    from qsrsim.describe import holds_by_state
+    from qsrsim.vocabulary import LABEL_FILES
+    model = description.model
+    parts = [schema.scene_facts(model),
+             schema.state_facts("goal", model, description.rollout.final)]
+    for i, r in enumerate(rollouts):
+        parts.append(schema.state_facts(schema.term_initial(i), model, r.initial))
+        if r.ok:
+            parts.append(schema.state_facts(schema.term_final(i), model, r.final))
+            parts.append(f"instance({i}).\n")
+    if tuple(scene.label_aspects) != ("p1", "p3"):
+        parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
+    symbols = asp.solve(asp.encoding_paths(LABEL_FILES), "".join(parts), scene.consts)
+    holds = holds_by_state(symbols)
+    labels = {s.arguments[0].number: s.arguments[1].number for s in asp.atoms(symbols, "label", 2)}
+    return [(holds.get(schema.term_initial(i), {}), holds.get(schema.term_final(i), {}),
+             labels.get(i) if r.ok else None) for i, r in enumerate(rollouts)]

@@ -360,6 +360,28 @@ def _write_atomic(pairs: list[tuple[Path, str]]) -> None:
                 pass
 
 
+def fit_training(data, bin_mul: float = 1.8, aug_bin: int = 4, source=None):
+    """Fit N-Bins on a :class:`qsrsim.dataset.TrainingData` in integer units.
+
+    The bins divide the dataset's step-2 limits.  Raises :class:`InputError`
+    naming ``source`` for data N-Bins cannot learn from (no labelled rows,
+    one class, degenerate limits).
+    """
+    from qsrsim.nbins import NBinsClassifier
+    where = source if source is not None else "dataset"
+    if data.X.shape[0] == 0:
+        raise InputError(f"{where}: no labelled instances")
+    for name, (lo, hi) in zip(PARAMETERS, data.limits):
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise InputError(f"{where}: limits of {name} must satisfy lo < hi, "
+                             f"got [{lo!r}, {hi!r}]")
+    model = NBinsClassifier(bin_mul=bin_mul, aug_bin=aug_bin, limits=data.limits * UNIT_SCALE)
+    try:
+        return model.fit(data.X * UNIT_SCALE, data.y)
+    except ValueError as exc:
+        raise InputError(f"{where}: cannot fit N-Bins: {exc}") from None
+
+
 def write_results(model, names, action, object1, object2, path_lp,
                   bin_mul=None, aug_bin=None) -> NBinsResult:
     """Write ``RESULTS.lp`` and its JSON twin for a model fitted in integer units.

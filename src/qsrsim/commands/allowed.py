@@ -14,7 +14,6 @@ with status 3 (so shell scripts can branch on it); bad input exits 2.
 from __future__ import annotations
 
 import json
-from decimal import ROUND_HALF_EVEN, Decimal, InvalidOperation
 from pathlib import Path
 
 from qsrsim.asp import atoms, solve
@@ -49,29 +48,8 @@ def add_arguments(parser) -> None:
 
 def parse_state(text: str, names, unit_scale: int) -> dict[str, int]:
     """``"x=0.1,y=-0.2"`` -> integer units per name; raises InputError."""
-    state: dict[str, int] = {}
-    text = text.strip()
-    if not text:
-        return state
-    for item in text.split(","):
-        pair = item.strip()
-        name, sep, value = pair.partition("=")
-        name, value = name.strip(), value.strip()
-        if not sep or not name or not value:
-            raise InputError(f"--state: malformed item {pair!r} (expected NAME=VALUE)")
-        if name not in names:
-            raise InputError(f"--state: unknown parameter {name!r} in {pair!r} "
-                             f"(parameters: {', '.join(names)})")
-        if name in state:
-            raise InputError(f"--state: parameter {name!r} given twice")
-        try:
-            number = Decimal(value)
-        except InvalidOperation:
-            raise InputError(f"--state: {name}: not a number: {value!r}") from None
-        if not number.is_finite():
-            raise InputError(f"--state: {name}: not a finite number: {value!r}")
-        state[name] = int((number * unit_scale).to_integral_value(ROUND_HALF_EVEN))
-    return state
+    from qsrsim.state import parse_items, to_integer_units
+    return to_integer_units(parse_items(text, names, allow_empty=True), unit_scale)
 
 
 def _consts(items) -> dict[str, int]:

@@ -81,25 +81,13 @@ def run(args) -> int:
     import numpy as np
 
     from qsrsim.dataset import load_training
-    from qsrsim.nbins import NBinsClassifier
-    from qsrsim.results import UNIT_SCALE, twin_paths, write_results
+    from qsrsim.results import UNIT_SCALE, fit_training, twin_paths, write_results
 
     data = load_training(args.data)
-    if data.X.shape[0] == 0:
-        raise InputError(f"{args.data}: no labelled instances")
     lp, js = twin_paths(args.output)
     if not lp.parent.is_dir():
         raise InputError(f"{lp}: output folder {lp.parent} does not exist")
-    for name, (lo, hi) in zip(PARAMETERS, data.limits):
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise InputError(f"{args.data}: limits of {name} must satisfy lo < hi, "
-                             f"got [{lo!r}, {hi!r}]")
-    model = NBinsClassifier(bin_mul=args.bin_mul, aug_bin=args.aug_bin,
-                            limits=data.limits * UNIT_SCALE)
-    try:
-        model.fit(data.X * UNIT_SCALE, data.y)
-    except ValueError as exc:
-        raise InputError(f"{args.data}: cannot fit N-Bins: {exc}") from None
+    model = fit_training(data, args.bin_mul, args.aug_bin, source=args.data)
     result = write_results(model, PARAMETERS, data.action, data.object1,
                            data.object2, lp)
     n0, n1 = (int(c) for c in model.class_counts_)

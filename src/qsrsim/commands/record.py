@@ -13,48 +13,14 @@ import math
 import time
 from pathlib import Path
 
-import numpy as np
-
 from qsrsim import PARAMETERS
 from qsrsim.errors import InputError
+from qsrsim.state import parse_state
 
 # Heavy modules (rerun, pybullet, trimesh, clingo) are imported in the
 # functions: the CLI imports every verb module to build its parser.
 
 HELP = "simulate one release and write a rerun recording (.rrd) of it"
-
-
-def parse_state(text: str, what: str = "--state") -> np.ndarray:
-    """Parse ``x=0.1,y=0,z=0.8,...`` into the 12-parameter vector (SI).
-
-    Omitted parameters are 0.  An unknown name, a pair that is not
-    ``NAME=VALUE``, a value that is not a finite number, or a name given
-    twice is an :class:`InputError` naming the item.
-    """
-    values: dict[str, float] = {}
-    if not text.strip():
-        raise InputError(f"{what}: empty; expected NAME=VALUE pairs separated by commas, "
-                         f"names from {', '.join(PARAMETERS)}")
-    for raw in text.split(","):
-        item = raw.strip()
-        name, sep, value = item.partition("=")
-        name, value = name.strip(), value.strip()
-        if not sep or not name or not value:
-            raise InputError(f"{what}: malformed item {item!r}; expected NAME=VALUE "
-                             f"such as x=0.1")
-        if name not in PARAMETERS:
-            raise InputError(f"{what}: unknown parameter {name!r} in {item!r}; "
-                             f"expected one of {', '.join(PARAMETERS)}")
-        if name in values:
-            raise InputError(f"{what}: parameter {name!r} given twice")
-        try:
-            number = float(value)
-        except ValueError:
-            raise InputError(f"{what}: value of {name!r} is not a number: {value!r}") from None
-        if not math.isfinite(number):
-            raise InputError(f"{what}: value of {name!r} is not finite: {value!r}")
-        values[name] = number
-    return np.array([values.get(p, 0.0) for p in PARAMETERS], dtype=float)
 
 
 def add_arguments(p):
@@ -81,26 +47,12 @@ def add_arguments(p):
 
 
 def label_release(scene, description, rollout):
-    """Describe a release's initial and final state and label it, in one grounding.
+    """Describe a release's initial and final state and label it (one grounding).
 
-    scene : Scene; description : Description of its example (for S_goal);
-    rollout : Rollout of the release.
     Returns (initial holds, final holds, label or None when unusable).
     """
-    from qsrsim import asp, schema
-    from qsrsim.describe import holds_by_state
-    from qsrsim.vocabulary import LABEL_FILES
-    model = description.model
-    facts = (description.facts
-             + schema.state_facts(schema.term_initial(0), model, rollout.initial)
-             + schema.state_facts(schema.term_final(0), model, rollout.final)
-             + schema.instance_facts([0])
-             + "".join(f"user_label_aspect({a}).\n" for a in scene.label_aspects))
-    symbols = asp.solve(asp.encoding_paths(LABEL_FILES), facts, scene.consts)
-    holds = holds_by_state(symbols)
-    labels = {int(s.arguments[1].number) for s in asp.atoms(symbols, "label", 2)}
-    label = labels.pop() if len(labels) == 1 and rollout.ok else None
-    return (holds.get(schema.term_initial(0), {}), holds.get(schema.term_final(0), {}), label)
+    from qsrsim.label import describe_rollouts
+    return describe_rollouts(scene, description, [rollout])[0]
 
 
 def run(args) -> int:
