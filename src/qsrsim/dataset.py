@@ -105,6 +105,7 @@ class TrainingData:
     object1: str
     object2: str
     meta: dict = field(default_factory=dict)
+    instances: np.ndarray | None = None
 
 
 def load_training(path: Path) -> TrainingData:
@@ -121,5 +122,6 @@ def load_training(path: Path) -> TrainingData:
         action, o1, o2 = meta["action"], meta["object1"], meta["object2"]
     except (KeyError, TypeError, ValueError, IndexError) as exc:
         raise InputError(f"{path}: metadata lacks {exc}") from None
+    ids = np.asarray(table.column("instance").to_numpy(zero_copy_only=False))[keep]
     return TrainingData(X=X, y=label[keep].astype(int), limits=limits,
-                        action=action, object1=o1, object2=o2, meta=meta)
+                        action=action, object1=o1, object2=o2, meta=meta, instances=ids)

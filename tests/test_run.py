@@ -1,0 +1,88 @@
+"""`qsrsim run` end to end on the die scene, and plain clingo on its results."""
+
+import json
+import subprocess
+import sys
+
+import pyarrow.parquet as pq
+import pytest
+from conftest import ROOT
+
+ARTEFACTS = ["description.lp", "limits.lp", "dataset.parquet", "nbins.lp", "nbins.json",
+             "domain.pddl", "problem.pddl", "rollouts.rrd", "states.png", "report.md"]
+
+
+@pytest.fixture(scope="module")
+def die_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "die"
+    r = subprocess.run([sys.executable, "-m", "qsrsim", "run", str(ROOT / "scenes" / "die_table.toml"),
+                        "-n", "600", "--jobs", "2", "--out", str(out), "--record", "4"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return out, r.stdout
+
+
+def test_every_artefact(die_run):
+    out, stdout = die_run
+    for name in ARTEFACTS:
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    assert pq.read_table(out / "dataset.parquet").num_rows == 600
+    report = (out / "report.md").read_text()
+    assert "over(die,table)" in report and "on(die,table)" in report
+    assert "gains the precondition `(allowed ?o ?s)`" in report
+    js = json.loads((out / "nbins.json").read_text())
+    assert js["object1"] == "die" and len(js["sval"]) == 12
+    assert "(allowed ?o ?s)" in (out / "domain.pddl").read_text()
+    assert "(allowed die table)" in (out / "problem.pddl").read_text()
+
+
+def test_sval_desired_and_condition2_states_in_simulation(die_run):
+    out, stdout = die_run
+    report = (out / "report.md").read_text()
+    assert "sVal released: **desired**" in report
+    import re
+    m = re.search(r"(\d+) random states inside SValLim \(Condition 2\): \*\*(\d+) desired", report)
+    assert m and int(m.group(1)) == 100 and int(m.group(2)) >= 90
+
+
+def _candidate(path, values):
+    names = ["x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz"]
+    path.write_text("".join(f"release_state(release,die,table,{p},{int(round(v * 1000))}).\n"
+                            for p, v in zip(names, values)))
+    return path
+
+
+def test_plain_clingo_allowed_for_sval_not_worst(die_run, tmp_path):
+    out, _ = die_run
+    js = json.loads((out / "nbins.json").read_text())
+    for which, expect in (("sval", True), ("worst", False)):
+        cand = _candidate(tmp_path / f"{which}.lp", js[which])
+        r = subprocess.run([sys.executable, "-m", "clingo", "logic/allowed.lp",
+                            str(out / "nbins.lp"), str(cand)],
+                           capture_output=True, text=True, cwd=ROOT)
+        assert ("allowed(release,die,table)" in r.stdout) is expect, r.stdout
+
+
+def test_plan_contains_release(die_run):
+    out, _ = die_run
+    report = (out / "report.md").read_text()
+    assert "plan `(move-above die table) ; (release die table)`" in report
+
+
+def test_recording_has_the_rollouts(die_run):
+    out, _ = die_run
+    from test_record import read_rrd, rrd_verify
+    r = rrd_verify(out / "rollouts.rrd")
+    assert r.returncode == 0, r.stderr
+    paths = set(read_rrd(out / "rollouts.rrd"))
+    for name in ("example", "sval", "worst"):
+        assert any(p.startswith(f"rollouts/{name}/") for p in paths), name
+    descriptions = [p for p in paths if p.startswith("rollouts/train_") and p.endswith("/description")]
+    assert len(descriptions) == 4, sorted(paths)
+
+
+def test_bad_out(tmp_path, cli):
+    f = tmp_path / "file"
+    f.write_text("x")
+    r = cli("run", ROOT / "scenes" / "die_table.toml", "-n", "10", "--out", f)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "--out" in r.stderr
