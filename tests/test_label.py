@@ -147,3 +147,28 @@ def test_extending_a_finished_dataset(tmp_path):
     assert r.returncode == 0 and "(40 resumed)" in r.stdout
     t = pq.read_table(out)
     assert t.num_rows == 60 and t.slice(0, 40).equals(first)
+
+
+def test_unusable_instances_kept_with_reason_not_labelled(tmp_path):
+    # a 30 cm block on the table: releases 1-6 cm above the top over it start inside it
+    text = "\n".join(l for l in DIE.read_text().splitlines()
+                     if not l.startswith(("operator", "problem")))
+    text += """
+[[clutter]]
+name = "block"
+shapes = [ { type = "box", size = [0.4, 0.3, 0.3], offset = [0.0, 0.0, 0.9] } ]
+"""
+    scene_file = tmp_path / "blocked.toml"
+    scene_file.write_text(text)
+    out = tmp_path / "b.parquet"
+    r = _run("label", scene_file, "-n", 200, "--seed", 2, "-o", out)
+    assert r.returncode == 0, r.stderr
+    rows = pq.read_table(out).to_pylist()
+    bad = [row for row in rows if row["reason"]]
+    assert bad and all(row["reason"] == "penetrating" for row in bad)
+    assert all(row["label"] is None and row["p1"] is None for row in bad)
+    for row in bad:  # each one really starts inside the block's footprint
+        assert abs(row["x"]) < 0.2 + 0.03 and abs(row["y"]) < 0.15 + 0.03
+    good = [row for row in rows if not row["reason"]]
+    assert all(row["label"] in (0, 1) for row in good)
+    assert len(load_training(out).y) == len(good)
