@@ -24,3 +24,45 @@ def _quiet_import():
 
 
 pb = _quiet_import()
+
+
+class Client:
+    """Owner of one pybullet DIRECT client and a folder for mesh files.
+
+    Subclasses build their world on ``self.client``; ``mesh_file`` writes a
+    trimesh mesh as OBJ for pybullet.  Close explicitly or use ``with``.
+    """
+
+    def __init__(self, prefix: str = "qsrsim-"):
+        import tempfile
+        self._tmp = tempfile.TemporaryDirectory(prefix=prefix)
+        self._meshes = 0
+        self.client = pb.connect(pb.DIRECT)
+
+    def mesh_file(self, mesh) -> str:
+        """Export ``mesh`` (trimesh) to an OBJ file of this client; its path."""
+        self._meshes += 1
+        path = os.path.join(self._tmp.name, f"m{self._meshes}.obj")
+        mesh.export(path)
+        return path
+
+    def close(self) -> None:
+        if getattr(self, "client", None) is not None:
+            try:
+                pb.disconnect(physicsClientId=self.client)
+            except pb.error:
+                pass
+            self.client = None
+            self._tmp.cleanup()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:
+            pass

@@ -17,13 +17,12 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from PIL import Image, ImageDraw
 
-from qsrsim._pybullet import pb
+from qsrsim._pybullet import Client, pb
 from qsrsim.errors import InputError
 from qsrsim.geometry import euler_to_quat, object2_surface, shape_mesh
 from qsrsim.scene import Scene, Shape
@@ -32,7 +31,7 @@ FLOOR_RGBA = (0.82, 0.82, 0.80, 1.0)
 AXIS_RGBA = ((0.9, 0.1, 0.1, 1.0), (0.1, 0.7, 0.1, 1.0), (0.1, 0.2, 0.9, 1.0))
 
 
-class Renderer:
+class Renderer(Client):
     """A pybullet DIRECT client with the visual shapes of a scene.
 
     Parameters
@@ -47,8 +46,7 @@ class Renderer:
     def __init__(self, scene: Scene, updated: bool = True, axes: bool = True):
         self.scene = scene
         self.updated = updated
-        self._tmp = tempfile.TemporaryDirectory(prefix="qsrsim-render-")
-        self.client = pb.connect(pb.DIRECT)
+        super().__init__(prefix="qsrsim-render-")
         c = self.client
         floor = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[10, 10, 0.005],
                                      rgbaColor=FLOOR_RGBA, physicsClientId=c)
@@ -79,8 +77,7 @@ class Renderer:
             vid = pb.createVisualShape(pb.GEOM_CYLINDER, radius=shape.radius,
                                        length=shape.length, **kw)
         else:  # half cylinder, mesh: through an OBJ file
-            path = os.path.join(self._tmp.name, f"v{len(os.listdir(self._tmp.name))}.obj")
-            shape_mesh(shape, placed=False).export(path)
+            path = self.mesh_file(shape_mesh(shape, placed=False))
             vid = pb.createVisualShape(pb.GEOM_MESH, fileName=path, meshScale=[1, 1, 1], **kw)
         if vid < 0:
             raise RuntimeError(f"pybullet could not build a visual {shape.type} shape")
@@ -153,27 +150,6 @@ class Renderer:
             physicsClientId=c)
         img = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
         return np.ascontiguousarray(img[:, :, :3])
-
-    def close(self) -> None:
-        if self.client is not None:
-            try:
-                pb.disconnect(physicsClientId=self.client)
-            except pb.error:
-                pass
-            self.client = None
-            self._tmp.cleanup()
-
-    def __enter__(self) -> "Renderer":
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):  # pragma: no cover - best effort
-        try:
-            self.close()
-        except Exception:
-            pass
 
 
 def _save_png(image: Image.Image, path: str | Path) -> Path:

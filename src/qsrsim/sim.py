@@ -11,12 +11,11 @@ simulated before (checked by the tests).
 
 from __future__ import annotations
 
-import os
-import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-from qsrsim._pybullet import pb
+
+from qsrsim._pybullet import Client, pb
 
 from qsrsim.geometry import euler_to_quat, shape_mesh
 from qsrsim.measure import BodyState
@@ -50,12 +49,7 @@ class Rollout:
         return not self.reason
 
 
-@dataclass
-class _Built:
-    ids: list = field(default_factory=list)
-
-
-class Simulator:
+class Simulator(Client):
     """A pybullet DIRECT client holding one scene's world.
 
     Parameters
@@ -71,8 +65,7 @@ class Simulator:
         self.scene = scene
         self.updated = updated
         self.physics = scene.physics
-        self._tmp = tempfile.TemporaryDirectory(prefix="qsrsim-mesh-")
-        self.client = pb.connect(pb.DIRECT)
+        super().__init__(prefix="qsrsim-mesh-")
         c = self.client
         pb.resetSimulation(physicsClientId=c)
         pb.setGravity(0, 0, scene.physics.gravity, physicsClientId=c)
@@ -93,10 +86,7 @@ class Simulator:
 
     # -- building ------------------------------------------------------
     def _mesh_file(self, shape: Shape) -> str:
-        mesh = shape_mesh(shape, placed=False)
-        path = os.path.join(self._tmp.name, f"m{len(os.listdir(self._tmp.name))}.obj")
-        mesh.export(path)
-        return path
+        return self.mesh_file(shape_mesh(shape, placed=False))
 
     def _collision(self, shape: Shape, static: bool) -> int:
         c = self.client
@@ -257,24 +247,3 @@ class Simulator:
         if record:
             traj = (np.array(times), np.array(poses), np.array(orns))
         return Rollout(initial, final, steps, settled, reason, traj)
-
-    def close(self) -> None:
-        if self.client is not None:
-            try:
-                pb.disconnect(physicsClientId=self.client)
-            except pb.error:
-                pass
-            self.client = None
-            self._tmp.cleanup()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):  # pragma: no cover - best effort
-        try:
-            self.close()
-        except Exception:
-            pass

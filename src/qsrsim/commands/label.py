@@ -2,22 +2,16 @@
 
 from __future__ import annotations
 
-import os
+from qsrsim.commands import add_sampling_arguments
 
 HELP = "sample releases inside the limits, simulate and label them (step 2)"
 
 
 def add_arguments(p):
     p.add_argument("scene", help="scene file (scenes/*.toml)")
-    p.add_argument("-n", type=int, default=3000, help="number of instances (default 3000)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1,
-                   help="worker processes (default: all cores)")
+    add_sampling_arguments(p)
     p.add_argument("-o", "--output", required=True, metavar="DATA",
                    help="Parquet dataset to write (an interrupted run resumes)")
-    p.add_argument("--progress", dest="progress", action="store_true", default=None,
-                   help="show the progress bar even when stderr is not a terminal")
-    p.add_argument("--no-progress", dest="progress", action="store_false")
 
 
 def run(args) -> int:
