@@ -1,0 +1,68 @@
+"""``qsrsim evaluate SCENE``: the paper's Fig. 10 protocol and the validation of sVal.
+
+Writes ``accuracy.csv``, ``accuracy.md``, ``accuracy.png`` and
+``validation.md`` (plus the test pool and training datasets, which a rerun
+resumes) under ``runs/<scene>/evaluation`` or ``--out``; prints a summary.
+See :mod:`qsrsim.evaluate` for the protocol.
+"""
+
+from __future__ import annotations
+
+import os
+
+HELP = "accuracy of N-Bins and other learners on an unseen balanced test set (Fig. 10)"
+
+
+def add_arguments(p):
+    p.add_argument("scene", help="scene file (scenes/*.toml)")
+    p.add_argument("--sizes", default="100,250,500,1000,2000,3000", metavar="N,N,...",
+                   help="training set sizes (default 100,250,500,1000,2000,3000)")
+    p.add_argument("--seeds", type=int, default=3, metavar="K",
+                   help="training seeds 1..K, one training dataset each (default 3)")
+    p.add_argument("--test", type=int, default=1000, metavar="M",
+                   help="balanced test set size, half desired, half undesired (default 1000)")
+    p.add_argument("--test-budget", type=int, default=None, metavar="B",
+                   help="most samples simulated to fill the test set "
+                        "(default 50 x --test)")
+    p.add_argument("--methods", default=None, metavar="KEY,...",
+                   help="only these methods: nbins, nbins_cv, tree, knn, mlp, svm, gnb, "
+                        "forest (default all)")
+    p.add_argument("--cv-scoring", default="balanced_accuracy",
+                   choices=["balanced_accuracy", "accuracy"],
+                   help="model-selection score of the cross-validation "
+                        "(default balanced_accuracy)")
+    p.add_argument("--no-validation", dest="validation", action="store_false",
+                   help="skip simulating sVal, Condition-2 and Condition-3 states")
+    p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1,
+                   help="worker processes for simulation and model selection "
+                        "(default: all cores)")
+    p.add_argument("--out", metavar="DIR",
+                   help="output folder (default runs/<scene>/evaluation)")
+    p.add_argument("--progress", dest="progress", action="store_true", default=None,
+                   help="progress bars even when stderr is not a terminal")
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+
+
+def run(args) -> int:
+    from qsrsim.evaluate import (check_arguments, default_methods, evaluate_scene,
+                                 parse_sizes, pick_methods, summary_text)
+    from qsrsim.scene import load_scene
+
+    sizes = parse_sizes(args.sizes)
+    check_arguments(sizes, args.seeds, args.test, args.jobs, args.test_budget,
+                    args.cv_scoring)
+    methods = pick_methods(default_methods(), args.methods)
+    scene = load_scene(args.scene)
+    ev = evaluate_scene(scene, sizes=sizes, seeds=args.seeds, test=args.test,
+                        jobs=args.jobs, out=args.out, budget=args.test_budget,
+                        methods=methods, scoring=args.cv_scoring,
+                        validate=args.validation, progress=args.progress)
+    print(summary_text(ev.summary, ev.methods, ev.sizes))
+    c = ev.check
+    if c is not None:
+        lab = {1: "desired", 0: "undesired", None: "unusable"}
+        print(f"sVal simulated: {lab[c.sval_label]}; Condition-2 states desired "
+              f"{c.cond2_desired}/{c.cond2_states}; Condition-3-only states desired "
+              f"{c.cond3_only_desired}/{c.cond3_only}")
+    print(f"wrote {', '.join(ev.files)} to {ev.out}/ in {ev.seconds['total']:.1f} s")
+    return 0
