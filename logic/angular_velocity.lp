@@ -1,7 +1,8 @@
 % =====================================================================
 % angular_velocity.lp -- aspect P5: angular velocity of object1.
 %
-% Input (schema.lp): state/1, object1/1, ang_vel/5 (about world axes).
+% Input (schema.lp): state/1, object1/1, ang_vel/5 (about world axes),
+% or final_measured/23.
 %
 % Each component gets a sign with the dead band spin_tol.  No spinning
 % component: not_rotating; exactly one: rotating_pos_<axis> or
@@ -17,32 +18,32 @@ count as rotation about that axis.  Default 200.
 *%
 #const spin_tol = 200.
 
-%*! ang_component(S,O1,K,W)
-Component K (x, y, z) of object1's angular velocity in state S is W mrad/s.
-*%
-ang_component(S,O1,x,W) :- state(S), object1(O1), ang_vel(S,O1,W,_,_).
-ang_component(S,O1,y,W) :- state(S), object1(O1), ang_vel(S,O1,_,W,_).
-ang_component(S,O1,z,W) :- state(S), object1(O1), ang_vel(S,O1,_,_,W).
+% optional input: the compact form of final states (schema.lp)
+#defined final_measured/23.
 
-%*! ang_component_sign(S,O1,K,Sg)
-Sign Sg (-1, 0, 1) of angular component K with the dead band spin_tol.
+%*! spin_band(Sg,Lo,Hi)
+An angular component W has sign Sg when Lo <= W <= Hi: 1 when
+W > spin_tol, -1 when W < -spin_tol, 0 otherwise (#inf/#sup: unbounded).
 *%
-ang_component_sign(S,O1,K,1) :- ang_component(S,O1,K,W), W > spin_tol.
-ang_component_sign(S,O1,K,-1) :- ang_component(S,O1,K,W), W < -spin_tol.
-ang_component_sign(S,O1,K,0) :- ang_component(S,O1,K,W), W >= -spin_tol,
-    W <= spin_tol.
+spin_band(1,spin_tol+1,#sup).
+spin_band(-1,#inf,-spin_tol-1).
+spin_band(0,-spin_tol,spin_tol).
 
 %*! ang_sign(S,O1,Sx,Sy,Sz)
 Signs (-1, 0, 1) of object1's angular velocity components in state S,
-each with the dead band spin_tol; one triple per state.
+each with the dead band spin_tol; one triple per state.  The number of
+spinning axes is |Sx|+|Sy|+|Sz|.
 *%
-ang_sign(S,O1,Sx,Sy,Sz) :- ang_component_sign(S,O1,x,Sx),
-    ang_component_sign(S,O1,y,Sy), ang_component_sign(S,O1,z,Sz).
-
-%*! spinning_axes(S,O1,N)
-N (0..3) components of object1's angular velocity are beyond spin_tol.
-*%
-spinning_axes(S,O1,|Sx|+|Sy|+|Sz|) :- ang_sign(S,O1,Sx,Sy,Sz).
+ang_sign(S,O1,Sx,Sy,Sz) :- state(S), object1(O1), ang_vel(S,O1,Wx,Wy,Wz),
+    spin_band(Sx,X1,X2), X1 <= Wx, Wx <= X2,
+    spin_band(Sy,Y1,Y2), Y1 <= Wy, Wy <= Y2,
+    spin_band(Sz,Z1,Z2), Z1 <= Wz, Wz <= Z2.
+ang_sign(final(I),O1,Sx,Sy,Sz) :-
+    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,Wx,Wy,Wz,_,_,_,_),
+    object1(O1),
+    spin_band(Sx,X1,X2), X1 <= Wx, Wx <= X2,
+    spin_band(Sy,Y1,Y2), Y1 <= Wy, Wy <= Y2,
+    spin_band(Sz,Z1,Z2), Z1 <= Wz, Wz <= Z2.
 
 %*! holds(S,p5,P)
 P is the angular-velocity predicate of state S (exactly one per state).
@@ -52,7 +53,7 @@ Predicate Name/Arity of aspect Aspect belongs to the description
 vocabulary; Meaning says what it means (listed by qsrsim vocabulary).
 *%
 vocabulary(p5,not_rotating,1,"no angular velocity component beyond spin_tol").
-holds(S,p5,not_rotating(O)) :- spinning_axes(S,O,0).
+holds(S,p5,not_rotating(O)) :- ang_sign(S,O,0,0,0).
 vocabulary(p5,rotating_pos_x,1,"spinning about world +x only (right-hand sense)").
 holds(S,p5,rotating_pos_x(O)) :- ang_sign(S,O,1,0,0).
 vocabulary(p5,rotating_neg_x,1,"spinning about world -x only").
@@ -66,4 +67,4 @@ holds(S,p5,rotating_pos_z(O)) :- ang_sign(S,O,0,0,1).
 vocabulary(p5,rotating_neg_z,1,"spinning about world -z only (clockwise seen from above)").
 holds(S,p5,rotating_neg_z(O)) :- ang_sign(S,O,0,0,-1).
 vocabulary(p5,tumbling,1,"spinning about two or three world axes at once").
-holds(S,p5,tumbling(O)) :- spinning_axes(S,O,N), N >= 2.
+holds(S,p5,tumbling(O)) :- ang_sign(S,O,Sx,Sy,Sz), |Sx|+|Sy|+|Sz| >= 2.

@@ -2,8 +2,9 @@
 % connectedness.lp -- aspect P1: how object1 is connected to object2.
 %
 % Input (schema.lp): state/1, object1/1, object2/2, top_height/2,
-% floor_height/2 (containers), ground_height/1, lowest/3, highest/3,
-% and the footprint/4 class of rcc8.lp.
+% floor_height/2 (containers), ground_height/1, lowest/3, highest/3 (or
+% final_measured/23), and the rcc8/4 relation and footprint/4 class of
+% rcc8.lp.
 %
 % A predicate combines a vertical band of object1's lowest point L (and
 % highest point U) relative to object2 with the footprint class of the
@@ -49,42 +50,51 @@ container_floor(O2,F) :- object2(O2,container), floor_height(O2,F).
 container_floor(O2,G) :- object2(O2,container), not floor_height(O2,_),
     ground(G).
 
-%*! vertical(S,O1,O2,L,U,H)
-In state S object1 has lowest point L and highest point U, object2's
-top height (rim) is H.
+%*! vband_range(O2,B,Llo,Lhi,Ulo,Uhi)
+Object1 is in vertical band B of object2 when its lowest point L is in
+Llo..Lhi and its highest point U in Ulo..Uhi (#inf/#sup: unbounded).
+The rows are the band conditions above with the strict comparisons of
+integers written as bounds (L > h+e is L >= h+e+1), computed once per
+scene instead of once per state.
 *%
-vertical(S,O1,O2,L,U,H) :- state(S), object1(O1), object2(O2,_),
-    lowest(S,O1,L), highest(S,O1,U), top_height(O2,H).
+vband_range(O2,above,H+contact_tol+1,#sup,#inf,#sup) :- object2(O2,_),
+    top_height(O2,H).
+% support
+vband_range(O2,level,H-contact_tol,H+contact_tol,#inf,#sup) :-
+    object2(O2,support), top_height(O2,H).
+vband_range(O2,sunk,#inf,H-contact_tol-1,H-contact_tol,#sup) :-
+    object2(O2,support), top_height(O2,H).
+vband_range(O2,below,#inf,H-contact_tol-1,#inf,H-contact_tol-1) :-
+    object2(O2,support), top_height(O2,H).
+% container: L < r-e and L >= f-e; L < r-e and L < f-e
+vband_range(O2,at_rim,R-contact_tol,R+contact_tol,#inf,#sup) :-
+    object2(O2,container), top_height(O2,R).
+vband_range(O2,in_band,F-contact_tol,R-contact_tol-1,#inf,#sup) :-
+    object2(O2,container), top_height(O2,R), container_floor(O2,F).
+vband_range(O2,below,#inf,R-contact_tol-1,#inf,#sup) :-
+    object2(O2,container), top_height(O2,R), container_floor(O2,F), R <= F.
+vband_range(O2,below,#inf,F-contact_tol-1,#inf,#sup) :-
+    object2(O2,container), top_height(O2,R), container_floor(O2,F), R > F.
 
 %*! vband(S,O1,O2,B)
 Vertical band B of object1 relative to object2 in state S: above, level,
 sunk, below (support); above, at_rim, in_band, below (container).
+Decided for a state with both lowest/3 and highest/3 (or final_measured).
 *%
-vband(S,O1,O2,above) :- vertical(S,O1,O2,L,_,H), L > H + contact_tol.
-% support
-vband(S,O1,O2,level) :- vertical(S,O1,O2,L,_,H), object2(O2,support),
-    L <= H + contact_tol, L >= H - contact_tol.
-vband(S,O1,O2,sunk) :- vertical(S,O1,O2,L,U,H), object2(O2,support),
-    L < H - contact_tol, U >= H - contact_tol.
-vband(S,O1,O2,below) :- vertical(S,O1,O2,L,U,H), object2(O2,support),
-    L < H - contact_tol, U < H - contact_tol.
-% container
-vband(S,O1,O2,at_rim) :- vertical(S,O1,O2,L,_,R), object2(O2,container),
-    L <= R + contact_tol, L >= R - contact_tol.
-vband(S,O1,O2,in_band) :- vertical(S,O1,O2,L,_,R), object2(O2,container),
-    container_floor(O2,F), L < R - contact_tol, L >= F - contact_tol.
-vband(S,O1,O2,below) :- vertical(S,O1,O2,L,_,R), object2(O2,container),
-    container_floor(O2,F), L < R - contact_tol, L < F - contact_tol.
-
-%*! cell(S,O1,O2,B,C)
-Object1 is in vertical band B and footprint class C relative to object2.
-*%
-cell(S,O1,O2,B,C) :- vband(S,O1,O2,B), footprint(S,O1,O2,C).
+vband(S,O1,O2,B) :- state(S), object1(O1), lowest(S,O1,L), highest(S,O1,U),
+    vband_range(O2,B,L1,L2,U1,U2), L1 <= L, L <= L2, U1 <= U, U <= U2.
+vband(final(I),O1,O2,B) :-
+    final_measured(I,_,_,L,U,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
+    object1(O1),
+    vband_range(O2,B,L1,L2,U1,U2), L1 <= L, L <= L2, U1 <= U, U <= U2.
 
 %*! on_ground(S,O1)
 Object1's lowest point is at most contact_tol above the ground.
 *%
 on_ground(S,O1) :- lowest(S,O1,L), state(S), ground(G), L <= G + contact_tol.
+on_ground(final(I),O1) :-
+    final_measured(I,_,_,L,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
+    object1(O1), ground(G), L <= G + contact_tol.
 
 %*! holds(S,p1,P)
 P is the connectedness predicate of state S (exactly one per state).
@@ -101,47 +111,47 @@ vocabulary(p1,over_edge,2,"above object2 with the xy projection inside object2's
 holds(S,p1,over_edge(O1,O2)) :- vband(S,O1,O2,above), rcc8(S,O1,O2,tpp).
 holds(S,p1,over_edge(O1,O2)) :- vband(S,O1,O2,above), rcc8(S,O1,O2,eq).
 vocabulary(p1,partly_over,2,"above object2 with the xy projection partly overlapping object2's (po)").
-holds(S,p1,partly_over(O1,O2)) :- cell(S,O1,O2,above,partial).
+holds(S,p1,partly_over(O1,O2)) :- vband(S,O1,O2,above), footprint(S,O1,O2,partial).
 vocabulary(p1,over_covering,2,"above object2 with the xy projection containing object2's (tppi or ntppi)").
-holds(S,p1,over_covering(O1,O2)) :- cell(S,O1,O2,above,covering).
+holds(S,p1,over_covering(O1,O2)) :- vband(S,O1,O2,above), footprint(S,O1,O2,covering).
 vocabulary(p1,above_beside,2,"higher than object2 but beside it in xy (dc or ec)").
-holds(S,p1,above_beside(O1,O2)) :- cell(S,O1,O2,above,apart).
+holds(S,p1,above_beside(O1,O2)) :- vband(S,O1,O2,above), footprint(S,O1,O2,apart).
 
 % --- level with the top of a support ---------------------------------
 vocabulary(p1,on,2,"resting on object2's top: lowest point level with it, xy projection within object2's").
-holds(S,p1,on(O1,O2)) :- cell(S,O1,O2,level,within).
+holds(S,p1,on(O1,O2)) :- vband(S,O1,O2,level), footprint(S,O1,O2,within).
 vocabulary(p1,overhanging,2,"level with object2's top but only partly over it (partial support)").
-holds(S,p1,overhanging(O1,O2)) :- cell(S,O1,O2,level,partial).
+holds(S,p1,overhanging(O1,O2)) :- vband(S,O1,O2,level), footprint(S,O1,O2,partial).
 vocabulary(p1,on_covering,2,"level with object2's top with the xy projection containing object2's").
-holds(S,p1,on_covering(O1,O2)) :- cell(S,O1,O2,level,covering).
+holds(S,p1,on_covering(O1,O2)) :- vband(S,O1,O2,level), footprint(S,O1,O2,covering).
 vocabulary(p1,level_beside,2,"lowest point level with object2's top or rim but beside it in xy").
-holds(S,p1,level_beside(O1,O2)) :- cell(S,O1,O2,level,apart).
-holds(S,p1,level_beside(O1,O2)) :- cell(S,O1,O2,at_rim,apart).
+holds(S,p1,level_beside(O1,O2)) :- vband(S,O1,O2,level), footprint(S,O1,O2,apart).
+holds(S,p1,level_beside(O1,O2)) :- vband(S,O1,O2,at_rim), footprint(S,O1,O2,apart).
 
 % --- reaching below the top of a support -----------------------------
 vocabulary(p1,penetrating,2,"lowest point below object2's top, highest not, xy projections overlapping").
-holds(S,p1,penetrating(O1,O2)) :- cell(S,O1,O2,sunk,C),
+holds(S,p1,penetrating(O1,O2)) :- vband(S,O1,O2,sunk), footprint(S,O1,O2,C),
     C != apart.
 vocabulary(p1,beside,2,"next to object2: lower than its top (or inside a container's height range) and apart in xy").
-holds(S,p1,beside(O1,O2)) :- cell(S,O1,O2,sunk,apart).
-holds(S,p1,beside(O1,O2)) :- cell(S,O1,O2,in_band,apart).
+holds(S,p1,beside(O1,O2)) :- vband(S,O1,O2,sunk), footprint(S,O1,O2,apart).
+holds(S,p1,beside(O1,O2)) :- vband(S,O1,O2,in_band), footprint(S,O1,O2,apart).
 
 % --- at the rim of / inside a container ------------------------------
 vocabulary(p1,on_rim,2,"lowest point level with a container's rim, xy projections overlapping").
-holds(S,p1,on_rim(O1,O2)) :- cell(S,O1,O2,at_rim,C),
+holds(S,p1,on_rim(O1,O2)) :- vband(S,O1,O2,at_rim), footprint(S,O1,O2,C),
     C != apart.
 vocabulary(p1,inside,2,"within a container: lowest point between floor and rim, xy projection within the container's").
-holds(S,p1,inside(O1,O2)) :- cell(S,O1,O2,in_band,within).
+holds(S,p1,inside(O1,O2)) :- vband(S,O1,O2,in_band), footprint(S,O1,O2,within).
 vocabulary(p1,caught_on_wall,2,"between a container's floor and rim but only partly within (or covering) its xy projection").
-holds(S,p1,caught_on_wall(O1,O2)) :- cell(S,O1,O2,in_band,partial).
-holds(S,p1,caught_on_wall(O1,O2)) :- cell(S,O1,O2,in_band,covering).
+holds(S,p1,caught_on_wall(O1,O2)) :- vband(S,O1,O2,in_band), footprint(S,O1,O2,partial).
+holds(S,p1,caught_on_wall(O1,O2)) :- vband(S,O1,O2,in_band), footprint(S,O1,O2,covering).
 
 % --- wholly below object2 (its top, or a container's floor) ----------
 vocabulary(p1,under,2,"wholly below object2's top (or a container's floor) with the xy projections overlapping").
-holds(S,p1,under(O1,O2)) :- cell(S,O1,O2,below,C),
+holds(S,p1,under(O1,O2)) :- vband(S,O1,O2,below), footprint(S,O1,O2,C),
     C != apart.
 vocabulary(p1,fallen_off,2,"lying on the ground beside object2 (below it, apart in xy, lowest point at ground level)").
-holds(S,p1,fallen_off(O1,O2)) :- cell(S,O1,O2,below,apart), on_ground(S,O1).
+holds(S,p1,fallen_off(O1,O2)) :- vband(S,O1,O2,below), footprint(S,O1,O2,apart), on_ground(S,O1).
 vocabulary(p1,below_beside,2,"lower than object2 and beside it in xy, but not on the ground").
-holds(S,p1,below_beside(O1,O2)) :- cell(S,O1,O2,below,apart),
+holds(S,p1,below_beside(O1,O2)) :- vband(S,O1,O2,below), footprint(S,O1,O2,apart),
     not on_ground(S,O1).

@@ -2,8 +2,8 @@
 % direction.lp -- aspect P2: cardinal direction of object1 relative to
 % object2 (world x is east, world y is north).
 %
-% Input (schema.lp): state/1, object1/1, object2/2, position/5,
-% surface_extent/5.
+% Input (schema.lp): state/1, object1/1, object2/2, position/5 (or
+% final_measured/23), surface_extent/5.
 %
 % Object1's origin X,Y is placed in one tile of the 3 x 3 grid that
 % object2's surface extent Xmin..Xmax, Ymin..Ymax cuts out of the plane:
@@ -13,30 +13,48 @@
 % predicates, so exactly one holds(S,p2,_) per state.
 % =====================================================================
 
-%*! column(S,O1,O2,C)
-Column C (west, mid, east) of object1's x relative to object2's extent.
-*%
-column(S,O1,O2,west) :- state(S), position(S,O1,X,_,_), object1(O1),
-    surface_extent(O2,Xmin,_,_,_), X < Xmin.
-column(S,O1,O2,east) :- state(S), position(S,O1,X,_,_), object1(O1),
-    surface_extent(O2,Xmin,Xmax,_,_), X >= Xmin, X > Xmax.
-column(S,O1,O2,mid) :- state(S), position(S,O1,X,_,_), object1(O1),
-    surface_extent(O2,Xmin,Xmax,_,_), X >= Xmin, X <= Xmax.
+% optional input: the compact form of final states (schema.lp)
+#defined final_measured/23.
 
-%*! row(S,O1,O2,R)
-Row R (south, mid, north) of object1's y relative to object2's extent.
+%*! column_range(O2,C,Lo,Hi)
+Object1's x lies in column C (west, mid, east) of object2's grid when
+Lo <= x <= Hi (#inf/#sup: unbounded): west x < Xmin, mid Xmin..Xmax,
+east x >= Xmin and x > Xmax.  Computed once per scene.
 *%
-row(S,O1,O2,south) :- state(S), position(S,O1,_,Y,_), object1(O1),
-    surface_extent(O2,_,_,Ymin,_), Y < Ymin.
-row(S,O1,O2,north) :- state(S), position(S,O1,_,Y,_), object1(O1),
-    surface_extent(O2,_,_,Ymin,Ymax), Y >= Ymin, Y > Ymax.
-row(S,O1,O2,mid) :- state(S), position(S,O1,_,Y,_), object1(O1),
-    surface_extent(O2,_,_,Ymin,Ymax), Y >= Ymin, Y <= Ymax.
+column_range(O2,west,#inf,Xmin-1) :- object2(O2,_),
+    surface_extent(O2,Xmin,_,_,_).
+column_range(O2,mid,Xmin,Xmax) :- object2(O2,_),
+    surface_extent(O2,Xmin,Xmax,_,_).
+column_range(O2,east,Xmax+1,#sup) :- object2(O2,_),
+    surface_extent(O2,Xmin,Xmax,_,_), Xmin <= Xmax + 1.
+column_range(O2,east,Xmin,#sup) :- object2(O2,_),
+    surface_extent(O2,Xmin,Xmax,_,_), Xmin > Xmax + 1.
+
+%*! row_range(O2,R,Lo,Hi)
+Object1's y lies in row R (south, mid, north) of object2's grid when
+Lo <= y <= Hi: south y < Ymin, mid Ymin..Ymax, north y >= Ymin and
+y > Ymax.  Computed once per scene.
+*%
+row_range(O2,south,#inf,Ymin-1) :- object2(O2,_),
+    surface_extent(O2,_,_,Ymin,_).
+row_range(O2,mid,Ymin,Ymax) :- object2(O2,_),
+    surface_extent(O2,_,_,Ymin,Ymax).
+row_range(O2,north,Ymax+1,#sup) :- object2(O2,_),
+    surface_extent(O2,_,_,Ymin,Ymax), Ymin <= Ymax + 1.
+row_range(O2,north,Ymin,#sup) :- object2(O2,_),
+    surface_extent(O2,_,_,Ymin,Ymax), Ymin > Ymax + 1.
 
 %*! tile(S,O1,O2,C,R)
 Object1 lies in column C and row R of object2's direction grid.
 *%
-tile(S,O1,O2,C,R) :- column(S,O1,O2,C), row(S,O1,O2,R), object2(O2,_).
+tile(S,O1,O2,C,R) :- state(S), object1(O1), position(S,O1,X,Y,_),
+    column_range(O2,C,X1,X2), X1 <= X, X <= X2,
+    row_range(O2,R,Y1,Y2), Y1 <= Y, Y <= Y2.
+tile(final(I),O1,O2,C,R) :-
+    final_measured(I,X,Y,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
+    object1(O1),
+    column_range(O2,C,X1,X2), X1 <= X, X <= X2,
+    row_range(O2,R,Y1,Y2), Y1 <= Y, Y <= Y2.
 
 %*! holds(S,p2,P)
 P is the direction predicate of state S (exactly one per state).

@@ -37,10 +37,10 @@ A is an aspect compared when labelling.
 label_aspect(A) :- user_label_aspect(A).
 label_aspect(A) :- default_label_aspect(A), not user_aspects.
 
-%*! described(S,A)
-State S holds some predicate of aspect A.
+%*! goal_described(A)
+The state goal holds some predicate of aspect A.
 *%
-described(S,A) :- holds(S,A,_).
+goal_described(A) :- holds(goal,A,_).
 
 %*! label_mismatch(I,A)
 Labelling aspect A of instance I's final state differs from goal's (or
@@ -50,10 +50,10 @@ label_mismatch(I,A) :- instance(I), label_aspect(A),
     holds(final(I),A,P), not holds(goal,A,P).
 label_mismatch(I,A) :- instance(I), label_aspect(A),
     holds(goal,A,P), not holds(final(I),A,P).
+% (a final state not described in A while goal is falls under the rule
+% above: goal holds some P that final(I) does not)
 label_mismatch(I,A) :- instance(I), label_aspect(A),
-    not described(final(I),A).
-label_mismatch(I,A) :- instance(I), label_aspect(A),
-    not described(goal,A).
+    not goal_described(A).
 
 %*! mismatched(I)
 Instance I differs from goal in some labelling aspect.

@@ -1,7 +1,7 @@
 % =====================================================================
 % linear_velocity.lp -- aspect P4: linear velocity of object1.
 %
-% Input (schema.lp): state/1, object1/1, lin_vel/5.
+% Input (schema.lp): state/1, object1/1, lin_vel/5 (or final_measured/23).
 %
 % Each world component of the velocity gets a sign: +1 when it exceeds
 % move_tol, -1 when it is below -move_tol, 0 otherwise.  The 27 sign
@@ -19,27 +19,31 @@ count as motion along that axis.  Default 20.
 *%
 #const move_tol = 20.
 
-%*! lin_component(S,O1,K,V)
-Component K (x, y, z) of object1's linear velocity in state S is V mm/s.
-*%
-lin_component(S,O1,x,V) :- state(S), object1(O1), lin_vel(S,O1,V,_,_).
-lin_component(S,O1,y,V) :- state(S), object1(O1), lin_vel(S,O1,_,V,_).
-lin_component(S,O1,z,V) :- state(S), object1(O1), lin_vel(S,O1,_,_,V).
+% optional input: the compact form of final states (schema.lp)
+#defined final_measured/23.
 
-%*! lin_component_sign(S,O1,K,Sg)
-Sign Sg (-1, 0, 1) of component K with the dead band move_tol.
+%*! move_band(Sg,Lo,Hi)
+A velocity component V has sign Sg when Lo <= V <= Hi: 1 when
+V > move_tol, -1 when V < -move_tol, 0 otherwise (#inf/#sup: unbounded).
 *%
-lin_component_sign(S,O1,K,1) :- lin_component(S,O1,K,V), V > move_tol.
-lin_component_sign(S,O1,K,-1) :- lin_component(S,O1,K,V), V < -move_tol.
-lin_component_sign(S,O1,K,0) :- lin_component(S,O1,K,V), V >= -move_tol,
-    V <= move_tol.
+move_band(1,move_tol+1,#sup).
+move_band(-1,#inf,-move_tol-1).
+move_band(0,-move_tol,move_tol).
 
 %*! lin_sign(S,O1,Sx,Sy,Sz)
 Signs (-1, 0, 1) of object1's linear velocity components in state S,
 each with the dead band move_tol; one triple per state.
 *%
-lin_sign(S,O1,Sx,Sy,Sz) :- lin_component_sign(S,O1,x,Sx),
-    lin_component_sign(S,O1,y,Sy), lin_component_sign(S,O1,z,Sz).
+lin_sign(S,O1,Sx,Sy,Sz) :- state(S), object1(O1), lin_vel(S,O1,Vx,Vy,Vz),
+    move_band(Sx,X1,X2), X1 <= Vx, Vx <= X2,
+    move_band(Sy,Y1,Y2), Y1 <= Vy, Vy <= Y2,
+    move_band(Sz,Z1,Z2), Z1 <= Vz, Vz <= Z2.
+lin_sign(final(I),O1,Sx,Sy,Sz) :-
+    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,Vx,Vy,Vz,_,_,_,_,_,_,_),
+    object1(O1),
+    move_band(Sx,X1,X2), X1 <= Vx, Vx <= X2,
+    move_band(Sy,Y1,Y2), Y1 <= Vy, Vy <= Y2,
+    move_band(Sz,Z1,Z2), Z1 <= Vz, Vz <= Z2.
 
 %*! holds(S,p4,P)
 P is the linear-velocity predicate of state S (exactly one per state).

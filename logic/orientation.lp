@@ -2,7 +2,7 @@
 % orientation.lp -- aspect P3: orientation of object1.
 %
 % Input (schema.lp): state/1, object1/1, has_face/2, face_angle/4,
-% tilt/3, tilt_heading/3.
+% tilt/3, tilt_heading/3 (or final_measured/23).
 %
 % Decision list, per state:
 %   1. object1 has no named face (no has_face/2 with top, bottom, front,
@@ -65,11 +65,33 @@ Object1 has at least one named face.
 *%
 faced(O1) :- object1(O1), has_face(O1,F), face_rank(F,_).
 
+% optional input: the compact form of final states (schema.lp)
+#defined final_measured/23.
+
 %*! up_candidate(S,O1,F,A,K)
 Face F (rank K) of object1 has angle A <= upright_tol to +z in state S.
+The compact form gives the six angles in rank order, one rule each.
 *%
 up_candidate(S,O1,F,A,K) :- state(S), faced(O1), has_face(O1,F),
     face_rank(F,K), face_angle(S,O1,F,A), A <= upright_tol.
+up_candidate(final(I),O1,top,A,K) :-
+    final_measured(I,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
+    A <= upright_tol, faced(O1), has_face(O1,top), face_rank(top,K).
+up_candidate(final(I),O1,bottom,A,K) :-
+    final_measured(I,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
+    A <= upright_tol, faced(O1), has_face(O1,bottom), face_rank(bottom,K).
+up_candidate(final(I),O1,front,A,K) :-
+    final_measured(I,_,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_,_,_),
+    A <= upright_tol, faced(O1), has_face(O1,front), face_rank(front,K).
+up_candidate(final(I),O1,back,A,K) :-
+    final_measured(I,_,_,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_,_),
+    A <= upright_tol, faced(O1), has_face(O1,back), face_rank(back,K).
+up_candidate(final(I),O1,left,A,K) :-
+    final_measured(I,_,_,_,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_),
+    A <= upright_tol, faced(O1), has_face(O1,left), face_rank(left,K).
+up_candidate(final(I),O1,right,A,K) :-
+    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_),
+    A <= upright_tol, faced(O1), has_face(O1,right), face_rank(right,K).
 
 %*! beaten(S,O1,F)
 Another up candidate is closer to +z than face F (or as close, with a
@@ -80,33 +102,26 @@ beaten(S,O1,F) :- up_candidate(S,O1,F,A,_), up_candidate(S,O1,_,A2,_),
 beaten(S,O1,F) :- up_candidate(S,O1,F,A,K), up_candidate(S,O1,_,A,K2),
     K2 < K.
 
-%*! up_face(S,O1,F)
-Face F of object1 is the face pointing up in state S (at most one).
-*%
-up_face(S,O1,F) :- up_candidate(S,O1,F,_,_), not beaten(S,O1,F).
-
 %*! some_face_up(S,O1)
-Some face of object1 points up in state S.
+Some face of object1 points up in state S: it has an up candidate (the
+candidate with the smallest angle, then rank, is never beaten).
 *%
-some_face_up(S,O1) :- up_face(S,O1,_).
+some_face_up(S,O1) :- up_candidate(S,O1,_,_,_).
 
 %*! no_face_up(S,O1,T,H)
 Object1 has faces, none up in state S; its tilt is T, tilt heading H.
 *%
 no_face_up(S,O1,T,H) :- state(S), faced(O1), tilt(S,O1,T),
     tilt_heading(S,O1,H), not some_face_up(S,O1).
+no_face_up(final(I),O1,T,H) :-
+    final_measured(I,_,_,_,_,T,H,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
+    faced(O1), not some_face_up(final(I),O1).
 
 %*! lying(S,O1)
 Object1 (no face up) lies on a side: tilt within side_tol of pi/2.
 *%
 lying(S,O1) :- no_face_up(S,O1,T,_), T >= half_pi - side_tol,
     T <= half_pi + side_tol.
-
-%*! leaning(S,O1,H)
-Object1 (no face up, not lying) has its top axis above the horizon,
-leaning towards heading H.
-*%
-leaning(S,O1,H) :- no_face_up(S,O1,T,H), not lying(S,O1), T < half_pi.
 
 %*! holds(S,p3,P)
 P is the orientation predicate of state S (exactly one per state).
@@ -118,32 +133,42 @@ vocabulary; Meaning says what it means (listed by qsrsim vocabulary).
 vocabulary(p3,orientation_free,1,"object1 has no distinguished face (a sphere): any pose is the same orientation").
 holds(S,p3,orientation_free(O1)) :- state(S), object1(O1), not faced(O1),
     position(S,O1,_,_,_).
+holds(final(I),p3,orientation_free(O1)) :- object1(O1), not faced(O1),
+    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_).
 vocabulary(p3,straight_along_z,1,"object1 stands straight along z: its top face points up").
-holds(S,p3,straight_along_z(O1)) :- up_face(S,O1,top).
+holds(S,p3,straight_along_z(O1)) :- up_candidate(S,O1,top,_,_),
+    not beaten(S,O1,top).
 vocabulary(p3,upside_down,1,"object1 is upside down: its bottom face points up").
-holds(S,p3,upside_down(O1)) :- up_face(S,O1,bottom).
+holds(S,p3,upside_down(O1)) :- up_candidate(S,O1,bottom,_,_),
+    not beaten(S,O1,bottom).
 vocabulary(p3,front_up,1,"object1 lies with its front face (+x) up").
-holds(S,p3,front_up(O1)) :- up_face(S,O1,front).
+holds(S,p3,front_up(O1)) :- up_candidate(S,O1,front,_,_),
+    not beaten(S,O1,front).
 vocabulary(p3,back_up,1,"object1 lies with its back face (-x) up").
-holds(S,p3,back_up(O1)) :- up_face(S,O1,back).
+holds(S,p3,back_up(O1)) :- up_candidate(S,O1,back,_,_),
+    not beaten(S,O1,back).
 vocabulary(p3,left_up,1,"object1 lies with its left face (+y) up").
-holds(S,p3,left_up(O1)) :- up_face(S,O1,left).
+holds(S,p3,left_up(O1)) :- up_candidate(S,O1,left,_,_),
+    not beaten(S,O1,left).
 vocabulary(p3,right_up,1,"object1 lies with its right face (-y) up").
-holds(S,p3,right_up(O1)) :- up_face(S,O1,right).
+holds(S,p3,right_up(O1)) :- up_candidate(S,O1,right,_,_),
+    not beaten(S,O1,right).
 vocabulary(p3,lying_on_side,1,"no face up and the top axis about horizontal (tilt within side_tol of pi/2)").
 holds(S,p3,lying_on_side(O1)) :- lying(S,O1).
 vocabulary(p3,tilted_east,1,"tilted, top axis leaning east (heading in (-pi/4, pi/4])").
-holds(S,p3,tilted_east(O1)) :- leaning(S,O1,H), H > -quarter_pi,
-    H <= quarter_pi.
+holds(S,p3,tilted_east(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+    T < half_pi, H > -quarter_pi, H <= quarter_pi.
 vocabulary(p3,tilted_north,1,"tilted, top axis leaning north (heading in (pi/4, 3pi/4])").
-holds(S,p3,tilted_north(O1)) :- leaning(S,O1,H), H > quarter_pi,
-    H <= three_quarter_pi.
+holds(S,p3,tilted_north(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+    T < half_pi, H > quarter_pi, H <= three_quarter_pi.
 vocabulary(p3,tilted_west,1,"tilted, top axis leaning west (heading beyond 3pi/4 or at most -3pi/4)").
-holds(S,p3,tilted_west(O1)) :- leaning(S,O1,H), H > three_quarter_pi.
-holds(S,p3,tilted_west(O1)) :- leaning(S,O1,H), H <= -three_quarter_pi.
+holds(S,p3,tilted_west(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+    T < half_pi, H > three_quarter_pi.
+holds(S,p3,tilted_west(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+    T < half_pi, H <= -three_quarter_pi.
 vocabulary(p3,tilted_south,1,"tilted, top axis leaning south (heading in (-3pi/4, -pi/4])").
-holds(S,p3,tilted_south(O1)) :- leaning(S,O1,H), H > -three_quarter_pi,
-    H <= -quarter_pi.
+holds(S,p3,tilted_south(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+    T < half_pi, H > -three_quarter_pi, H <= -quarter_pi.
 vocabulary(p3,tilted_inverted,1,"no face up, top axis pointing below the horizon but not lying on a side").
 holds(S,p3,tilted_inverted(O1)) :- no_face_up(S,O1,T,_), not lying(S,O1),
     T >= half_pi.

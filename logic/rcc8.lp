@@ -3,7 +3,8 @@
 % object2 (their convex hulls, measured by Python as areas and gaps).
 %
 % Input (schema.lp): state/1, object1/1, object2/2, xy_area/3,
-% xy_overlap/4, xy_gap/4, xy_boundary_gap/4.
+% xy_overlap/4, xy_gap/4, xy_boundary_gap/4; or final_measured/23 with
+% surface_area/2.
 % rcc8/4 is a helper relation for connectedness.lp; it is not one of
 % the five aspects and declares no vocabulary/4 fact.
 %
@@ -31,6 +32,10 @@ Default 20.
 *%
 #const area_tol = 20.
 
+% optional input: the compact form of final states (schema.lp)
+#defined final_measured/23.
+#defined surface_area/2.
+
 %*! xy_pair(S,O1,O2,A1,A2,Ov,G,B)
 All measurements of the xy hulls of object1 (area A1) and object2
 (area A2) in state S: overlap area Ov, gap G, boundary gap B.
@@ -40,37 +45,36 @@ xy_pair(S,O1,O2,A1,A2,Ov,G,B) :-
     xy_area(S,O1,A1), xy_area(S,O2,A2),
     xy_overlap(S,O1,O2,Ov), xy_gap(S,O1,O2,G),
     xy_boundary_gap(S,O1,O2,B).
-
-%*! xy_inside(S,O1,O2,Which)
-Which = in1: object1's hull lies inside object2's (A1-Ov <= area_tol);
-Which = in2: object2's hull lies inside object1's (A2-Ov <= area_tol).
-Only decided for overlapping hulls (the rows below ec).
-*%
-xy_inside(S,O1,O2,in1) :-
-    xy_pair(S,O1,O2,A1,_,Ov,G,_), G <= touch_tol, Ov > area_tol,
-    A1 - Ov <= area_tol.
-xy_inside(S,O1,O2,in2) :-
-    xy_pair(S,O1,O2,_,A2,Ov,G,_), G <= touch_tol, Ov > area_tol,
-    A2 - Ov <= area_tol.
+xy_pair(final(I),O1,O2,A1,A2,Ov,G,B) :-
+    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,A1,Ov,G,B),
+    object1(O1), object2(O2,_), surface_area(O2,A2).
 
 %*! rcc8(S,O1,O2,R)
 RCC-8 relation R (dc, ec, po, eq, tpp, ntpp, tppi, ntppi) of object1's
-xy hull to object2's xy hull in state S; exactly one per state.
+xy hull to object2's xy hull in state S; exactly one per state.  Each
+rule is one row of the decision list above, spelled out on the one
+xy_pair/8 of the state (in1: A1-Ov <= area_tol, in2: A2-Ov <= area_tol).
 *%
 rcc8(S,O1,O2,dc) :- xy_pair(S,O1,O2,_,_,_,G,_), G > touch_tol.
 rcc8(S,O1,O2,ec) :- xy_pair(S,O1,O2,_,_,Ov,G,_), G <= touch_tol,
     Ov <= area_tol.
-rcc8(S,O1,O2,eq) :- xy_inside(S,O1,O2,in1), xy_inside(S,O1,O2,in2).
-rcc8(S,O1,O2,tpp) :- xy_inside(S,O1,O2,in1), not xy_inside(S,O1,O2,in2),
-    xy_pair(S,O1,O2,_,_,_,_,B), B <= touch_tol.
-rcc8(S,O1,O2,ntpp) :- xy_inside(S,O1,O2,in1), not xy_inside(S,O1,O2,in2),
-    xy_pair(S,O1,O2,_,_,_,_,B), B > touch_tol.
-rcc8(S,O1,O2,tppi) :- xy_inside(S,O1,O2,in2), not xy_inside(S,O1,O2,in1),
-    xy_pair(S,O1,O2,_,_,_,_,B), B <= touch_tol.
-rcc8(S,O1,O2,ntppi) :- xy_inside(S,O1,O2,in2), not xy_inside(S,O1,O2,in1),
-    xy_pair(S,O1,O2,_,_,_,_,B), B > touch_tol.
-rcc8(S,O1,O2,po) :- xy_pair(S,O1,O2,_,_,Ov,G,_), G <= touch_tol,
-    Ov > area_tol, not xy_inside(S,O1,O2,in1), not xy_inside(S,O1,O2,in2).
+% overlapping hulls (G <= touch_tol, Ov > area_tol) from here on
+rcc8(S,O1,O2,eq) :- xy_pair(S,O1,O2,A1,A2,Ov,G,_), G <= touch_tol,
+    Ov > area_tol, A1 - Ov <= area_tol, A2 - Ov <= area_tol.
+rcc8(S,O1,O2,tpp) :- xy_pair(S,O1,O2,A1,A2,Ov,G,B), G <= touch_tol,
+    Ov > area_tol, A1 - Ov <= area_tol, A2 - Ov > area_tol,
+    B <= touch_tol.
+rcc8(S,O1,O2,ntpp) :- xy_pair(S,O1,O2,A1,A2,Ov,G,B), G <= touch_tol,
+    Ov > area_tol, A1 - Ov <= area_tol, A2 - Ov > area_tol,
+    B > touch_tol.
+rcc8(S,O1,O2,tppi) :- xy_pair(S,O1,O2,A1,A2,Ov,G,B), G <= touch_tol,
+    Ov > area_tol, A2 - Ov <= area_tol, A1 - Ov > area_tol,
+    B <= touch_tol.
+rcc8(S,O1,O2,ntppi) :- xy_pair(S,O1,O2,A1,A2,Ov,G,B), G <= touch_tol,
+    Ov > area_tol, A2 - Ov <= area_tol, A1 - Ov > area_tol,
+    B > touch_tol.
+rcc8(S,O1,O2,po) :- xy_pair(S,O1,O2,A1,A2,Ov,G,_), G <= touch_tol,
+    Ov > area_tol, A1 - Ov > area_tol, A2 - Ov > area_tol.
 
 %*! footprint_class(R,C)
 Coarse class C of RCC-8 relation R: within (ntpp, tpp, eq), partial (po),

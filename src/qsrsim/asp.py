@@ -24,7 +24,7 @@ def encoding_paths(names: Iterable[str]) -> list[Path]:
 def solve(programs: Sequence[Path | str],
           facts: str | Iterable[clingo.Symbol] = "",
           consts: Mapping[str, int | str] | None = None,
-          extra_text: str = "") -> list[clingo.Symbol]:
+          extra_text: str = "", sort: bool = True) -> list[clingo.Symbol]:
     """Ground and solve ``programs`` with ``facts``; return the shown atoms.
 
     Parameters
@@ -37,11 +37,15 @@ def solve(programs: Sequence[Path | str],
         ``#const`` overrides, as ``-c name=value`` on the command line.
     extra_text : str
         More ASP text (rules or facts) to add.
+    sort : bool
+        Sort the shown atoms (default).  ``False`` returns them in the
+        model's order, which saves a Python comparison per pair for a
+        large model.
 
     Returns
     -------
     list of clingo.Symbol
-        The shown atoms of the first model, sorted.
+        The shown atoms of the first model, sorted (unless ``sort`` is False).
 
     Raises
     ------
@@ -87,7 +91,7 @@ def solve(programs: Sequence[Path | str],
     result = ctl.solve(on_model=on_model)
     if not result.satisfiable:
         raise InputError("ASP program has no answer set (inconsistent facts)")
-    return sorted(shown)
+    return sorted(shown) if sort else shown
 
 
 def atoms(symbols: Iterable[clingo.Symbol], name: str, arity: int | None = None):

@@ -67,25 +67,113 @@ def simulate_chunk(task) -> list[tuple]:
 # labelling
 
 def label_facts(scene: Scene, results: list[tuple]) -> str:
-    """The ASP input of one batch: instances and their final states."""
-    parts = [f"instance({i}).\n{facts}" for i, reason, _, _, facts in results if not reason]
+    """The ASP input of one batch: instances and their final states.
+
+    The instances are written as ranges (``instance(0..24;26..499).``);
+    the final states are the workers' text (the compact form
+    ``final_measured/23``, see :func:`qsrsim.schema.measurement_facts`).
+    """
+    done = [(i, facts) for i, reason, _, _, facts in results if not reason]
+    parts = [_instance_ranges([i for i, _ in done])]
+    parts += [facts for _, facts in done]
     if tuple(scene.label_aspects) != ("p1", "p3"):
         parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
     return "".join(parts)
 
 
+def _instance_ranges(indices: list[int]) -> str:
+    """``instance/1`` facts for ``indices`` as one pooled fact of ranges."""
+    if not indices:
+        return ""
+    runs = []
+    lo = prev = indices[0]
+    for i in indices[1:]:
+        if i != prev + 1:
+            runs.append((lo, prev))
+            lo = i
+        prev = i
+    runs.append((lo, prev))
+    return "instance(" + ";".join(f"{a}..{b}" if a != b else f"{a}" for a, b in runs) + ").\n"
+
+
+#: the output of one batch (instead of show.lp): per instance whose final
+#: state holds one predicate in each aspect one term (I, L, P1..P5); for
+#: any other final state its label/2 and holds/3 as (I, L) and (I, A, P)
+#: (an aspect not described, several predicates in one aspect, no
+#: instance/1 fact).  One shown term per instance is what keeps the
+#: Python side of a batch short: each term costs a few clingo API calls.
+_BATCH_SHOW = """
+batch_row(I,L,P1,P2,P3,P4,P5) :- label(I,L), holds(final(I),p1,P1),
+    holds(final(I),p2,P2), holds(final(I),p3,P3), holds(final(I),p4,P4),
+    holds(final(I),p5,P5).
+batch_rowed(I) :- batch_row(I,_,_,_,_,_,_).
+#show.
+#show (I,L,P1,P2,P3,P4,P5) : batch_row(I,L,P1,P2,P3,P4,P5).
+#show (I,L) : label(I,L), not batch_rowed(I).
+#show (I,A,P) : holds(final(I),A,P), not batch_rowed(I).
+"""
+
+_ROW_ASPECTS = ("p1", "p2", "p3", "p4", "p5")
+
+
 def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int, dict]:
-    """Label a batch in one grounding: {index: {"label": 0|1, "p1".."p5": text}}."""
+    """Label a batch in one grounding: {index: {"label": 0|1, "p1".."p5": text}}.
+
+    An aspect with several predicates (possible only with odd constants)
+    reports the greatest in clingo's symbol order, as a sorted listing of
+    the holds/3 atoms would last.
+    """
     from qsrsim.vocabulary import LABEL_FILES
-    symbols = asp.solve(asp.encoding_paths(LABEL_FILES),
-                        base_facts + label_facts(scene, results), scene.consts)
+    files = [f for f in LABEL_FILES if f != "show.lp"]
+    symbols = asp.solve(asp.encoding_paths(files),
+                        base_facts + label_facts(scene, results), scene.consts,
+                        extra_text=_BATCH_SHOW, sort=False)
+    rows: dict[int, list] = {}      # instance -> its (first) row's arguments
+    others: list[tuple[int, list]] = []
+    for sym in symbols:
+        args = sym.arguments
+        i = args[0].number
+        if len(args) == 7 and i not in rows:
+            rows[i] = args
+        else:
+            others.append((i, args))
+    text: dict = {}                 # symbol -> str: the few distinct terms
+    number: dict = {}               # symbol -> int: the labels 0 and 1
+
+    def as_text(sym) -> str:
+        t = text.get(sym)
+        if t is None:
+            t = text[sym] = str(sym)
+        return t
+
+    def as_number(sym) -> int:
+        n = number.get(sym)
+        if n is None:
+            n = number[sym] = sym.number
+        return n
+
     out: dict[int, dict] = {}
-    for s in asp.atoms(symbols, "label", 2):
-        out.setdefault(s.arguments[0].number, {})["label"] = s.arguments[1].number
-    for s in asp.atoms(symbols, "holds", 3):
-        term = s.arguments[0]
-        if term.name == "final":
-            out.setdefault(term.arguments[0].number, {})[str(s.arguments[1])] = str(s.arguments[2])
+    for i, args in rows.items():
+        row = {"label": as_number(args[1])}
+        for aspect, pred in zip(_ROW_ASPECTS, args[2:]):
+            row[aspect] = as_text(pred)
+        out[i] = row
+    if others:                      # several rows of one state, or no row
+        best: dict[tuple[int, str], object] = {}
+        for i, args in rows.items():
+            best.update(((i, a), p) for a, p in zip(_ROW_ASPECTS, args[2:]))
+        for i, args in others:
+            entry = out.setdefault(i, {})
+            if len(args) == 3:
+                pairs = [(str(args[1]), args[2])]
+            else:
+                entry["label"] = as_number(args[1])
+                pairs = list(zip(_ROW_ASPECTS, args[2:]))
+            for aspect, pred in pairs:
+                old = best.get((i, aspect))
+                if old is None or old < pred:
+                    best[i, aspect] = pred
+                    entry[aspect] = as_text(pred)
     return out
 
 

@@ -3,14 +3,17 @@
 ``logic/schema.lp`` documents every fact; this module is its Python twin.
 Facts are produced as ASP text, which clingo parses in one go per batch
 (measured faster than adding thousands of symbols through the backend
-from Python, see ``benchmarks/bench_label.py``).
+from Python, see ``benchmarks/bench_asp.py``).  The final states of a
+labelled batch use the compact form ``final_measured/23`` (one fact per
+state, the values the vocabulary reads): clingo's parse time grows with
+the number of facts and terms, and a batch has thousands of states.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 
-from qsrsim.measure import SceneModel, measure, BodyState
+from qsrsim.measure import MM2, SceneModel, measure, BodyState
 
 #: encodings deriving holds/3 for states (see qsrsim.vocabulary)
 STATE_TERMS = ("init", "goal")
@@ -42,6 +45,7 @@ def scene_facts(model: SceneModel) -> str:
         f"{int(round(ys.min() * 1000))},{int(round(ys.max() * 1000))}).",
         "ground_height(0).",
         f"half_size({o1},{hx},{hy},{hz}).",
+        f"surface_area({o2},{round(s.hull.area * MM2)}).",
     ]
     if s.floor is not None:
         lines.append(f"floor_height({o2},{int(round(s.floor * 1000))}).")
@@ -49,8 +53,21 @@ def scene_facts(model: SceneModel) -> str:
     return "\n".join(lines) + "\n"
 
 
-def measurement_facts(term: str, model: SceneModel, m: dict) -> str:
-    """Facts of one measured state ``m`` (from :func:`qsrsim.measure.measure`)."""
+#: faces in the order of final_measured/23's angle arguments
+COMPACT_FACES = ("top", "bottom", "front", "back", "left", "right")
+
+
+def measurement_facts(term: str, model: SceneModel, m: dict,
+                      compact: bool | None = None) -> str:
+    """Facts of one measured state ``m`` (from :func:`qsrsim.measure.measure`).
+
+    ``compact`` (default: whether ``term`` is a final state ``final(I)``)
+    writes the one fact ``final_measured/23`` instead of the full form.
+    """
+    if compact is None:
+        compact = term.startswith("final(")
+    if compact:
+        return final_measured_fact(term[len("final("):-1], m)
     o1, o2 = model.object1, model.object2
     x, y, z = m["position"]
     r, p, yw = m["euler"]
@@ -77,6 +94,21 @@ def measurement_facts(term: str, model: SceneModel, m: dict) -> str:
     ]
     parts += [f"face_angle({term},{o1},{f},{a})." for f, a in m["face_angle"].items()]
     return "\n".join(parts) + "\n"
+
+
+def final_measured_fact(index, m: dict) -> str:
+    """The compact fact ``final_measured/23`` of final state ``final(index)``.
+
+    Object2's area (``m["xy"][1]``) is not repeated: it is the scene fact
+    ``surface_area/2``.
+    """
+    x, y, _ = m["position"]
+    fa = m["face_angle"]
+    a1, _, ov, gap, bgap = m["xy"]
+    values = [x, y, m["lowest"], m["highest"], m["tilt"], m["tilt_heading"],
+              *(fa.get(f, 0) for f in COMPACT_FACES),
+              *m["lin_vel"], *m["ang_vel"], a1, ov, gap, bgap]
+    return f"final_measured({index},{','.join(map(str, values))}).\n"
 
 
 def state_facts(term: str, model: SceneModel, state: BodyState) -> str:

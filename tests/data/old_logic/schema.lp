@@ -1,0 +1,129 @@
+% =====================================================================
+% schema.lp -- the input interface of the description vocabulary.
+%
+% Python (src/qsrsim/schema.py) measures a scene and its states and
+% writes only the integer facts listed here; every qualitative predicate
+% is decided by the other files of logic/.  Units: millimetres (mm),
+% square millimetres (mm2), milliradians (mrad), mm/s and mrad/s.
+%
+% A state term S is one of
+%   init          the initial state of the example simulation
+%   goal          the final state of the example simulation
+%   initial(I)    the initial state of sampled instance I
+%   final(I)      the final state of sampled instance I
+% =====================================================================
+
+% --------------------------- scene facts -----------------------------
+
+%*! object1(O1)
+The manipulated (released) object, e.g. object1(die).
+*%
+
+%*! object2(O2,Kind)
+The object released over; Kind is support (a table) or container (a basket).
+*%
+
+%*! action(A)
+Name of the planning operator being made safe, e.g. action(release).
+*%
+
+%*! has_face(O1,F)
+Object1 carries markers labelled with local face F
+(top +z, bottom -z, front +x, back -x, left +y, right -y).
+An object with no has_face/2 fact (a sphere) has no distinguished face.
+*%
+
+%*! top_height(O2,H)
+Height (mm) of object2's concerned surface: the table top of a support,
+the rim of a container.
+*%
+
+%*! floor_height(O2,H)
+Height (mm) of the inner floor of a container (containers only).
+*%
+
+%*! surface_extent(O2,Xmin,Xmax,Ymin,Ymax)
+Axis-aligned xy bounding box (mm) of object2's surface markers.
+*%
+
+%*! ground_height(H)
+Height (mm) of the world floor (0).
+*%
+
+%*! half_size(O1,Hx,Hy,Hz)
+Half extents (mm) of object1's markers along its local axes.
+*%
+
+% --------------------------- state facts -----------------------------
+
+%*! state(S)
+S is a state to describe.
+*%
+
+%*! instance(I)
+I is a sampled instance to label (its states are initial(I), final(I)).
+*%
+
+%*! position(S,O1,X,Y,Z)
+World position (mm) of object1's frame origin.
+*%
+
+%*! euler(S,O1,R,P,Y)
+Roll, pitch, yaw (mrad, pybullet Euler convention) of object1.
+*%
+
+%*! lowest(S,O1,Z)
+Lowest marker z (mm) of object1.
+*%
+
+%*! highest(S,O1,Z)
+Highest marker z (mm) of object1.
+*%
+
+%*! tilt(S,O1,A)
+Angle (mrad, 0..3142) between object1's local +z axis and world +z.
+*%
+
+%*! tilt_heading(S,O1,H)
+Heading (mrad, -3141..3142, atan2 of y over x) of the xy projection of
+object1's local +z axis; 0 when that projection is shorter than 1e-9.
+*%
+
+%*! face_angle(S,O1,F,A)
+Angle (mrad, 0..3142) between the outward normal of face F (one fact per
+has_face/2) and world +z.
+*%
+
+%*! lin_vel(S,O1,Vx,Vy,Vz)
+Linear velocity (mm/s) of object1.
+*%
+
+%*! speed(S,O1,V)
+Norm (mm/s) of the linear velocity.
+*%
+
+%*! ang_vel(S,O1,Wx,Wy,Wz)
+Angular velocity (mrad/s) of object1 about the world axes.
+*%
+
+%*! ang_speed(S,O1,W)
+Norm (mrad/s) of the angular velocity.
+*%
+
+%*! xy_area(S,O,A)
+Area (mm2) of the convex hull of the xy projection of O's markers
+(object1: all its markers; object2: its surface markers).
+*%
+
+%*! xy_overlap(S,O1,O2,A)
+Area (mm2) of the intersection of the two xy hulls.
+*%
+
+%*! xy_gap(S,O1,O2,D)
+Distance (mm) between the two xy hulls; 0 when they meet.
+*%
+
+%*! xy_boundary_gap(S,O1,O2,D)
+Distance (mm) between the boundaries of the two xy hulls; 0 when the
+boundaries touch or cross.
+*%

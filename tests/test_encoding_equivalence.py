@@ -1,0 +1,205 @@
+"""The encodings of logic/ decide exactly what the reference encodings
+(tests/data/old_logic, the rules before they were restructured for
+grounding speed) decide, on random states near every threshold, with the
+default and with odd constants, in the full and in the compact input
+form; and label_batch reports what a sorted listing of the reference
+model gives.
+"""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+
+from qsrsim import asp, label, schema
+from qsrsim.vocabulary import DESCRIPTION_FILES, LABEL_FILES, LIMIT_FILES
+
+OLD = Path(__file__).parent / "data" / "old_logic"
+FACES = ("top", "bottom", "front", "back", "left", "right")
+ALL_FILES = list(dict.fromkeys(LABEL_FILES + LIMIT_FILES))
+# everything the reference encodings derive that a user can look at
+SHOW = ("#show rcc8/4. #show footprint/4. #show bound/4. #show lin_sign/5. "
+        "#show ang_sign/5. #show vband/4. #show tile/5.")
+CONSTS = [
+    {},
+    {"touch_tol": 0, "area_tol": 0, "contact_tol": 0, "move_tol": 0, "spin_tol": 0,
+     "upright_tol": 0, "side_tol": 0},
+    {"contact_tol": 40, "upright_tol": 1600, "side_tol": 900, "move_tol": 500,
+     "spin_tol": 1000, "touch_tol": 50, "area_tol": 5000},
+    # negative tolerances: bands overlap, several predicates per aspect
+    {"contact_tol": -3, "move_tol": -5, "spin_tol": -7, "side_tol": -2,
+     "touch_tol": -1, "area_tol": -10},
+]
+
+
+def near(rng, values, spread=(-7, -6, -5, -4, -1, 0, 1, 4, 5, 6, 7)):
+    if rng.random() < 0.7:
+        return rng.choice(values) + rng.choice(spread)
+    return rng.randint(-4000, 4000)
+
+
+def random_world(rng, kind, faces):
+    top = rng.choice([750, 300, 0, -20])
+    floor = rng.choice([None, 20, top, top + 5, top - 3]) if kind == "container" else None
+    ground = rng.choice([None, 0, 0, 10, top])
+    xmin, ymin = rng.choice([-500, -200, 0]), rng.choice([-300, -150, 0])
+    xmax, ymax = xmin + rng.choice([0, 1, 400, 1000, -1, -3]), ymin + rng.choice([0, 2, 300, -2])
+    return dict(kind=kind, top=top, floor=floor, ground=ground,
+                extent=(xmin, xmax, ymin, ymax), area=rng.choice([0, 20, 1000, 600000]),
+                faces=faces)
+
+
+def scene_text(w, o1="obj", o2="sup"):
+    xmin, xmax, ymin, ymax = w["extent"]
+    out = [f"object1({o1}).", f"object2({o2},{w['kind']}).", "action(release).",
+           f"top_height({o2},{w['top']}).",
+           f"surface_extent({o2},{xmin},{xmax},{ymin},{ymax}).",
+           f"half_size({o1},20,20,20).", f"surface_area({o2},{w['area']})."]
+    if w["ground"] is not None:
+        out.append(f"ground_height({w['ground']}).")
+    if w["floor"] is not None:
+        out.append(f"floor_height({o2},{w['floor']}).")
+    out += [f"has_face({o1},{f})." for f in w["faces"]]
+    return "\n".join(out) + "\n"
+
+
+def random_measurement(rng, w, tols):
+    """A measurement dict like qsrsim.measure.measure's, near the thresholds."""
+    heights = [w["top"], w["ground"] or 0] + ([] if w["floor"] is None else [w["floor"]])
+    xmin, xmax, ymin, ymax = w["extent"]
+    a2 = w["area"]
+    low = near(rng, heights)
+    high = rng.choice([low, low + 1, low + 40, near(rng, heights)])
+    at = tols.get("area_tol", 20)
+    ov = rng.choice([0, 20, 21, a2, max(a2 - 20, 0), max(a2 - 21, 0), 1600,
+                     rng.randint(0, 10 ** 6)])
+    a1 = rng.choice([0, 20, 1000, a2, a2 + 20, a2 + 21, ov, ov + at, ov + at + 1,
+                     rng.randint(0, 10 ** 6)])
+    gap = rng.choice([0, 1, 2, 3, rng.randint(0, 5000)])
+    bgap = rng.choice([0, 1, 2, 3, rng.randint(0, 5000)])
+    angles = [0, 261, 262, 263, 1571, 3142, 1000, rng.randint(0, 3142)]
+    edges = [-1, 0, 1, 19, 20, 21, 199, 200, 201, -20, -21, -200, -201, 500, -500]
+    comp = lambda: rng.choice(edges) if rng.random() < 0.8 else rng.randint(-4000, 4000)
+    lin = [comp(), comp(), comp()]
+    ang = [comp(), comp(), comp()]
+    return {
+        "position": [near(rng, [xmin, xmax]), near(rng, [ymin, ymax]), rng.randint(0, 900)],
+        "euler": [rng.randint(-3141, 3142) for _ in range(3)],
+        "lowest": low, "highest": high,
+        "tilt": rng.choice([0, 262, 1308, 1309, 1571, 1833, 1834, 3142,
+                            rng.randint(0, 3142)]),
+        "tilt_heading": rng.choice([0, 785, 786, 2356, 2357, -785, -786, -2356, -2357,
+                                    3142, -3141, rng.randint(-3141, 3142)]),
+        "face_angle": {f: rng.choice(angles) for f in w["faces"]},
+        "lin_vel": lin, "speed": sum(map(abs, lin)),
+        "ang_vel": ang, "ang_speed": sum(map(abs, ang)),
+        "xy": (a1, a2, ov, gap, bgap),
+    }
+
+
+MODEL = SimpleNamespace(object1="obj", object2="sup")
+MEASUREMENTS = ("position", "lowest", "highest", "tilt", "lin_vel", "ang_vel", "xy",
+                "face_angle", "euler")
+
+
+def full_facts(term, m, skip=()):
+    text = schema.measurement_facts(term, MODEL, m, compact=False)
+    lines = text.splitlines()
+    drop = {"xy": ("xy_",), "tilt": ("tilt(", "tilt_heading("),
+            "face_angle": ("face_angle(",)}
+    out = [line for line in lines
+           if not any(line.startswith(p) for s in skip for p in drop.get(s, (s + "(",)))]
+    return "\n".join(out) + "\n"
+
+
+def worlds(seed, n_worlds, kinds=("support", "container")):
+    rng = random.Random(seed)
+    for k in range(n_worlds):
+        kind = rng.choice(kinds)
+        faces = rng.choice([FACES, FACES, (), ("top", "front"), ("bottom",)])
+        yield rng, random_world(rng, kind, faces), CONSTS[k % len(CONSTS)]
+
+
+def shown(files, facts, consts, extra=SHOW):
+    return {str(s) for s in asp.solve(files, facts, consts, extra)}
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_full_form_decides_as_the_reference(seed):
+    """Full-form states (some measurements missing) with init, goal, instances."""
+    for rng, w, consts in worlds(seed, 8):
+        text = scene_text(w)
+        terms = ["init", "goal"] + [f"final({i})" for i in range(25)] + ["initial(3)"]
+        for t in terms:
+            skip = rng.sample(MEASUREMENTS, rng.choice([0, 0, 0, 1, 2]))
+            text += full_facts(t, random_measurement(rng, w, consts), skip)
+        text += "instance(0..24).\n"
+        if rng.random() < 0.3:
+            text += "user_label_aspect(p4). user_label_aspect(p2).\n"
+        old = shown([OLD / f for f in ALL_FILES], text, consts)
+        new = shown(asp.encoding_paths(ALL_FILES), text, consts)
+        assert old == new, (w, consts, sorted(old ^ new)[:8])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_compact_form_decides_as_the_full_form(seed):
+    """final_measured/23 gives the same holds/3 and labels as the full form."""
+    keep = ("holds", "label", "label_mismatch")
+    for rng, w, consts in worlds(100 + seed, 8):
+        base = scene_text(w) + full_facts("goal", random_measurement(rng, w, consts))
+        full = compact = base
+        for i in range(40):
+            m = random_measurement(rng, w, consts)
+            full += full_facts(f"final({i})", m)
+            compact += schema.measurement_facts(f"final({i})", MODEL, m)
+        full += "instance(0..39).\n"
+        compact += "instance(0..39).\n"
+        old = {s for s in shown([OLD / f for f in LABEL_FILES], full, consts, "")
+               if s.startswith(keep)}
+        new = {s for s in shown(asp.encoding_paths(LABEL_FILES), compact, consts, "")
+               if s.startswith(keep)}
+        assert old == new, (w, consts, sorted(old ^ new)[:8])
+
+
+def reference_label_batch(base, results, consts, aspects):
+    """label_batch as it was: reference encodings, full facts, sorted model."""
+    text = base + "".join(f"instance({i}).\n" + full_facts(f"final({i})", m)
+                          for i, reason, _, _, m in results if not reason)
+    if tuple(aspects) != ("p1", "p3"):
+        text += "".join(f"user_label_aspect({a}).\n" for a in aspects)
+    symbols = asp.solve([OLD / f for f in LABEL_FILES], text, consts)
+    out: dict[int, dict] = {}
+    for s in asp.atoms(symbols, "label", 2):
+        out.setdefault(s.arguments[0].number, {})["label"] = s.arguments[1].number
+    for s in asp.atoms(symbols, "holds", 3):
+        term = s.arguments[0]
+        if term.name == "final":
+            out.setdefault(term.arguments[0].number, {})[str(s.arguments[1])] = str(s.arguments[2])
+    return out
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_label_batch_reports_what_the_reference_model_says(seed):
+    # a kind of object2 without bands of its own leaves P1 undescribed
+    # below the top; a final state without instance/1 is described only
+    for rng, w, consts in worlds(200 + seed, 8, ("support", "container", "shelf")):
+        aspects = rng.choice([("p1", "p3"), ("p1", "p3"), ("p4",), ("p2", "p5")])
+        scene = SimpleNamespace(label_aspects=aspects, consts=consts)
+        base = (scene_text(w) + full_facts("goal", random_measurement(rng, w, consts))
+                + full_facts("final(999)", random_measurement(rng, w, consts)))
+        results, measured = [], []
+        for i in range(60):
+            if rng.random() < 0.1:
+                results.append((i, "fell_through", 10, False, None))
+                measured.append((i, "fell_through", 10, False, None))
+                continue
+            m = random_measurement(rng, w, consts)
+            results.append((i, "", 100, True,
+                            schema.measurement_facts(schema.term_final(i), MODEL, m)))
+            measured.append((i, "", 100, True, m))
+        got = label.label_batch(scene, base, results)
+        want = reference_label_batch(base, measured, consts, aspects)
+        assert got == want, (w, consts)
