@@ -38,9 +38,20 @@ ang_sign(S,O1,Sx,Sy,Sz) :- state(S), object1(O1), ang_vel(S,O1,Wx,Wy,Wz),
     spin_band(Sx,X1,X2), X1 <= Wx, Wx <= X2,
     spin_band(Sy,Y1,Y2), Y1 <= Wy, Wy <= Y2,
     spin_band(Sz,Z1,Z2), Z1 <= Wz, Wz <= Z2.
+% compact form: with spin_tol >= 0 the sign of a component V is
+% (|V-t| - |V-t-1| - |V+t| + |V+t+1|) / 2 with t = spin_tol (the first pair of
+% absolute values steps from -1 to 1 at V > t, the second at V < -t): one
+% atom per state, no join; a negative spin_tol (two signs possible) takes
+% the bands as the full form does
 ang_sign(final(I),O1,Sx,Sy,Sz) :-
     final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,Wx,Wy,Wz,_,_,_,_),
-    object1(O1),
+    object1(O1), spin_tol >= 0,
+    Sx = (|Wx-spin_tol|-|Wx-spin_tol-1|-|Wx+spin_tol|+|Wx+spin_tol+1|)/2,
+    Sy = (|Wy-spin_tol|-|Wy-spin_tol-1|-|Wy+spin_tol|+|Wy+spin_tol+1|)/2,
+    Sz = (|Wz-spin_tol|-|Wz-spin_tol-1|-|Wz+spin_tol|+|Wz+spin_tol+1|)/2.
+ang_sign(final(I),O1,Sx,Sy,Sz) :-
+    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,Wx,Wy,Wz,_,_,_,_),
+    object1(O1), spin_tol < 0,
     spin_band(Sx,X1,X2), X1 <= Wx, Wx <= X2,
     spin_band(Sy,Y1,Y2), Y1 <= Wy, Wy <= Y2,
     spin_band(Sz,Z1,Z2), Z1 <= Wz, Wz <= Z2.

@@ -38,9 +38,20 @@ lin_sign(S,O1,Sx,Sy,Sz) :- state(S), object1(O1), lin_vel(S,O1,Vx,Vy,Vz),
     move_band(Sx,X1,X2), X1 <= Vx, Vx <= X2,
     move_band(Sy,Y1,Y2), Y1 <= Vy, Vy <= Y2,
     move_band(Sz,Z1,Z2), Z1 <= Vz, Vz <= Z2.
+% compact form: with move_tol >= 0 the sign of a component V is
+% (|V-t| - |V-t-1| - |V+t| + |V+t+1|) / 2 with t = move_tol (the first pair of
+% absolute values steps from -1 to 1 at V > t, the second at V < -t): one
+% atom per state, no join; a negative move_tol (two signs possible) takes
+% the bands as the full form does
 lin_sign(final(I),O1,Sx,Sy,Sz) :-
     final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,Vx,Vy,Vz,_,_,_,_,_,_,_),
-    object1(O1),
+    object1(O1), move_tol >= 0,
+    Sx = (|Vx-move_tol|-|Vx-move_tol-1|-|Vx+move_tol|+|Vx+move_tol+1|)/2,
+    Sy = (|Vy-move_tol|-|Vy-move_tol-1|-|Vy+move_tol|+|Vy+move_tol+1|)/2,
+    Sz = (|Vz-move_tol|-|Vz-move_tol-1|-|Vz+move_tol|+|Vz+move_tol+1|)/2.
+lin_sign(final(I),O1,Sx,Sy,Sz) :-
+    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,Vx,Vy,Vz,_,_,_,_,_,_,_),
+    object1(O1), move_tol < 0,
     move_band(Sx,X1,X2), X1 <= Vx, Vx <= X2,
     move_band(Sy,Y1,Y2), Y1 <= Vy, Vy <= Y2,
     move_band(Sz,Z1,Z2), Z1 <= Vz, Vz <= Z2.

@@ -69,29 +69,11 @@ faced(O1) :- object1(O1), has_face(O1,F), face_rank(F,_).
 #defined final_measured/23.
 
 %*! up_candidate(S,O1,F,A,K)
-Face F (rank K) of object1 has angle A <= upright_tol to +z in state S.
-The compact form gives the six angles in rank order, one rule each.
+Face F (rank K) of object1 has angle A <= upright_tol to +z in state S
+(full form).
 *%
 up_candidate(S,O1,F,A,K) :- state(S), faced(O1), has_face(O1,F),
     face_rank(F,K), face_angle(S,O1,F,A), A <= upright_tol.
-up_candidate(final(I),O1,top,A,K) :-
-    final_measured(I,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
-    A <= upright_tol, faced(O1), has_face(O1,top), face_rank(top,K).
-up_candidate(final(I),O1,bottom,A,K) :-
-    final_measured(I,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
-    A <= upright_tol, faced(O1), has_face(O1,bottom), face_rank(bottom,K).
-up_candidate(final(I),O1,front,A,K) :-
-    final_measured(I,_,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_,_,_),
-    A <= upright_tol, faced(O1), has_face(O1,front), face_rank(front,K).
-up_candidate(final(I),O1,back,A,K) :-
-    final_measured(I,_,_,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_,_),
-    A <= upright_tol, faced(O1), has_face(O1,back), face_rank(back,K).
-up_candidate(final(I),O1,left,A,K) :-
-    final_measured(I,_,_,_,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_,_),
-    A <= upright_tol, faced(O1), has_face(O1,left), face_rank(left,K).
-up_candidate(final(I),O1,right,A,K) :-
-    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,A,_,_,_,_,_,_,_,_,_,_),
-    A <= upright_tol, faced(O1), has_face(O1,right), face_rank(right,K).
 
 %*! beaten(S,O1,F)
 Another up candidate is closer to +z than face F (or as close, with a
@@ -102,11 +84,43 @@ beaten(S,O1,F) :- up_candidate(S,O1,F,A,_), up_candidate(S,O1,_,A2,_),
 beaten(S,O1,F) :- up_candidate(S,O1,F,A,K), up_candidate(S,O1,_,A,K2),
     K2 < K.
 
-%*! some_face_up(S,O1)
-Some face of object1 points up in state S: it has an up candidate (the
-candidate with the smallest angle, then rank, is never beaten).
+%*! up_face(S,O1,F)
+Face F of object1 is the face pointing up in state S (at most one).  In
+the compact form the six angles A1..A6 come in rank order (#sup for a
+face object1 does not have), so face K is up when A_K <= upright_tol and
+no other face beats it: A_J > A_K for the lower ranks J < K and
+A_J >= A_K for the higher ones.
 *%
-some_face_up(S,O1) :- up_candidate(S,O1,_,_,_).
+up_face(S,O1,F) :- up_candidate(S,O1,F,_,_), not beaten(S,O1,F).
+up_face(final(I),O1,top) :-
+    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    A1 <= upright_tol,
+    A2 >= A1, A3 >= A1, A4 >= A1, A5 >= A1, A6 >= A1, object1(O1).
+up_face(final(I),O1,bottom) :-
+    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    A2 <= upright_tol,
+    A1 > A2, A3 >= A2, A4 >= A2, A5 >= A2, A6 >= A2, object1(O1).
+up_face(final(I),O1,front) :-
+    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    A3 <= upright_tol,
+    A1 > A3, A2 > A3, A4 >= A3, A5 >= A3, A6 >= A3, object1(O1).
+up_face(final(I),O1,back) :-
+    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    A4 <= upright_tol,
+    A1 > A4, A2 > A4, A3 > A4, A5 >= A4, A6 >= A4, object1(O1).
+up_face(final(I),O1,left) :-
+    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    A5 <= upright_tol,
+    A1 > A5, A2 > A5, A3 > A5, A4 > A5, A6 >= A5, object1(O1).
+up_face(final(I),O1,right) :-
+    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    A6 <= upright_tol,
+    A1 > A6, A2 > A6, A3 > A6, A4 > A6, A5 > A6, object1(O1).
+
+%*! some_face_up(S,O1)
+Some face of object1 points up in state S (full form).
+*%
+some_face_up(S,O1) :- up_face(S,O1,_), state(S).
 
 %*! no_face_up(S,O1,T,H)
 Object1 has faces, none up in state S; its tilt is T, tilt heading H.
@@ -114,8 +128,9 @@ Object1 has faces, none up in state S; its tilt is T, tilt heading H.
 no_face_up(S,O1,T,H) :- state(S), faced(O1), tilt(S,O1,T),
     tilt_heading(S,O1,H), not some_face_up(S,O1).
 no_face_up(final(I),O1,T,H) :-
-    final_measured(I,_,_,_,_,T,H,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
-    faced(O1), not some_face_up(final(I),O1).
+    final_measured(I,_,_,_,_,T,H,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    A1 > upright_tol, A2 > upright_tol, A3 > upright_tol,
+    A4 > upright_tol, A5 > upright_tol, A6 > upright_tol, faced(O1).
 
 %*! lying(S,O1)
 Object1 (no face up) lies on a side: tilt within side_tol of pi/2.
@@ -136,23 +151,17 @@ holds(S,p3,orientation_free(O1)) :- state(S), object1(O1), not faced(O1),
 holds(final(I),p3,orientation_free(O1)) :- object1(O1), not faced(O1),
     final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_).
 vocabulary(p3,straight_along_z,1,"object1 stands straight along z: its top face points up").
-holds(S,p3,straight_along_z(O1)) :- up_candidate(S,O1,top,_,_),
-    not beaten(S,O1,top).
+holds(S,p3,straight_along_z(O1)) :- up_face(S,O1,top).
 vocabulary(p3,upside_down,1,"object1 is upside down: its bottom face points up").
-holds(S,p3,upside_down(O1)) :- up_candidate(S,O1,bottom,_,_),
-    not beaten(S,O1,bottom).
+holds(S,p3,upside_down(O1)) :- up_face(S,O1,bottom).
 vocabulary(p3,front_up,1,"object1 lies with its front face (+x) up").
-holds(S,p3,front_up(O1)) :- up_candidate(S,O1,front,_,_),
-    not beaten(S,O1,front).
+holds(S,p3,front_up(O1)) :- up_face(S,O1,front).
 vocabulary(p3,back_up,1,"object1 lies with its back face (-x) up").
-holds(S,p3,back_up(O1)) :- up_candidate(S,O1,back,_,_),
-    not beaten(S,O1,back).
+holds(S,p3,back_up(O1)) :- up_face(S,O1,back).
 vocabulary(p3,left_up,1,"object1 lies with its left face (+y) up").
-holds(S,p3,left_up(O1)) :- up_candidate(S,O1,left,_,_),
-    not beaten(S,O1,left).
+holds(S,p3,left_up(O1)) :- up_face(S,O1,left).
 vocabulary(p3,right_up,1,"object1 lies with its right face (-y) up").
-holds(S,p3,right_up(O1)) :- up_candidate(S,O1,right,_,_),
-    not beaten(S,O1,right).
+holds(S,p3,right_up(O1)) :- up_face(S,O1,right).
 vocabulary(p3,lying_on_side,1,"no face up and the top axis about horizontal (tilt within side_tol of pi/2)").
 holds(S,p3,lying_on_side(O1)) :- lying(S,O1).
 vocabulary(p3,tilted_east,1,"tilted, top axis leaning east (heading in (-pi/4, pi/4])").

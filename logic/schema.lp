@@ -152,8 +152,7 @@ from it as it would from state(final(I)) with the full-form facts
   position(final(I),O1,X,Y,_)      (z is not read by the vocabulary)
   lowest L, highest U, tilt T, tilt_heading H,
   face_angle of the faces top, bottom, front, back, left, right in
-  this order (a face without has_face/2 has no angle: 0 is written and
-  ignored),
+  this order (#sup for a face without has_face/2: a sphere has six),
   lin_vel Vx,Vy,Vz and ang_vel Wx,Wy,Wz,
   xy_area(final(I),O1,A1), xy_area(final(I),O2,A2) with A2 from
   surface_area/2, xy_overlap Ov, xy_gap G, xy_boundary_gap B.

@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import clingo
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -97,19 +98,20 @@ def _instance_ranges(indices: list[int]) -> str:
 
 
 #: the output of one batch (instead of show.lp): per instance whose final
-#: state holds one predicate in each aspect one term (I, L, P1..P5); for
+#: state holds one predicate in each aspect one term (I, (L, P1..P5)); for
 #: any other final state its label/2 and holds/3 as (I, L) and (I, A, P)
 #: (an aspect not described, several predicates in one aspect, no
-#: instance/1 fact).  One shown term per instance is what keeps the
-#: Python side of a batch short: each term costs a few clingo API calls.
+#: instance/1 fact).  Python pays a few clingo API calls per shown term;
+#: the row (L, P1..P5) is one symbol shared by every instance with the
+#: same outcome, so it is decoded once.
 _BATCH_SHOW = """
-batch_row(I,L,P1,P2,P3,P4,P5) :- label(I,L), holds(final(I),p1,P1),
+batch_row(I,(L,P1,P2,P3,P4,P5)) :- label(I,L), holds(final(I),p1,P1),
     holds(final(I),p2,P2), holds(final(I),p3,P3), holds(final(I),p4,P4),
     holds(final(I),p5,P5).
-batch_rowed(I) :- batch_row(I,_,_,_,_,_,_).
+batch_rowed(I) :- batch_row(I,_).
 #show.
-#show (I,L,P1,P2,P3,P4,P5) : batch_row(I,L,P1,P2,P3,P4,P5).
-#show (I,L) : label(I,L), not batch_rowed(I).
+#show (I,R) : batch_row(I,R).
+#show (I,L,0) : label(I,L), not batch_rowed(I).
 #show (I,A,P) : holds(final(I),A,P), not batch_rowed(I).
 """
 
@@ -128,53 +130,48 @@ def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int
     symbols = asp.solve(asp.encoding_paths(files),
                         base_facts + label_facts(scene, results), scene.consts,
                         extra_text=_BATCH_SHOW, sort=False)
-    rows: dict[int, list] = {}      # instance -> its (first) row's arguments
+    out: dict[int, dict] = {}
+    decoded: dict = {}              # row symbol -> {"label": L, "p1": ..., "p5": ...}
+    rows: dict[int, object] = {}    # instance -> its (first) row symbol
     others: list[tuple[int, list]] = []
     for sym in symbols:
         args = sym.arguments
         i = args[0].number
-        if len(args) == 7 and i not in rows:
-            rows[i] = args
+        if len(args) == 2 and i not in rows:
+            row = args[1]
+            rows[i] = row
+            template = decoded.get(row)
+            if template is None:
+                template = decoded[row] = _decode_row(row)
+            out[i] = dict(template)
         else:
             others.append((i, args))
-    text: dict = {}                 # symbol -> str: the few distinct terms
-    number: dict = {}               # symbol -> int: the labels 0 and 1
-
-    def as_text(sym) -> str:
-        t = text.get(sym)
-        if t is None:
-            t = text[sym] = str(sym)
-        return t
-
-    def as_number(sym) -> int:
-        n = number.get(sym)
-        if n is None:
-            n = number[sym] = sym.number
-        return n
-
-    out: dict[int, dict] = {}
-    for i, args in rows.items():
-        row = {"label": as_number(args[1])}
-        for aspect, pred in zip(_ROW_ASPECTS, args[2:]):
-            row[aspect] = as_text(pred)
-        out[i] = row
     if others:                      # several rows of one state, or no row
         best: dict[tuple[int, str], object] = {}
-        for i, args in rows.items():
-            best.update(((i, a), p) for a, p in zip(_ROW_ASPECTS, args[2:]))
+        for i, row in rows.items():
+            best.update(((i, a), p) for a, p in zip(_ROW_ASPECTS, row.arguments[1:]))
         for i, args in others:
             entry = out.setdefault(i, {})
-            if len(args) == 3:
+            if len(args) == 2:       # a further row
+                label_, *preds = args[1].arguments
+                entry["label"] = label_.number
+                pairs = list(zip(_ROW_ASPECTS, preds))
+            elif args[2].type == clingo.SymbolType.Number:   # (I, L, 0)
+                entry["label"] = args[1].number
+                pairs = []
+            else:                    # (I, A, P)
                 pairs = [(str(args[1]), args[2])]
-            else:
-                entry["label"] = as_number(args[1])
-                pairs = list(zip(_ROW_ASPECTS, args[2:]))
             for aspect, pred in pairs:
                 old = best.get((i, aspect))
                 if old is None or old < pred:
                     best[i, aspect] = pred
-                    entry[aspect] = as_text(pred)
+                    entry[aspect] = str(pred)
     return out
+
+
+def _decode_row(row) -> dict:
+    label_, *preds = row.arguments
+    return {"label": label_.number, **{a: str(p) for a, p in zip(_ROW_ASPECTS, preds)}}
 
 
 def batch_rows(states: np.ndarray, results: list[tuple], labels: dict[int, dict]) -> list[dict]:

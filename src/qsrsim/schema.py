@@ -100,13 +100,14 @@ def final_measured_fact(index, m: dict) -> str:
     """The compact fact ``final_measured/23`` of final state ``final(index)``.
 
     Object2's area (``m["xy"][1]``) is not repeated: it is the scene fact
-    ``surface_area/2``.
+    ``surface_area/2``.  A face object1 does not have gets the angle
+    ``#sup`` (it can neither point up nor beat another face).
     """
     x, y, _ = m["position"]
     fa = m["face_angle"]
     a1, _, ov, gap, bgap = m["xy"]
     values = [x, y, m["lowest"], m["highest"], m["tilt"], m["tilt_heading"],
-              *(fa.get(f, 0) for f in COMPACT_FACES),
+              *(fa.get(f, "#sup") for f in COMPACT_FACES),
               *m["lin_vel"], *m["ang_vel"], a1, ov, gap, bgap]
     return f"final_measured({index},{','.join(map(str, values))}).\n"
 
