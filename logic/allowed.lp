@@ -143,24 +143,46 @@ condition(K,A,O1,O2,2) :- candidate(K,A,O1,O2), nbins_model(A,O1,O2),
 
 % --------------------------- Condition 3 ------------------------------
 
+%*! bin_range(A,O1,O2,P,B,Lo,Hi)
+A value V of P falls in bin B when Lo <= V <= Hi: the bounds of bin/8,
+with bin 1 open below and the last bin (B = NB) open above (#inf, #sup).
+Computed once per model, so a candidate joins its value with the bins
+instead of deriving an atom per bin it is above or below.
+*%
+bin_range(A,O1,O2,P,1,#inf,Hi) :- bin(A,O1,O2,P,1,_,Hi,_),
+    nbins(A,O1,O2,P,NB), 1 < NB.
+bin_range(A,O1,O2,P,1,#inf,#sup) :- bin(A,O1,O2,P,1,_,_,_),
+    nbins(A,O1,O2,P,1).
+bin_range(A,O1,O2,P,B,Lo,Hi) :- bin(A,O1,O2,P,B,Lo,Hi,_), B > 1,
+    nbins(A,O1,O2,P,NB), B < NB.
+bin_range(A,O1,O2,P,B,Lo,#sup) :- bin(A,O1,O2,P,B,Lo,_,_), B > 1,
+    nbins(A,O1,O2,P,B).
+
 %*! above_lower(K,A,O1,O2,P,B)
 The value of P in candidate K is not below bin B (bin 1 is open below).
+Only derived for a parameter with two values (conflicting_value/5),
+where a value may be above a bin and another below it.
 *%
-above_lower(K,A,O1,O2,P,1) :- value(K,A,O1,O2,P,_), bin(A,O1,O2,P,1,_,_,_).
+above_lower(K,A,O1,O2,P,1) :- value(K,A,O1,O2,P,_), bin(A,O1,O2,P,1,_,_,_),
+                              conflicting_value(K,A,O1,O2,P).
 above_lower(K,A,O1,O2,P,B) :- value(K,A,O1,O2,P,V), bin(A,O1,O2,P,B,Lo,_,_),
-                              B > 1, V >= Lo.
+                              B > 1, V >= Lo, conflicting_value(K,A,O1,O2,P).
 
 %*! below_upper(K,A,O1,O2,P,B)
-The value of P in candidate K is not above bin B (the last bin is open above).
+The value of P in candidate K is not above bin B (the last bin is open
+above).  Only derived for a parameter with two values.
 *%
 below_upper(K,A,O1,O2,P,B) :- value(K,A,O1,O2,P,_), bin(A,O1,O2,P,B,_,_,_),
-                              nbins(A,O1,O2,P,B).
+                              nbins(A,O1,O2,P,B), conflicting_value(K,A,O1,O2,P).
 below_upper(K,A,O1,O2,P,B) :- value(K,A,O1,O2,P,V), bin(A,O1,O2,P,B,_,Hi,_),
-                              nbins(A,O1,O2,P,NB), B < NB, V <= Hi.
+                              nbins(A,O1,O2,P,NB), B < NB, V <= Hi,
+                              conflicting_value(K,A,O1,O2,P).
 
 %*! in_bin(K,A,O1,O2,P,B)
 The value of P in candidate K falls in bin B (exactly one B per P).
 *%
+in_bin(K,A,O1,O2,P,B) :- value(K,A,O1,O2,P,V), bin_range(A,O1,O2,P,B,Lo,Hi),
+                         Lo <= V, V <= Hi, not conflicting_value(K,A,O1,O2,P).
 in_bin(K,A,O1,O2,P,B) :- above_lower(K,A,O1,O2,P,B), below_upper(K,A,O1,O2,P,B).
 
 %*! candidate_cumulative_strength(K,A,O1,O2,Sum)

@@ -203,3 +203,45 @@ def test_label_batch_reports_what_the_reference_model_says(seed):
         got = label.label_batch(scene, base, results)
         want = reference_label_batch(base, measured, consts, aspects)
         assert got == want, (w, consts)
+
+
+# ---------------------------------------------------------------- allowed
+
+def test_allowed_decides_as_the_reference():
+    """allowed.lp (bins joined by range) == the reference (atoms per bin
+    edge), on random, edge, omitted, conflicting and unknown values."""
+    import numpy as np
+    from qsrsim import PARAMETERS
+    from qsrsim.nbins import NBinsClassifier
+    from qsrsim.results import UNIT_SCALE, write_results
+    from test_allowed import KEY, LIM, synthetic
+
+    X, y = synthetic(n=600, seed=5)
+    model = NBinsClassifier(limits=LIM * UNIT_SCALE).fit(X * UNIT_SCALE, y)
+    result = write_results(model, PARAMETERS, "release", "die", "table",
+                           Path(__import__("tempfile").mkdtemp()) / "nbins.lp")
+    rng = random.Random(9)
+    lo, hi = LIM[:, 0] * 1000, LIM[:, 1] * 1000
+    lines = []
+    for k in range(300):
+        for f, p in enumerate(PARAMETERS):
+            r = rng.random()
+            if r < 0.05:
+                continue                                  # omitted: counts as 0
+            edges = result.edges[f]
+            v = rng.choice([int(rng.uniform(lo[f] - 50, hi[f] + 50)),
+                            int(np.ceil(rng.choice(edges))) + rng.choice([-1, 0, 1]),
+                            int(result.int_sval()[f]) + rng.choice([-2, -1, 0, 1, 2])])
+            lines.append(f"candidate_state({k},{KEY},{p},{v}).")
+            if r > 0.97:                                  # a second value
+                lines.append(f"candidate_state({k},{KEY},{p},{v + rng.choice([-300, 7])}).")
+        if rng.random() < 0.03:
+            lines.append(f"candidate_state({k},{KEY},speed,3).")
+    sval = result.int_sval()
+    lines += [f"release_state({KEY},{p},{int(sval[f])})." for f, p in enumerate(PARAMETERS)]
+    facts = result.to_asp() + "\n".join(lines)
+    for consts in ({}, {"sval_tol_mm": 3, "sval_tol_mrad": 0}):
+        old = {str(s) for s in asp.solve([OLD / "allowed.lp"], facts, consts)}
+        new = {str(s) for s in asp.solve(asp.encoding_paths(["allowed.lp"]), facts, consts)}
+        assert old == new, sorted(old ^ new)[:8]
+        assert any(s.startswith("conflicting_value(") for s in new)
