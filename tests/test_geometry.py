@@ -158,3 +158,21 @@ def test_semicircular_top():
     assert s.height == pytest.approx(0.75)
     assert s.hull.area == pytest.approx(math.pi * 0.25 / 2, rel=0.01)
     assert s.hull.bounds[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_batch_measurement_equals_one_by_one():
+    from qsrsim.geometry import xy_relation
+    from qsrsim.measure import measure_batch
+    model = model_for()
+    rng = np.random.default_rng(4)
+    states = [BodyState.from_params(np.concatenate([rng.uniform(-0.7, 0.7, 2), rng.uniform(0, 1, 1),
+                                                    rng.uniform(-3.2, 3.2, 3), rng.uniform(-2, 2, 6)]))
+              for _ in range(300)]
+    states.append(BodyState.from_params([0, 0, 0.77, math.pi, 0, 0] + [0] * 6))
+    batch = measure_batch(model, states)
+    for s, m in zip(states, batch):
+        assert m == measure(model, s)
+        R = quat_to_matrix(s.orientation)
+        rel = xy_relation(model.hull_points @ R.T + s.position, model.surface.hull)
+        assert m["xy"] == tuple(round(v * f) for v, f in zip(rel, (1e6, 1e6, 1e6, 1e3, 1e3)))
+        assert m["lowest"] == round(1000 * float((model.markers.points @ R.T + s.position)[:, 2].min()))

@@ -344,3 +344,24 @@ def xy_relation(points: np.ndarray, other: "shapely.Polygon") -> tuple[float, fl
     b1 = hull.exterior if hull.geom_type == "Polygon" else hull
     boundary_gap = b1.distance(other.exterior)
     return area1, other.area, overlap, gap, boundary_gap
+
+
+def xy_relations(points: np.ndarray, other: "shapely.Polygon") -> np.ndarray:
+    """:func:`xy_relation` for many point sets at once (shapely array functions).
+
+    points : (k, n, 2) float  x, y of object1's hull points, per state
+    other : shapely Polygon
+    returns : (k, 5) float  area1, area2, overlap, gap, boundary gap (m, m^2)
+    """
+    k, n, _ = points.shape
+    hulls = shapely.convex_hull(shapely.multipoints(
+        points.reshape(-1, 2), indices=np.repeat(np.arange(k), n)))
+    out = np.empty((k, 5))
+    out[:, 0] = shapely.area(hulls)
+    out[:, 1] = other.area
+    out[:, 2] = shapely.area(shapely.intersection(hulls, other))
+    out[:, 3] = shapely.distance(hulls, other)
+    polygon = shapely.get_type_id(hulls) == 3
+    rims = np.where(polygon, shapely.boundary(hulls), hulls)  # a flat hull is its own rim
+    out[:, 4] = shapely.distance(rims, other.exterior)
+    return out

@@ -28,13 +28,14 @@ from qsrsim import PARAMETERS, __version__, asp, schema
 from qsrsim.dataset import ASPECTS, read_meta, rows_to_table, write_table
 from qsrsim.errors import InputError
 from qsrsim.limits import Limits, compute_limits, sample
-from qsrsim.measure import SceneModel, measure
+from qsrsim.measure import SceneModel, measure_batch
 from qsrsim.scene import Scene
 
 #: instances per clingo grounding and per part file
 BATCH = 500
-#: instances per task sent to a worker
-CHUNK = 25
+#: instances per task sent to a worker at most (simulated, then labelled
+#: there in one grounding)
+CHUNK = 250
 
 
 # ----------------------------------------------------------------------
@@ -43,25 +44,40 @@ CHUNK = 25
 _WORKER: dict = {}
 
 
-def _init_worker(scene: Scene, model: SceneModel) -> None:
+def _init_worker(scene: Scene, model: SceneModel, base: str = "",
+                 states: np.ndarray | None = None) -> None:
+    """Build this process's world once; ``base`` = scene + goal facts."""
     from qsrsim.sim import Simulator
     _WORKER["sim"] = Simulator(scene, updated=True)
-    _WORKER["model"] = model
+    _WORKER.update(model=model, scene=scene, base=base, states=states)
 
 
 def simulate_chunk(task) -> list[tuple]:
     """Simulate a chunk; returns (index, reason, steps, settled, facts) each."""
     start, states = task
+    if isinstance(states, int):     # (start, count): states sent once, at start-up
+        states = _WORKER["states"][start:start + states]
     sim, model = _WORKER["sim"], _WORKER["model"]
+    rollouts = [sim.release(params) for params in states]
+    measured = iter(measure_batch(model, [r.final for r in rollouts if r.ok]))
     out = []
-    for k, params in enumerate(states):
+    for k, r in enumerate(rollouts):
         i = start + k
-        r = sim.release(params)
-        facts = None
-        if r.ok:
-            facts = schema.measurement_facts(schema.term_final(i), model, measure(model, r.final))
+        facts = (schema.measurement_facts(schema.term_final(i), model, next(measured))
+                 if r.ok else None)
         out.append((i, r.reason, r.steps, r.settled, facts))
     return out
+
+
+def process_chunk(task) -> list[dict]:
+    """Simulate a chunk and label it in one grounding: dataset rows.
+
+    Labelling runs in the worker, so the parent only collects rows: on two
+    cores a parent grounding would take its time from the simulations.
+    """
+    results = simulate_chunk(task)
+    labels = label_batch(_WORKER["scene"], _WORKER["base"], results)
+    return batch_rows(_WORKER["states"], results, labels)
 
 
 # ----------------------------------------------------------------------
@@ -306,18 +322,21 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     model = d.model
     base = schema.scene_facts(model) + schema.state_facts("goal", model, d.rollout.final)
     bar = _progress(n, resumed, progress)
-    runs = _contiguous_chunks(todo, CHUNK)
+    # chunks small enough that every worker gets several, large enough that
+    # the grounding of each (labelled in the worker) is mostly instances
+    size = max(25, min(CHUNK, -(-len(todo) // (4 * jobs)))) if todo else CHUNK
+    runs = _contiguous_chunks(todo, size)
     tasks = [(start, states[start:start + size]) for start, size in runs]
     try:
-        pending: list[tuple] = []
-        for res in _map(scene, model, tasks, jobs):
-            pending.extend(res)
-            bar.update(len(res))
-            while len(pending) >= BATCH:
-                _flush(scene, base, states, pending[:BATCH], parts, meta)
-                pending = pending[BATCH:]
+        pending: list[dict] = []
+        for rows in _map(scene, model, base, states, tasks, jobs):
+            pending.extend(rows)
+            bar.update(len(rows))
+            if len(pending) >= BATCH:
+                _write_part(pending, parts, meta)
+                pending = []
         if pending:
-            _flush(scene, base, states, pending, parts, meta)
+            _write_part(pending, parts, meta)
     finally:
         bar.close()
 
@@ -356,23 +375,25 @@ def _contiguous_chunks(indices: list[int], size: int) -> list[tuple[int, int]]:
     return runs
 
 
-def _map(scene: Scene, model: SceneModel, tasks: list, jobs: int):
-    """Results of ``simulate_chunk`` over ``tasks``, in task order."""
+def _map(scene: Scene, model: SceneModel, base: str, states: np.ndarray,
+         tasks: list, jobs: int):
+    """Rows of ``process_chunk`` over ``tasks``, in task order."""
     if not tasks:
         return
     if jobs == 1:
-        _init_worker(scene, model)
+        _init_worker(scene, model, base, states)
         try:
             for t in tasks:
-                yield simulate_chunk(t)
+                yield process_chunk(t)
         finally:
             _WORKER.pop("sim").close()
         return
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
     ctx = mp.get_context(method)
-    pool = ctx.Pool(jobs, initializer=_init_worker, initargs=(scene, model))
+    pool = ctx.Pool(jobs, initializer=_init_worker, initargs=(scene, model, base, states))
     try:
-        yield from pool.imap(simulate_chunk, tasks, chunksize=1)
+        yield from pool.imap(process_chunk, [(start, len(chunk)) for start, chunk in tasks],
+                             chunksize=1)
         pool.close()
     except BaseException:
         pool.terminate()
@@ -381,11 +402,9 @@ def _map(scene: Scene, model: SceneModel, tasks: list, jobs: int):
         pool.join()
 
 
-def _flush(scene, base, states, results, parts: Path, meta: dict) -> None:
-    labels = label_batch(scene, base, results)
-    table = rows_to_table(batch_rows(states, results, labels), meta)
-    first = results[0][0]
-    write_table(table, parts / f"part-{first:09d}.parquet")
+def _write_part(rows: list[dict], parts: Path, meta: dict) -> None:
+    table = rows_to_table(rows, meta)
+    write_table(table, parts / f"part-{rows[0]['instance']:09d}.parquet")
 
 
 def describe_rollouts(scene: Scene, description, rollouts) -> list[tuple[dict, dict, int | None]]:

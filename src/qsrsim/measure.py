@@ -15,7 +15,7 @@ import numpy as np
 
 from qsrsim.geometry import (FACE_NORMALS, FACES, Markers, Surface, euler_to_quat,
                              hull_vertices, matrix_to_euler, object1_markers,
-                             object2_surface, quat_to_matrix, xy_relation)
+                             object2_surface, quat_to_matrix, xy_relations)
 from qsrsim.scene import Scene
 
 MM = 1000.0          # m -> mm, rad -> mrad
@@ -96,48 +96,74 @@ def _face_axes(faces: tuple[str, ...]) -> np.ndarray:
     return np.array([FACE_NORMALS[f] for f in faces], dtype=float).reshape(-1, 3)
 
 
-def measure(model: SceneModel, state: BodyState) -> dict:
-    """Integer measurements of one state (see ``logic/schema.lp``).
+def _quat_matrices(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices of unit quaternions.
 
-    Returns
-    -------
-    dict
-        ``position`` (3,), ``euler`` (3,), ``lowest``, ``highest``,
-        ``tilt``, ``tilt_heading``, ``face_angle`` {face: mrad},
-        ``lin_vel`` (3,), ``speed``, ``ang_vel`` (3,), ``ang_speed``,
-        ``xy`` (area1, area2, overlap, gap, boundary_gap) in mm^2 / mm.
+    q : (k, 4) float  x, y, z, w
+    returns : (k, 3, 3) float
     """
-    R = quat_to_matrix(state.orientation)
-    hull = model.hull_points @ R.T + state.position
-    z_all = model.markers.points @ R[2] + state.position[2]
-    axis = R[:, 2]
-    horiz = float(np.hypot(axis[0], axis[1]))
-    heading = float(np.arctan2(axis[1], axis[0])) if horiz > 1e-9 else 0.0
-    faces = model.faces
-    face_cos = model.face_axes @ R[2]
-    lin, ang = state.linear, state.angular
-    # everything in one vector, scaled and rounded once (this runs per instance)
-    v = np.concatenate([
-        state.position, matrix_to_euler(R),
-        [z_all.min(), z_all.max(), np.arccos(np.clip(axis[2], -1.0, 1.0)), heading],
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], 1)
+
+
+def _euler(R: np.ndarray) -> np.ndarray:
+    """pybullet Euler angles of rotation matrices (k, 3, 3) -> (k, 3)."""
+    r20 = R[:, 2, 0]
+    pitch = np.arcsin(np.clip(-r20, -1.0, 1.0))
+    regular = np.abs(r20) < 1 - 1e-9
+    roll = np.where(regular, np.arctan2(R[:, 2, 1], R[:, 2, 2]), 0.0)
+    yaw = np.where(regular, np.arctan2(R[:, 1, 0], R[:, 0, 0]),
+                   np.arctan2(-R[:, 0, 1], R[:, 1, 1]))
+    return np.column_stack([roll, pitch, yaw])
+
+
+def measure_batch(model: SceneModel, states) -> list[dict]:
+    """Integer measurements of many states at once (see ``logic/schema.lp``).
+
+    Vectorised over the states: numpy for the poses, shapely's array
+    functions for the xy hulls.  Each dict has ``position`` (3,),
+    ``euler`` (3,), ``lowest``, ``highest``, ``tilt``, ``tilt_heading``,
+    ``face_angle`` {face: mrad}, ``lin_vel`` (3,), ``speed``, ``ang_vel``
+    (3,), ``ang_speed`` and ``xy`` (area1, area2, overlap, gap,
+    boundary_gap) in mm^2 / mm.
+    """
+    states = list(states)
+    if not states:
+        return []
+    pos = np.array([s.position for s in states], dtype=float)
+    R = _quat_matrices(np.array([s.orientation for s in states], dtype=float))
+    lin = np.array([s.linear for s in states], dtype=float)
+    ang = np.array([s.angular for s in states], dtype=float)
+    z = np.einsum("nj,kj->kn", model.markers.points, R[:, 2, :]) + pos[:, 2:3]
+    axis = R[:, :, 2]                                     # local +z in the world
+    heading = np.where(np.hypot(axis[:, 0], axis[:, 1]) > 1e-9,
+                       np.arctan2(axis[:, 1], axis[:, 0]), 0.0)
+    face_cos = R[:, 2, :] @ model.face_axes.T             # (k, faces)
+    v = np.column_stack([
+        pos, _euler(R), z.min(axis=1), z.max(axis=1),
+        np.arccos(np.clip(axis[:, 2], -1.0, 1.0)), heading,
         np.arccos(np.clip(face_cos, -1.0, 1.0)),
-        lin, [np.sqrt(lin @ lin)], ang, [np.sqrt(ang @ ang)],
+        lin, np.linalg.norm(lin, axis=1), ang, np.linalg.norm(ang, axis=1),
     ])
     iv = np.rint(v * MM).astype(np.int64).tolist()
-    area1, area2, overlap, gap, bgap = xy_relation(hull, model.surface.hull)
-    k = 10 + len(faces)
-    return {
-        "position": iv[0:3],
-        "euler": iv[3:6],
-        "lowest": iv[6],
-        "highest": iv[7],
-        "tilt": iv[8],
-        "tilt_heading": iv[9],
-        "face_angle": dict(zip(faces, iv[10:k])),
-        "lin_vel": iv[k:k + 3],
-        "speed": iv[k + 3],
-        "ang_vel": iv[k + 4:k + 7],
-        "ang_speed": iv[k + 7],
-        "xy": (round(area1 * MM2), round(area2 * MM2), round(overlap * MM2),
-               round(gap * MM), round(bgap * MM)),
-    }
+    hull_xy = (np.einsum("nj,kij->kni", model.hull_points, R) + pos[:, None, :])[:, :, :2]
+    xy = np.rint(xy_relations(hull_xy, model.surface.hull)
+                 * np.array([MM2, MM2, MM2, MM, MM])).astype(np.int64).tolist()
+    faces = model.faces
+    f = 10 + len(faces)
+    return [{
+        "position": row[0:3], "euler": row[3:6], "lowest": row[6], "highest": row[7],
+        "tilt": row[8], "tilt_heading": row[9], "face_angle": dict(zip(faces, row[10:f])),
+        "lin_vel": row[f:f + 3], "speed": row[f + 3], "ang_vel": row[f + 4:f + 7],
+        "ang_speed": row[f + 7], "xy": tuple(rel),
+    } for row, rel in zip(iv, xy)]
+
+
+def measure(model: SceneModel, state: BodyState) -> dict:
+    """Integer measurements of one state (see :func:`measure_batch`)."""
+    return measure_batch(model, [state])[0]
