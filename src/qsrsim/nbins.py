@@ -167,6 +167,12 @@ class NBinsClassifier(ClassifierMixin, BaseEstimator):
         Lower and upper limit of each feature (the step-2 limits the
         instances were drawn from), divided into the bins.  ``None`` uses
         the training minimum and maximum of each feature.
+    moment_scale : float or array-like of shape (n_features,), default=None
+        Factor applied to the values before the class moments (and so the
+        weights) are computed; ``None`` means 1.  Mean and variance depend
+        on units, skewness and kurtosis do not, so the weights do too:
+        qsrsim fits in integer units (mm, mrad, ...: exact bins in ASP) and
+        passes 1e-3, which gives the weights of SI units, the paper's.
 
     Attributes
     ----------
@@ -215,10 +221,11 @@ class NBinsClassifier(ClassifierMixin, BaseEstimator):
     [1, 0]
     """
 
-    def __init__(self, bin_mul=1.8, aug_bin=4, limits=None):
+    def __init__(self, bin_mul=1.8, aug_bin=4, limits=None, moment_scale=None):
         self.bin_mul = bin_mul
         self.aug_bin = aug_bin
         self.limits = limits
+        self.moment_scale = moment_scale
 
     # ------------------------------------------------------------------ fit
     def _check_params(self) -> None:
@@ -230,6 +237,18 @@ class NBinsClassifier(ClassifierMixin, BaseEstimator):
                 or self.aug_bin < 1):
             raise ValueError(
                 f"aug_bin must be a positive integer, got {self.aug_bin!r}")
+
+    def _moment_scale(self, n: int) -> np.ndarray:
+        if self.moment_scale is None:
+            return np.ones(n)
+        try:
+            scale = np.broadcast_to(np.asarray(self.moment_scale, dtype=np.float64), (n,))
+        except (TypeError, ValueError):
+            raise ValueError(f"moment_scale must be a positive number or {n} positive "
+                             f"numbers, got {self.moment_scale!r}") from None
+        if not np.all(np.isfinite(scale)) or np.any(scale <= 0):
+            raise ValueError(f"moment_scale must be positive and finite, got {self.moment_scale!r}")
+        return scale
 
     def _check_limits(self, X: np.ndarray) -> np.ndarray:
         n = X.shape[1]
@@ -297,7 +316,8 @@ class NBinsClassifier(ClassifierMixin, BaseEstimator):
         X0, X1 = X[~is1], X[is1]
         m, n0, n1 = X.shape[0], X0.shape[0], X1.shape[0]
 
-        importances, weights = feature_weights(X0, X1)
+        scale = self._moment_scale(X.shape[1])
+        importances, weights = feature_weights(X0 * scale, X1 * scale)
         ranks = feature_ranks(weights)
         n_bins = number_of_bins(ranks, float(self.bin_mul), int(self.aug_bin))
 
