@@ -285,3 +285,21 @@ def test_predict_is_sign_of_decision_function(X, T, split):
     d = clf.decision_function(T)
     assert np.all(np.isfinite(d))
     assert clf.predict(T).tolist() == np.where(d > 0, 1, 0).tolist()
+
+
+def test_moment_scale_gives_the_weights_of_other_units():
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1, 1, size=(400, 4))
+    y = (X[:, 0] + 0.3 * rng.normal(size=400) > 0).astype(int)
+    si = NBinsClassifier(limits=[[-1, 1]] * 4).fit(X, y)
+    mm = NBinsClassifier(limits=[[-1000, 1000]] * 4, moment_scale=1e-3).fit(X * 1000, y)
+    raw = NBinsClassifier(limits=[[-1000, 1000]] * 4).fit(X * 1000, y)
+    assert np.allclose(mm.weights_, si.weights_)
+    assert np.array_equal(mm.n_bins_, si.n_bins_)
+    assert np.array_equal(mm.predict(X * 1000), si.predict(X))
+    # without it, means and variances in mm outweigh skewness and kurtosis
+    assert not np.allclose(raw.weights_, si.weights_)
+    with pytest.raises(ValueError, match="moment_scale"):
+        NBinsClassifier(moment_scale=-1).fit(X, y)
+    with pytest.raises(ValueError, match="moment_scale"):
+        NBinsClassifier(moment_scale=[1, 2]).fit(X, y)
