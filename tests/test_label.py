@@ -137,6 +137,9 @@ def test_resume_onto_other_seed_refused(tmp_path):
     r = _run("label", other, "-n", 50, "--seed", 1, "-o", out)
     assert r.returncode == 2 and "another scene" in r.stderr
     assert out.read_bytes() == before
+    r = _run("label", DIE, "-n", 30, "--seed", 2, "--fresh", "-o", out)  # start over on purpose
+    assert r.returncode == 0 and "(0 resumed)" in r.stdout
+    assert read_meta(out)["seed"] == 2 and pq.read_table(out).num_rows == 30
 
 
 def test_extending_a_finished_dataset(tmp_path):

@@ -167,9 +167,8 @@ class Method:
 
 
 def _nbins(limits_si):
-    from qsrsim.nbins import NBinsClassifier
-    from qsrsim.results import UNIT_SCALE
-    return NBinsClassifier(bin_mul=1.8, aug_bin=4, limits=np.asarray(limits_si) * UNIT_SCALE)
+    from qsrsim.results import nbins_model
+    return nbins_model(limits_si)
 
 
 def _scaled(estimator):

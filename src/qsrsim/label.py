@@ -258,7 +258,7 @@ def _same_run(old: dict, new: dict, where: Path) -> None:
                     "label_aspects": f"label aspects {old.get('label_aspects')}",
                     "consts": f"constants {old.get('consts')}"}[key]
             raise InputError(f"{where}: holds a run of {what}; refusing to mix it with "
-                             f"this one (use another -o, or delete it)")
+                             f"this one (use another output, or --fresh to start over)")
 
 
 def _read_parts(parts: Path) -> list[pa.Table]:
@@ -280,11 +280,13 @@ def _progress(total: int, initial: int, enabled: bool | None):
 
 
 def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
-                  progress: bool | None = None, description=None) -> LabelResult:
+                  progress: bool | None = None, description=None,
+                  fresh: bool = False) -> LabelResult:
     """Sample, simulate and label ``n`` releases of ``scene`` into ``out``.
 
     Resumes a run interrupted earlier (same scene, seed, vocabulary);
-    extends a finished dataset when ``n`` grew.
+    extends a finished dataset when ``n`` grew.  ``fresh`` discards what
+    ``out`` (and its part folder) held and starts over.
     """
     from qsrsim.describe import describe
     if n <= 0:
@@ -298,6 +300,9 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     limits = compute_limits(d)
     meta = run_meta(scene, n, seed, limits)
     parts = _parts_dir(out)
+    if fresh:
+        out.unlink(missing_ok=True)
+        shutil.rmtree(parts, ignore_errors=True)
 
     done_tables: list[pa.Table] = []
     if out.exists():

@@ -360,6 +360,19 @@ def _write_atomic(pairs: list[tuple[Path, str]]) -> None:
                 pass
 
 
+def nbins_model(limits_si, bin_mul: float = 1.8, aug_bin: int = 4):
+    """An unfitted N-Bins for data in integer units (SI x :data:`UNIT_SCALE`).
+
+    Bins divide ``limits_si`` x UNIT_SCALE (exact integer bins for ASP);
+    the class moments, and so the weights, are computed in SI units, the
+    units of the paper (``moment_scale = 1 / UNIT_SCALE``).
+    """
+    from qsrsim.nbins import NBinsClassifier
+    return NBinsClassifier(bin_mul=bin_mul, aug_bin=aug_bin,
+                           limits=np.asarray(limits_si, dtype=float) * UNIT_SCALE,
+                           moment_scale=1.0 / UNIT_SCALE)
+
+
 def fit_training(data, bin_mul: float = 1.8, aug_bin: int = 4, source=None):
     """Fit N-Bins on a :class:`qsrsim.dataset.TrainingData` in integer units.
 
@@ -367,7 +380,6 @@ def fit_training(data, bin_mul: float = 1.8, aug_bin: int = 4, source=None):
     naming ``source`` for data N-Bins cannot learn from (no labelled rows,
     one class, degenerate limits).
     """
-    from qsrsim.nbins import NBinsClassifier
     where = source if source is not None else "dataset"
     if data.X.shape[0] == 0:
         raise InputError(f"{where}: no labelled instances")
@@ -375,7 +387,7 @@ def fit_training(data, bin_mul: float = 1.8, aug_bin: int = 4, source=None):
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise InputError(f"{where}: limits of {name} must satisfy lo < hi, "
                              f"got [{lo!r}, {hi!r}]")
-    model = NBinsClassifier(bin_mul=bin_mul, aug_bin=aug_bin, limits=data.limits * UNIT_SCALE)
+    model = nbins_model(data.limits, bin_mul, aug_bin)
     try:
         return model.fit(data.X * UNIT_SCALE, data.y)
     except ValueError as exc:

@@ -116,7 +116,7 @@ class RunResult:
 
 def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
-              log=print) -> RunResult:
+              log=print, fresh: bool = False) -> RunResult:
     """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>)."""
     from qsrsim.dataset import load_training
     from qsrsim.results import fit_training, write_results
@@ -149,7 +149,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
                       "(mm, mrad, mm/s, mrad/s)\n" + limits.asp_facts())
     files.append("limits.lp")
     lab = label_dataset(scene, n, seed, jobs, out / "dataset.parquet",
-                        progress=progress, description=d)
+                        progress=progress, description=d, fresh=fresh)
     files.append("dataset.parquet")
     log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
         f"{lab.unusable} unusable ({lab.seconds:.1f} s)")

@@ -21,3 +21,6 @@ def add_sampling_arguments(p, n_default: int = 3000) -> None:
                    help="show the progress bar even when stderr is not a terminal")
     p.add_argument("--no-progress", dest="progress", action="store_false",
                    help="never show the progress bar")
+    p.add_argument("--fresh", action="store_true",
+                   help="discard an existing dataset (or interrupted run) and start over; "
+                        "by default a run resumes, and refuses a dataset of another run")

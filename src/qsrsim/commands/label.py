@@ -22,7 +22,7 @@ def run(args) -> int:
 
     scene = load_scene(args.scene)
     res = label_dataset(scene, args.n, args.seed, args.jobs, Path(args.output),
-                        progress=args.progress)
+                        progress=args.progress, fresh=args.fresh)
     rate = (res.n - res.resumed) / res.seconds if res.seconds > 0 else float("nan")
     print(f"{res.path}: {res.n} instances ({res.resumed} resumed), "
           f"{res.desired} desired, {res.undesired} undesired, {res.unusable} unusable; "

@@ -21,5 +21,5 @@ def run(args) -> int:
 
     scene = load_scene(args.scene)
     run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
-              record=args.record, progress=args.progress)
+              record=args.record, progress=args.progress, fresh=args.fresh)
     return 0
