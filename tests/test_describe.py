@@ -51,3 +51,13 @@ def test_describe_facts_unwritable(tmp_path, cli):
     (tmp_path / "file").write_text("x")
     r = cli("describe", ROOT / "scenes" / "die_table.toml", "--facts", tmp_path / "file" / "f.lp")
     assert r.returncode == 2 and "Traceback" not in r.stderr and "--facts" in r.stderr
+
+
+def test_example_starting_inside_the_table_is_a_clear_error(tmp_path, cli):
+    text = (ROOT / "scenes" / "die_table.toml").read_text()
+    text = "\n".join(l for l in text.splitlines() if not l.startswith(("operator", "problem")))
+    bad = tmp_path / "sunk.toml"
+    bad.write_text(text.replace("z = 0.80", "z = 0.74"))
+    r = cli("describe", bad)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert str(bad) in r.stderr and "penetrating" in r.stderr

@@ -9,9 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import clingo
-
 from qsrsim import asp, schema
+from qsrsim.errors import InputError
 from qsrsim.measure import SceneModel
 from qsrsim.scene import Scene
 from qsrsim.sim import Rollout, Simulator
@@ -51,7 +50,7 @@ def holds_by_state(symbols) -> dict[str, dict[str, str]]:
     return out
 
 
-def run_example(scene: Scene, model: SceneModel | None = None, record: bool = False) -> Rollout:
+def run_example(scene: Scene, record: bool = False) -> Rollout:
     """Simulate the example release in the model as it was (no clutter)."""
     with Simulator(scene, updated=False) as sim:
         return sim.release(scene.example.vector, duration=scene.example.duration,
@@ -66,10 +65,20 @@ def example_facts(scene: Scene, model: SceneModel, rollout: Rollout) -> str:
 
 
 def describe(scene: Scene, record: bool = False) -> Description:
-    """Run and describe the example simulation of ``scene``."""
+    """Run and describe the example simulation of ``scene``.
+
+    Raises
+    ------
+    InputError
+        When the example's simulation went wrong (starts inside object2,
+        NaN, shot away): there is nothing to describe.
+    """
     from qsrsim.vocabulary import DESCRIPTION_FILES
     model = SceneModel.from_scene(scene)
-    rollout = run_example(scene, model, record=record)
+    rollout = run_example(scene, record=record)
+    if not rollout.ok:
+        raise InputError(f"{scene.path}: the example simulation went wrong "
+                         f"({rollout.reason}); check [example]")
     facts = example_facts(scene, model, rollout)
     symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES), facts, scene.consts)
     return Description(scene, model, rollout, facts, holds_by_state(symbols))
@@ -79,5 +88,3 @@ def conjunction(preds: dict[str, str]) -> str:
     """``P1 & P2 & ... & P5`` in aspect order."""
     return " & ".join(preds.get(a, "?") for a in ASPECTS)
 
-
-__all__ = ["Description", "describe", "holds_by_state", "conjunction", "clingo"]

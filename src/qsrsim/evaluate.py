@@ -70,7 +70,7 @@ import numpy as np
 
 from qsrsim import PARAMETERS
 from qsrsim.errors import InputError
-from qsrsim.util import write_text_atomic
+from qsrsim.util import prepare_folder, write_text_atomic
 
 DEFAULT_SIZES = (100, 250, 500, 1000, 2000, 3000)
 DEFAULT_SEEDS = 3
@@ -667,19 +667,11 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
     budget = check_arguments(sizes, seeds, test, jobs, budget, scoring)
     methods = default_methods() if methods is None else list(methods)
     out = Path(out) if out is not None else Path("runs") / scene.name / "evaluation"
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"--out {out}: cannot create ({exc.strerror})") from None
+    prepare_folder(out)
     t0 = time.perf_counter()
     seconds = {}
 
     d = describe(scene)
-    if not d.rollout.ok:
-        raise InputError(f"{scene.path}: the example simulation went wrong "
-                         f"({d.rollout.reason}); fix [example]")
     limits_si = compute_limits(d).si
 
     # 1. the unseen balanced test pool (fails early when infeasible)

@@ -21,7 +21,7 @@ from qsrsim.errors import InputError
 from qsrsim.label import describe_rollouts, label_dataset
 from qsrsim.limits import UNITS_SI, compute_limits
 from qsrsim.scene import Scene
-from qsrsim.util import write_text_atomic
+from qsrsim.util import prepare_folder, write_text_atomic
 
 VALIDATION_STATES = 100
 
@@ -122,12 +122,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     from qsrsim.results import fit_training, write_results
 
     out = Path(out) if out is not None else Path("runs") / scene.name
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"--out {out}: cannot create ({exc.strerror})") from None
+    prepare_folder(out)
     if record < 0:
         raise InputError(f"--record {record}: must be >= 0")
     t0 = time.perf_counter()
@@ -139,9 +134,6 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     files.append("description.lp")
     log(f"[1] S_init = {conjunction(d.s_init)}")
     log(f"    S_goal = {conjunction(d.s_goal)}")
-    if not d.rollout.ok:
-        raise InputError(f"{scene.path}: the example simulation went wrong "
-                         f"({d.rollout.reason}); fix [example]")
 
     # step 2
     limits = compute_limits(d)

@@ -26,3 +26,15 @@ def write_text_atomic(path: Path, text: str, what: str = "output") -> None:
         except OSError:
             pass
         raise InputError(f"{what} {path}: cannot write ({exc.strerror})") from None
+
+
+def prepare_folder(path: Path, what: str = "--out") -> Path:
+    """Create output folder ``path`` (and parents); InputError naming ``what``."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{what} {path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{what} {path}: cannot create ({exc.strerror})") from None
+    return path
