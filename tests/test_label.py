@@ -175,3 +175,28 @@ shapes = [ { type = "box", size = [0.4, 0.3, 0.3], offset = [0.0, 0.0, 0.9] } ]
     good = [row for row in rows if not row["reason"]]
     assert all(row["label"] in (0, 1) for row in good)
     assert len(load_training(out).y) == len(good)
+
+
+def test_progress_bar_on_a_terminal_only(tmp_path):
+    import pty
+    quiet = _run("label", DIE, "-n", 60, "-o", tmp_path / "q.parquet")
+    assert quiet.returncode == 0 and quiet.stderr == ""          # not a tty: no bar
+    master, slave = pty.openpty()
+    p = subprocess.Popen([sys.executable, "-m", "qsrsim", "label", str(DIE), "-n", "60",
+                          "-o", str(tmp_path / "t.parquet")], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=slave)
+    os.close(slave)
+    p.wait(timeout=120)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        seen += chunk
+    os.close(master)
+    text = seen.decode(errors="replace")
+    assert p.returncode == 0
+    assert "60/60" in text and "inst/s" in text   # count, rate (and ETA) of tqdm

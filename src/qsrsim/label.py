@@ -275,8 +275,14 @@ def _progress(total: int, initial: int, enabled: bool | None):
     from tqdm import tqdm
     if enabled is None:
         enabled = sys.stderr.isatty()
+    try:
+        width, height = os.get_terminal_size(sys.stderr.fileno())
+    except (OSError, ValueError):
+        width = height = 0
+    # a terminal of unknown size reports 0 x 0, which would hide tqdm's bar
     return tqdm(total=total, initial=initial, unit="inst", disable=not enabled,
-                desc="simulating", smoothing=0.1, dynamic_ncols=True)
+                desc="simulating", smoothing=0.1, file=sys.stderr,
+                ncols=width if width >= 40 else 80, nrows=height if height > 0 else 24)
 
 
 def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
