@@ -16,9 +16,10 @@ from qsrsim.errors import InputError
 from qsrsim.paths import logic_file
 
 
-def encoding_paths(names: Iterable[str]) -> list[Path]:
-    """Paths of encodings of ``logic/`` given by file name."""
-    return [logic_file(n) for n in names]
+def encoding_paths(names: Iterable[str], extra: Iterable[Path] = ()) -> list[Path]:
+    """Paths of encodings of ``logic/`` given by file name, then ``extra``
+    files (a scene's own ``logic = [...]``)."""
+    return [logic_file(n) for n in names] + [Path(p) for p in extra]
 
 
 def solve(programs: Sequence[Path | str],
@@ -56,7 +57,7 @@ def solve(programs: Sequence[Path | str],
     messages: list[str] = []
 
     def logger(code, message):
-        messages.append(message.strip())
+        messages.append(" ".join(message.split()))  # one line per message
 
     args = ["--warn=none"]
     for name, value in (consts or {}).items():

@@ -80,7 +80,7 @@ def describe(scene: Scene, record: bool = False) -> Description:
         raise InputError(f"{scene.path}: the example simulation went wrong "
                          f"({rollout.reason}); check [example]")
     facts = example_facts(scene, model, rollout)
-    symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES), facts, scene.consts)
+    symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES, scene.logic), facts, scene.consts)
     return Description(scene, model, rollout, facts, holds_by_state(symbols))
 
 

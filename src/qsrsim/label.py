@@ -143,7 +143,7 @@ def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int
     """
     from qsrsim.vocabulary import LABEL_FILES
     files = [f for f in LABEL_FILES if f != "show.lp"]
-    symbols = asp.solve(asp.encoding_paths(files),
+    symbols = asp.solve(asp.encoding_paths(files, scene.logic),
                         base_facts + label_facts(scene, results), scene.consts,
                         extra_text=_BATCH_SHOW, sort=False)
     out: dict[int, dict] = {}
@@ -151,6 +151,8 @@ def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int
     rows: dict[int, object] = {}    # instance -> its (first) row symbol
     others: list[tuple[int, list]] = []
     for sym in symbols:
+        if sym.name or not sym.arguments:  # shown by a scene's own logic file
+            continue
         args = sym.arguments
         i = args[0].number
         if len(args) == 2 and i not in rows:
@@ -436,7 +438,7 @@ def describe_rollouts(scene: Scene, description, rollouts) -> list[tuple[dict, d
             parts.append(f"instance({i}).\n")
     if tuple(scene.label_aspects) != ("p1", "p3"):
         parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
-    symbols = asp.solve(asp.encoding_paths(LABEL_FILES), "".join(parts), scene.consts)
+    symbols = asp.solve(asp.encoding_paths(LABEL_FILES, scene.logic), "".join(parts), scene.consts)
     holds = holds_by_state(symbols)
     labels = {s.arguments[0].number: s.arguments[1].number for s in asp.atoms(symbols, "label", 2)}
     return [(holds.get(schema.term_initial(i), {}), holds.get(schema.term_final(i), {}),

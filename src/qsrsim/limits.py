@@ -46,7 +46,7 @@ class Limits:
 def compute_limits(description) -> Limits:
     """Derive the limits from a :class:`qsrsim.describe.Description`."""
     from qsrsim.vocabulary import LIMIT_FILES
-    symbols = asp.solve(asp.encoding_paths(LIMIT_FILES), description.facts,
+    symbols = asp.solve(asp.encoding_paths(LIMIT_FILES, description.scene.logic), description.facts,
                         description.scene.consts, extra_text="#show bound/4.")
     errors = sorted(str(s.arguments[0]) for s in asp.atoms(symbols, "limit_error", 1))
     if errors:

@@ -104,6 +104,7 @@ class Scene:
     problem: Path | None = None
     label_aspects: tuple[str, ...] = ("p1", "p3")
     consts: dict = field(default_factory=dict)
+    logic: tuple[Path, ...] = ()
     digest: str = ""
 
     @property
@@ -367,6 +368,18 @@ def load_scene(path: str | Path) -> Scene:
         )
         ph.finish()
 
+    logic_raw = top.get("logic", [])
+    if not isinstance(logic_raw, list) or any(not isinstance(f, str) for f in logic_raw):
+        top.fail("logic", "expected a list of .lp file names")
+    logic = []
+    for f in logic_raw:
+        lp = (path.parent / f).resolve()
+        if lp.suffix != ".lp":
+            top.fail("logic", f"expected .lp files, got {f!r}")
+        if not lp.is_file():
+            top.fail("logic", f"ASP file not found: {lp}")
+        logic.append(lp)
+
     consts_raw = top.get("consts", {})
     if not isinstance(consts_raw, dict) or any(
             not _NAME.match(k) or isinstance(v, bool) or not isinstance(v, int)
@@ -375,12 +388,13 @@ def load_scene(path: str | Path) -> Scene:
     top.finish()
 
     digest = hashlib.sha256(data).hexdigest()
-    for body in (o1, o2, *clutter):
-        for s in body.shapes:
-            if s.file is not None:
-                digest = hashlib.sha256((digest + hashlib.sha256(s.file.read_bytes())
-                                         .hexdigest()).encode()).hexdigest()
+    referenced = [s.file for body in (o1, o2, *clutter) for s in body.shapes
+                  if s.file is not None] + logic
+    for f in referenced:
+        digest = hashlib.sha256((digest + hashlib.sha256(f.read_bytes())
+                                 .hexdigest()).encode()).hexdigest()
     return Scene(path=path, name=name, action=action, object1=o1, object2=o2,
                  clutter=tuple(clutter), example=Example(state, duration),
                  physics=physics, operator=op_path, problem=pr_path,
-                 label_aspects=tuple(aspects), consts=dict(consts_raw), digest=digest)
+                 label_aspects=tuple(aspects), consts=dict(consts_raw),
+                 logic=tuple(logic), digest=digest)
