@@ -187,7 +187,7 @@ def test_label_batch_reports_what_the_reference_model_says(seed):
     # below the top; a final state without instance/1 is described only
     for rng, w, consts in worlds(200 + seed, 8, ("support", "container", "shelf")):
         aspects = rng.choice([("p1", "p3"), ("p1", "p3"), ("p4",), ("p2", "p5")])
-        scene = SimpleNamespace(label_aspects=aspects, consts=consts)
+        scene = SimpleNamespace(label_aspects=aspects, consts=consts, logic=())
         base = (scene_text(w) + full_facts("goal", random_measurement(rng, w, consts))
                 + full_facts("final(999)", random_measurement(rng, w, consts)))
         results, measured = [], []
