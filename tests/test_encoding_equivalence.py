@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import pytest
 
 from qsrsim import asp, label, schema
-from qsrsim.vocabulary import DESCRIPTION_FILES, LABEL_FILES, LIMIT_FILES
+from qsrsim.vocabulary import LABEL_FILES, LIMIT_FILES
 
 OLD = Path(__file__).parent / "data" / "old_logic"
 FACES = ("top", "bottom", "front", "back", "left", "right")

@@ -11,13 +11,7 @@ the number of facts and terms, and a batch has thousands of states.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-
 from qsrsim.measure import MM2, SceneModel, measure, BodyState
-
-#: encodings deriving holds/3 for states (see qsrsim.vocabulary)
-STATE_TERMS = ("init", "goal")
-
 
 def term_initial(i: int) -> str:
     return f"initial({i})"
@@ -115,7 +109,3 @@ def final_measured_fact(index, m: dict) -> str:
 def state_facts(term: str, model: SceneModel, state: BodyState) -> str:
     """Measure ``state`` and render its facts under state term ``term``."""
     return measurement_facts(term, model, measure(model, state))
-
-
-def instance_facts(indices: Iterable[int]) -> str:
-    return "".join(f"instance({i}).\n" for i in indices)
