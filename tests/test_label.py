@@ -150,6 +150,10 @@ def test_extending_a_finished_dataset(tmp_path):
     assert r.returncode == 0 and "(40 resumed)" in r.stdout
     t = pq.read_table(out)
     assert t.num_rows == 60 and t.slice(0, 40).equals(first)
+    before = out.read_bytes()
+    r = _run("label", DIE, "-n", 20, "--seed", 1, "-o", out)   # never shrinks a dataset
+    assert r.returncode == 2 and "more than -n 20" in r.stderr and "Traceback" not in r.stderr
+    assert out.read_bytes() == before
 
 
 def test_unusable_instances_kept_with_reason_not_labelled(tmp_path):

@@ -328,6 +328,10 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     done: set[int] = set()
     for t in done_tables:
         done.update(t.column("instance").to_pylist())
+    if done and max(done) >= n:
+        raise InputError(f"{out}: already holds {len(done)} instances, more than -n {n}; "
+                         f"nothing is cut away (use -n {len(done)} or more, another "
+                         f"output, or --fresh)")
     states = sample(limits.si, n, seed)
     todo = [i for i in range(n) if i not in done]
     resumed = len(done & set(range(n)))
