@@ -354,7 +354,8 @@ def build_test_set(scene, d, test: int, budget: int, jobs: int, path: Path,
     half = test // 2
     n = min(budget, start or max(4 * test, 500))
     while True:
-        label_dataset(scene, n, seed, jobs, path, progress=progress, description=d)
+        label_dataset(scene, n, seed, jobs, path, progress=progress, description=d,
+                      keep_extra=True)
         data = load_training(path)
         inside = data.instances < n
         c1 = int(np.sum(inside & (data.y == 1)))
@@ -392,7 +393,8 @@ def build_training(scene, d, size: int, seed: int, jobs: int, path: Path, progre
 
     n = size
     while True:
-        label_dataset(scene, n, seed, jobs, path, progress=progress, description=d)
+        label_dataset(scene, n, seed, jobs, path, progress=progress, description=d,
+                      keep_extra=True)
         data = load_training(path)
         if len(data.y) >= size:
             order = np.argsort(data.instances, kind="stable")

@@ -289,12 +289,14 @@ def _progress(total: int, initial: int, enabled: bool | None):
 
 def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
                   progress: bool | None = None, description=None,
-                  fresh: bool = False) -> LabelResult:
+                  fresh: bool = False, keep_extra: bool = False) -> LabelResult:
     """Sample, simulate and label ``n`` releases of ``scene`` into ``out``.
 
     Resumes a run interrupted earlier (same scene, seed, vocabulary);
     extends a finished dataset when ``n`` grew.  ``fresh`` discards what
-    ``out`` (and its part folder) held and starts over.
+    ``out`` (and its part folder) held and starts over.  A dataset holding
+    more than ``n`` instances is an error, unless ``keep_extra`` (then it is
+    kept whole: the first ``n`` instances are there).
     """
     from qsrsim.describe import describe
     if n <= 0:
@@ -328,7 +330,10 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     done: set[int] = set()
     for t in done_tables:
         done.update(t.column("instance").to_pylist())
-    if done and max(done) >= n:
+    if done and max(done) >= n and keep_extra:
+        n = max(done) + 1
+        meta["n"] = n
+    elif done and max(done) >= n:
         raise InputError(f"{out}: already holds {len(done)} instances, more than -n {n}; "
                          f"nothing is cut away (use -n {len(done)} or more, another "
                          f"output, or --fresh)")
