@@ -111,7 +111,7 @@ def measurements(scene_path: Path, n: int, cache: Path | None):
     from qsrsim.scene import load_scene
     scene = load_scene(scene_path)
     d = describe(scene)
-    base = schema.scene_facts(d.model) + schema.state_facts("goal", d.model, d.rollout.final)
+    base = d.label_base()
     key = (str(scene_path), scene.digest, n)
     if cache is not None and cache.is_file():
         stored = pickle.loads(cache.read_bytes())

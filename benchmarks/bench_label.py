@@ -53,7 +53,7 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
 
-    from qsrsim import label, schema
+    from qsrsim import label
     from qsrsim.describe import describe
     from qsrsim.limits import compute_limits, sample
     from qsrsim.scene import load_scene
@@ -79,7 +79,7 @@ def main():
 
     label._init_worker(scene, d.model)
     results = label.simulate_chunk((0, states))
-    base = schema.scene_facts(d.model) + schema.state_facts("goal", d.model, d.rollout.final)
+    base = d.label_base()
     ground_t = []
     for _ in range(args.repeats):
         t0 = time.perf_counter()

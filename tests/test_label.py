@@ -11,7 +11,6 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import ROOT
 
-from qsrsim import schema
 from qsrsim.dataset import load_training, read_meta
 from qsrsim.describe import describe
 from qsrsim.label import _init_worker, label_batch, label_dataset, simulate_chunk, _WORKER
@@ -55,7 +54,7 @@ def test_die_beyond_the_edge_is_undesired_and_centre_desired(die_scene, die_desc
         res = simulate_chunk((0, np.array([beyond, centre])))
     finally:
         _WORKER.pop("sim").close()
-    base = schema.scene_facts(d.model) + schema.state_facts("goal", d.model, d.rollout.final)
+    base = d.label_base()
     labels = label_batch(die_scene, base, res)
     assert labels[0]["label"] == 0 and labels[0]["p1"] == "fallen_off(die,table)"
     assert labels[1]["label"] == 1 and labels[1]["p1"] == "on(die,table)"

@@ -40,6 +40,12 @@ class Description:
     def s_goal(self) -> dict[str, str]:
         return self.holds["goal"]
 
+    def label_base(self) -> str:
+        """What every labelling grounding starts from: the scene facts and
+        the measured ``goal`` state (S_goal is derived again with them)."""
+        return (schema.scene_facts(self.model)
+                + schema.state_facts("goal", self.model, self.rollout.final))
+
 
 def holds_by_state(symbols) -> dict[str, dict[str, str]]:
     """Group ``holds(S, Aspect, Pred)`` atoms: {str(S): {aspect: str(Pred)}}."""

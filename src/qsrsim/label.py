@@ -93,7 +93,7 @@ def label_facts(scene: Scene, results: list[tuple]) -> str:
     done = [(i, facts) for i, reason, _, _, facts in results if not reason]
     parts = [_instance_ranges([i for i, _ in done])]
     parts += [facts for _, facts in done]
-    if tuple(scene.label_aspects) != ("p1", "p3"):
+    if tuple(scene.label_aspects) != ("p1", "p3"):  # the scene's own replace the defaults
         parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
     return "".join(parts)
 
@@ -342,7 +342,7 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     resumed = len(done & set(range(n)))
 
     model = d.model
-    base = schema.scene_facts(model) + schema.state_facts("goal", model, d.rollout.final)
+    base = d.label_base()
     bar = _progress(n, resumed, progress)
     # chunks small enough that every worker gets several, large enough that
     # the grounding of each (labelled in the worker) is mostly instances
@@ -438,15 +438,12 @@ def describe_rollouts(scene: Scene, description, rollouts) -> list[tuple[dict, d
     from qsrsim.describe import holds_by_state
     from qsrsim.vocabulary import LABEL_FILES
     model = description.model
-    parts = [schema.scene_facts(model),
-             schema.state_facts("goal", model, description.rollout.final)]
-    for i, r in enumerate(rollouts):
-        parts.append(schema.state_facts(schema.term_initial(i), model, r.initial))
-        if r.ok:
-            parts.append(schema.state_facts(schema.term_final(i), model, r.final))
-            parts.append(f"instance({i}).\n")
-    if tuple(scene.label_aspects) != ("p1", "p3"):
-        parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
+    results = [(i, r.reason, r.steps, r.settled,
+                schema.state_facts(schema.term_final(i), model, r.final) if r.ok else None)
+               for i, r in enumerate(rollouts)]
+    parts = [description.label_base(), label_facts(scene, results)]
+    parts += [schema.state_facts(schema.term_initial(i), model, r.initial)
+              for i, r in enumerate(rollouts)]
     symbols = asp.solve(asp.encoding_paths(LABEL_FILES, scene.logic), "".join(parts), scene.consts)
     holds = holds_by_state(symbols)
     labels = {s.arguments[0].number: s.arguments[1].number for s in asp.atoms(symbols, "label", 2)}
