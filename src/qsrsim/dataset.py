@@ -51,10 +51,9 @@ def rows_to_table(rows: list[dict], meta: dict | None = None) -> pa.Table:
 
 def write_table(table: pa.Table, path: Path) -> None:
     """Write atomically: a temporary file renamed over ``path``."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    pq.write_table(table, tmp)
-    tmp.replace(path)
+    from qsrsim.util import atomic_output
+    with atomic_output(path) as tmp:
+        pq.write_table(table, tmp)
 
 
 def read_meta(path: Path) -> dict:

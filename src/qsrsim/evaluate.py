@@ -70,7 +70,7 @@ import numpy as np
 
 from qsrsim import PARAMETERS
 from qsrsim.errors import InputError
-from qsrsim.util import prepare_folder, write_text_atomic
+from qsrsim.util import atomic_output, prepare_folder, write_text_atomic
 
 DEFAULT_SIZES = (100, 250, 500, 1000, 2000, 3000)
 DEFAULT_SEEDS = 3
@@ -544,10 +544,11 @@ def plot_accuracy(summary, methods, sizes, path: Path, title: str) -> None:
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right", fontsize=8, ncol=2)
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_output(path) as tmp:
+            fig.savefig(tmp, format="png")
+    finally:
+        plt.close(fig)
 
 
 # ----------------------------------------------------------------------

@@ -28,12 +28,12 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
 from qsrsim.errors import InputError
+from qsrsim.util import write_text_atomic
 
 __all__ = [
     "OperatorEdit",
@@ -442,43 +442,8 @@ def _read_text(path: Path, what: str) -> str:
 
 
 def write_atomic(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename.
-
-    Readers see the old file or the new one, never a half-written one; on
-    any failure the old file is left as it was.  An existing file's
-    permission bits are kept; a symbolic link is written through, not
-    replaced.
-    """
-    path = Path(os.path.realpath(path))
-    if path.is_dir():
-        raise InputError(f"{path}: is a directory; give a file to write")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if path.exists():
-            mode = path.stat().st_mode & 0o7777
-        else:
-            umask = os.umask(0)
-            os.umask(umask)
-            mode = 0o666 & ~umask
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
-                                   dir=path.parent)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot write: {exc.strerror}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(exc, OSError):
-            raise InputError(f"{path}: cannot write: {exc.strerror}") from None
-        raise
+    """Write ``text`` to ``path`` atomically (see :func:`qsrsim.util.atomic_output`)."""
+    write_text_atomic(path, text)
 
 
 def add_allowed_file(domain_path: str | os.PathLike, action: str,

@@ -16,7 +16,6 @@ top +z blue) so that its orientation reads at a glance.
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,7 @@ from qsrsim._pybullet import Client, pb
 from qsrsim.errors import InputError
 from qsrsim.geometry import euler_to_quat, object2_surface, shape_mesh
 from qsrsim.scene import Scene, Shape
+from qsrsim.util import atomic_output
 
 FLOOR_RGBA = (0.82, 0.82, 0.80, 1.0)
 AXIS_RGBA = ((0.9, 0.1, 0.1, 1.0), (0.1, 0.7, 0.1, 1.0), (0.1, 0.2, 0.9, 1.0))
@@ -154,18 +154,9 @@ class Renderer(Client):
 
 def _save_png(image: Image.Image, path: str | Path) -> Path:
     """Write a PNG through a temporary file and a rename."""
-    path = Path(path)
-    if path.is_dir():
-        raise InputError(f"{path}: is a directory")
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_output(path) as tmp:
         image.save(tmp, format="PNG")
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise InputError(f"{path}: cannot write ({exc.strerror})") from None
-    return path
+    return Path(path)
 
 
 def render_image(scene: Scene, params, updated: bool = True, width: int = 640,

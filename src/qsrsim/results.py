@@ -52,7 +52,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -340,24 +339,15 @@ def twin_paths(path) -> tuple[Path, Path]:
 
 
 def _write_atomic(pairs: list[tuple[Path, str]]) -> None:
-    """Write every (path, text) to a temporary file, then rename them all."""
-    tmps = []
-    try:
-        for path, text in pairs:
-            tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            tmps.append(tmp)
+    """Write every (path, text); each file replaces its old one only once
+    all of them are written."""
+    from contextlib import ExitStack
+
+    from qsrsim.util import atomic_output
+    with ExitStack() as stack:
+        tmps = [stack.enter_context(atomic_output(path, "results")) for path, _ in pairs]
+        for tmp, (_, text) in zip(tmps, pairs):
             tmp.write_text(text, encoding="utf-8")
-        for (path, _), tmp in zip(pairs, tmps):
-            os.replace(tmp, path)
-    except OSError as exc:
-        where = exc.filename or pairs[0][0]
-        raise InputError(f"{where}: cannot write results ({exc.strerror or exc})") from None
-    finally:
-        for tmp in tmps:
-            try:
-                tmp.unlink()
-            except OSError:
-                pass
 
 
 def nbins_model(limits_si, bin_mul: float = 1.8, aug_bin: int = 4):
