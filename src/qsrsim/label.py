@@ -98,19 +98,23 @@ def label_facts(scene: Scene, results: list[tuple]) -> str:
     return "".join(parts)
 
 
+def _runs(indices: list[int]) -> list[tuple[int, int]]:
+    """Maximal runs of consecutive integers in sorted ``indices``: (first, last)."""
+    runs = []
+    for i in indices:
+        if runs and i == runs[-1][1] + 1:
+            runs[-1] = (runs[-1][0], i)
+        else:
+            runs.append((i, i))
+    return runs
+
+
 def _instance_ranges(indices: list[int]) -> str:
     """``instance/1`` facts for ``indices`` as one pooled fact of ranges."""
     if not indices:
         return ""
-    runs = []
-    lo = prev = indices[0]
-    for i in indices[1:]:
-        if i != prev + 1:
-            runs.append((lo, prev))
-            lo = i
-        prev = i
-    runs.append((lo, prev))
-    return "instance(" + ";".join(f"{a}..{b}" if a != b else f"{a}" for a, b in runs) + ").\n"
+    return "instance(" + ";".join(f"{a}..{b}" if a != b else f"{a}"
+                                  for a, b in _runs(indices)) + ").\n"
 
 
 #: the output of one batch (instead of show.lp): per instance whose final
@@ -383,18 +387,9 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
 
 
 def _contiguous_chunks(indices: list[int], size: int) -> list[tuple[int, int]]:
-    """Runs of consecutive indices cut into pieces of at most ``size``."""
-    runs = []
-    k = 0
-    while k < len(indices):
-        start = indices[k]
-        length = 1
-        while (k + length < len(indices) and length < size
-               and indices[k + length] == start + length):
-            length += 1
-        runs.append((start, length))
-        k += length
-    return runs
+    """Runs of consecutive indices cut into pieces of at most ``size``: (start, length)."""
+    return [(start, min(size, last + 1 - start))
+            for first, last in _runs(indices) for start in range(first, last + 1, size)]
 
 
 def _map(scene: Scene, model: SceneModel, base: str, states: np.ndarray,
