@@ -177,6 +177,20 @@ def test_condition3_agrees_with_predict_in_one_grounding(fitted):
 
 
 # ------------------------------------------------------- Conditions 1, 2
+def test_conditions_batch_agrees_with_single_queries(fitted):
+    from qsrsim.commands.allowed import conditions_batch, query
+    _, result, _ = fitted
+    rng = np.random.default_rng(11)
+    lims = np.array(result.int_svallim(), dtype=float)
+    states = [dict(zip(PARAMETERS, map(int, np.rint(row)))) for row in batch_states(result, rng)[:120]]
+    states += [dict(zip(PARAMETERS, map(int, np.rint(lims[:, 0] + rng.random(12) * (lims[:, 1] - lims[:, 0])))))
+               for _ in range(30)]                         # inside SValLim: Condition 2
+    states.append(dict(zip(PARAMETERS, result.int_sval())))  # Condition 1
+    batch = conditions_batch(result, states)
+    assert batch == [query(result, s)["conditions"] for s in states]
+    assert {(1, 2, 3), ()} <= {tuple(c) for c in batch} and any(2 in c for c in batch)
+
+
 def test_sval_allowed_by_condition_1(fitted):
     _, result, _ = fitted
     sval = dict(zip(PARAMETERS, result.int_sval()))

@@ -578,9 +578,10 @@ def check_in_simulation(scene, d, result, limits_si: np.ndarray,
     ``result`` is an :class:`qsrsim.results.NBinsResult`.  The random states
     are drawn uniformly inside the limits, rounded to the integer units of
     the ASP facts (the simulated state is the queried state), classified by
-    :func:`qsrsim.commands.allowed.query` and all simulated.
+    :func:`qsrsim.commands.allowed.conditions_batch` (one grounding) and all
+    simulated.
     """
-    from qsrsim.commands.allowed import query
+    from qsrsim.commands.allowed import conditions_batch
     from qsrsim.label import describe_rollouts
     from qsrsim.run import simulate_states, validate
 
@@ -591,8 +592,8 @@ def check_in_simulation(scene, d, result, limits_si: np.ndarray,
     rng = np.random.default_rng(s3)
     lo, hi = limits_si[:, 0], limits_si[:, 1]
     states_int = np.rint((lo + rng.random((n_random, len(lo))) * (hi - lo)) * u).astype(int)
-    conditions = [query(result, dict(zip(result.parameters, map(int, row))))["conditions"]
-                  for row in states_int]
+    conditions = conditions_batch(result, [dict(zip(result.parameters, map(int, row)))
+                                           for row in states_int])
     rollouts = simulate_states(scene, states_int / u)
     labels = [lab for _, _, lab in describe_rollouts(scene, d, rollouts)]
     only3 = [lab for c, lab in zip(conditions, labels) if c == [3]]

@@ -95,6 +95,24 @@ def query(result, state: dict[str, int], consts=None) -> dict:
     }
 
 
+def conditions_batch(result, states: list[dict[str, int]], consts=None) -> list[list[int]]:
+    """The conditions that hold for each integer-unit state, in one grounding.
+
+    Uses the batch form ``candidate_state/6`` of ``allowed.lp`` (candidate
+    ``K`` = the state's index); returns, per state, the sorted conditions
+    (empty when refused).
+    """
+    key = ",".join(asp_term(t) for t in (result.action, result.object1, result.object2))
+    candidates = "".join(f"candidate_state({k},{key},{asp_term(p)},{v}).\n"
+                         for k, state in enumerate(states) for p, v in state.items())
+    shown = solve([logic_file("allowed.lp")], facts=result.to_asp() + candidates,
+                  consts=consts)
+    out: list[list[int]] = [[] for _ in states]
+    for s in atoms(shown, "candidate_allowed_by", 5):
+        out[s.arguments[0].number].append(s.arguments[4].number)
+    return [sorted(c) for c in out]
+
+
 def format_answer(ans: dict) -> str:
     head = f"{ans['action']}({ans['object1']}, {ans['object2']})"
     lines = []
