@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 from shapely.geometry import box as sbox
 
 from qsrsim.geometry import (FACES, euler_to_matrix, euler_to_quat, matrix_to_euler,
-                             object1_markers, object2_surface, quat_to_matrix, xy_relation)
+                             object1_markers, object2_surface, quat_to_matrix, xy_relations)
 from qsrsim.measure import BodyState, SceneModel, measure
 from qsrsim.scene import Body, Shape
 from qsrsim._pybullet import pb
@@ -123,7 +123,7 @@ def square(cx, cy, h=0.02):
     ((0.60, 0.0), 0.0, 0.08, 0.08),           # DC: 8 cm away
 ])
 def test_xy_relation_hand_cases(centre, overlap, gap, bgap):
-    a1, a2, ov, g, bg = xy_relation(square(*centre), TABLE)
+    a1, a2, ov, g, bg = xy_relations(square(*centre)[None], TABLE)[0]
     assert a1 == pytest.approx(0.0016) and a2 == pytest.approx(0.6)
     assert ov == pytest.approx(overlap, abs=1e-12)
     assert g == pytest.approx(gap, abs=1e-12) and bg == pytest.approx(bgap, abs=1e-12)
@@ -161,7 +161,12 @@ def test_semicircular_top():
 
 
 def test_batch_measurement_equals_one_by_one():
-    from qsrsim.geometry import xy_relation
+    from shapely.geometry import MultiPoint
+
+    def xy_relation(points, other):  # the same quantities, one state at a time
+        hull = MultiPoint(points[:, :2]).convex_hull
+        return (hull.area, other.area, hull.intersection(other).area, hull.distance(other),
+                hull.exterior.distance(other.exterior))
     from qsrsim.measure import measure_batch
     model = model_for()
     rng = np.random.default_rng(4)

@@ -10,7 +10,6 @@ integer facts for the ASP vocabulary.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,37 +63,46 @@ def euler_to_matrix(rpy) -> np.ndarray:
     ])
 
 
-def quat_to_matrix(q) -> np.ndarray:
-    """Rotation matrix of a unit quaternion.
+def quat_to_matrices(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices of quaternions (normalised first).
 
-    q : (4,) float  x, y, z, w
-    returns : (3, 3) float
+    q : (k, 4) float  x, y, z, w
+    returns : (k, 3, 3) float
     """
-    x, y, z, w = (float(c) for c in q)
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], 1)
+
+
+def quat_to_matrix(q) -> np.ndarray:
+    """Rotation matrix of a quaternion: q (4,) x y z w -> (3, 3)."""
+    return quat_to_matrices(np.asarray(q, dtype=float)[None])[0]
+
+
+def matrices_to_euler(R: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`euler_to_matrix` (pitch in [-pi/2, pi/2]).
+
+    R : (k, 3, 3) float
+    returns : (k, 3) float roll, pitch, yaw (rad); in gimbal lock the
+    rotation about z is all put into yaw
+    """
+    r20 = R[:, 2, 0]
+    pitch = np.arcsin(np.clip(-r20, -1.0, 1.0))
+    regular = np.abs(r20) < 1 - 1e-9
+    roll = np.where(regular, np.arctan2(R[:, 2, 1], R[:, 2, 2]), 0.0)
+    yaw = np.where(regular, np.arctan2(R[:, 1, 0], R[:, 0, 0]),
+                   np.arctan2(-R[:, 0, 1], R[:, 1, 1]))
+    return np.column_stack([roll, pitch, yaw])
 
 
 def matrix_to_euler(R) -> np.ndarray:
-    """Inverse of :func:`euler_to_matrix` (pitch in [-pi/2, pi/2]).
-
-    R : (3, 3) float
-    returns : (3,) float roll, pitch, yaw (rad)
-    """
-    r20 = float(R[2, 0])
-    pitch = math.asin(min(1.0, max(-1.0, -r20)))
-    if abs(r20) < 1 - 1e-9:
-        roll = math.atan2(R[2, 1], R[2, 2])
-        yaw = math.atan2(R[1, 0], R[0, 0])
-    else:  # gimbal lock: put everything into yaw
-        roll = 0.0
-        yaw = math.atan2(-R[0, 1], R[1, 1])
-    return np.array([roll, pitch, yaw])
+    """:func:`matrices_to_euler` of one matrix: (3, 3) -> (3,)."""
+    return matrices_to_euler(np.asarray(R, dtype=float)[None])[0]
 
 
 def euler_to_quat(rpy) -> np.ndarray:
@@ -330,28 +338,15 @@ def hull_vertices(points: np.ndarray) -> np.ndarray:
         return points
 
 
-def xy_relation(points: np.ndarray, other: "shapely.Polygon") -> tuple[float, float, float, float, float]:
-    """Areas and distances between the xy hull of ``points`` and ``other``.
-
-    points : (n, 2|3) float  world points of object1 (only x, y are used)
-    other : shapely Polygon  object2's xy hull
-    returns : (area1, area2, overlap area, gap, boundary gap) in m, m^2
-    """
-    hull = MultiPoint(points[:, :2]).convex_hull
-    area1 = hull.area
-    overlap = hull.intersection(other).area if hull.intersects(other) else 0.0
-    gap = hull.distance(other)
-    b1 = hull.exterior if hull.geom_type == "Polygon" else hull
-    boundary_gap = b1.distance(other.exterior)
-    return area1, other.area, overlap, gap, boundary_gap
-
-
 def xy_relations(points: np.ndarray, other: "shapely.Polygon") -> np.ndarray:
-    """:func:`xy_relation` for many point sets at once (shapely array functions).
+    """Areas and distances between the xy hull of each point set and ``other``.
+
+    Vectorised with shapely's array functions.
 
     points : (k, n, 2) float  x, y of object1's hull points, per state
-    other : shapely Polygon
-    returns : (k, 5) float  area1, area2, overlap, gap, boundary gap (m, m^2)
+    other : shapely Polygon  object2's xy hull
+    returns : (k, 5) float  area of the hull, area of ``other``, overlap
+        area, gap between the hulls, gap between their boundaries (m, m^2)
     """
     k, n, _ = points.shape
     hulls = shapely.convex_hull(shapely.multipoints(

@@ -14,8 +14,9 @@ from functools import lru_cache
 import numpy as np
 
 from qsrsim.geometry import (FACE_NORMALS, FACES, Markers, Surface, euler_to_quat,
-                             hull_vertices, matrix_to_euler, object1_markers,
-                             object2_surface, quat_to_matrix, xy_relations)
+                             hull_vertices, matrices_to_euler, matrix_to_euler,
+                             object1_markers, object2_surface, quat_to_matrices,
+                             quat_to_matrix, xy_relations)
 from qsrsim.scene import Scene
 
 MM = 1000.0          # m -> mm, rad -> mrad
@@ -96,32 +97,6 @@ def _face_axes(faces: tuple[str, ...]) -> np.ndarray:
     return np.array([FACE_NORMALS[f] for f in faces], dtype=float).reshape(-1, 3)
 
 
-def _quat_matrices(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices of unit quaternions.
-
-    q : (k, 4) float  x, y, z, w
-    returns : (k, 3, 3) float
-    """
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    x, y, z, w = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], 1)
-
-
-def _euler(R: np.ndarray) -> np.ndarray:
-    """pybullet Euler angles of rotation matrices (k, 3, 3) -> (k, 3)."""
-    r20 = R[:, 2, 0]
-    pitch = np.arcsin(np.clip(-r20, -1.0, 1.0))
-    regular = np.abs(r20) < 1 - 1e-9
-    roll = np.where(regular, np.arctan2(R[:, 2, 1], R[:, 2, 2]), 0.0)
-    yaw = np.where(regular, np.arctan2(R[:, 1, 0], R[:, 0, 0]),
-                   np.arctan2(-R[:, 0, 1], R[:, 1, 1]))
-    return np.column_stack([roll, pitch, yaw])
-
-
 def measure_batch(model: SceneModel, states) -> list[dict]:
     """Integer measurements of many states at once (see ``logic/schema.lp``).
 
@@ -136,7 +111,7 @@ def measure_batch(model: SceneModel, states) -> list[dict]:
     if not states:
         return []
     pos = np.array([s.position for s in states], dtype=float)
-    R = _quat_matrices(np.array([s.orientation for s in states], dtype=float))
+    R = quat_to_matrices(np.array([s.orientation for s in states], dtype=float))
     lin = np.array([s.linear for s in states], dtype=float)
     ang = np.array([s.angular for s in states], dtype=float)
     z = np.einsum("nj,kj->kn", model.markers.points, R[:, 2, :]) + pos[:, 2:3]
@@ -145,7 +120,7 @@ def measure_batch(model: SceneModel, states) -> list[dict]:
                        np.arctan2(axis[:, 1], axis[:, 0]), 0.0)
     face_cos = R[:, 2, :] @ model.face_axes.T             # (k, faces)
     v = np.column_stack([
-        pos, _euler(R), z.min(axis=1), z.max(axis=1),
+        pos, matrices_to_euler(R), z.min(axis=1), z.max(axis=1),
         np.arccos(np.clip(axis[:, 2], -1.0, 1.0)), heading,
         np.arccos(np.clip(face_cos, -1.0, 1.0)),
         lin, np.linalg.norm(lin, axis=1), ang, np.linalg.norm(ang, axis=1),
