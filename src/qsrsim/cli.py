@@ -12,12 +12,8 @@ from qsrsim.commands import VERBS
 from qsrsim.errors import InputError
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse exits 2 on bad arguments already; keep its one-line style."""
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = argparse.ArgumentParser(
         prog="qsrsim",
         description="Learn safe releases of an object from one example "
                     "simulation, and tell planners which releases are allowed.")

@@ -247,9 +247,12 @@ def _shapes(path: Path, r: _Reader) -> tuple[Shape, ...]:
 
 
 def _color(r: _Reader, default):
-    value = r.vector("color", 4, default) if isinstance(r.table.get("color", None), list) \
-        and len(r.table.get("color")) == 4 else r.vector("color", 3, default[:3])
-    value = tuple(value) + ((1.0,) if len(value) == 3 else ())
+    """``color = [r, g, b]`` or ``[r, g, b, a]``, components in 0..1."""
+    raw = r.table.get("color")
+    n = 4 if isinstance(raw, list) and len(raw) == 4 else 3
+    value = r.vector("color", n, tuple(default[:n]))
+    if n == 3:
+        value = tuple(value) + (1.0,)
     if any(not 0.0 <= c <= 1.0 for c in value):
         r.fail("color", f"expected components between 0 and 1, got {list(value)}")
     return value
