@@ -71,7 +71,9 @@ def validate(scene: Scene, d: Description, result, seed: int) -> tuple[Validatio
     worst = np.array(result.int_worst(), dtype=float) / u
     cond2 = condition2_states(result, VALIDATION_STATES, seed)
     states = np.vstack([sval, worst, cond2])
-    rollouts = simulate_states(scene, states[:2], record=True) + simulate_states(scene, states[2:])
+    from qsrsim.sim import Simulator
+    with Simulator(scene, updated=True) as sim:   # sVal and worst are recorded
+        rollouts = [sim.release(s, record=k < 2) for k, s in enumerate(states)]
     described = describe_rollouts(scene, d, rollouts)
     labels = [lab for _, _, lab in described]
     v = Validation(sval_label=labels[0], worst_label=labels[1],
