@@ -8,6 +8,7 @@ decides the predicates: S_init from state ``init``, S_goal from ``goal``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 from qsrsim import asp, schema
 from qsrsim.errors import InputError
@@ -39,6 +40,12 @@ class Description:
     @property
     def s_goal(self) -> dict[str, str]:
         return self.holds["goal"]
+
+    @cached_property
+    def limits(self):
+        """The step-2 limits derived from S_init (computed once per description)."""
+        from qsrsim.limits import compute_limits
+        return compute_limits(self)
 
     def label_base(self) -> str:
         """What every labelling grounding starts from: the scene facts and

@@ -664,7 +664,6 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
                    progress=None, log=print) -> Evaluation:
     """Run the protocol on ``scene``; see the module docstring."""
     from qsrsim.describe import describe
-    from qsrsim.limits import compute_limits
     from qsrsim.results import NBinsResult
 
     sizes = sorted(int(s) for s in sizes)
@@ -676,7 +675,7 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
     seconds = {}
 
     d = describe(scene)
-    limits_si = compute_limits(d).si
+    limits_si = d.limits.si
 
     # 1. the unseen balanced test pool (fails early when infeasible)
     pool_path = out / "test.parquet"

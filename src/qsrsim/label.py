@@ -27,7 +27,7 @@ import pyarrow.parquet as pq
 from qsrsim import PARAMETERS, __version__, asp, schema
 from qsrsim.dataset import ASPECTS, read_meta, rows_to_table, write_table
 from qsrsim.errors import InputError
-from qsrsim.limits import Limits, compute_limits, sample
+from qsrsim.limits import Limits, sample
 from qsrsim.measure import SceneModel, measure_batch
 from qsrsim.scene import Scene
 
@@ -311,7 +311,7 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     _check_output(out)
     t0 = time.perf_counter()
     d = description or describe(scene)
-    limits = compute_limits(d)
+    limits = d.limits
     meta = run_meta(scene, n, seed, limits)
     parts = _parts_dir(out)
     if fresh:

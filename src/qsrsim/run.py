@@ -19,7 +19,7 @@ from qsrsim import PARAMETERS
 from qsrsim.describe import ASPECTS, Description, conjunction, describe
 from qsrsim.errors import InputError
 from qsrsim.label import describe_rollouts, label_dataset
-from qsrsim.limits import UNITS_SI, compute_limits
+from qsrsim.limits import UNITS_SI
 from qsrsim.scene import Scene
 from qsrsim.util import prepare_folder, write_text_atomic
 
@@ -138,7 +138,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     log(f"    S_goal = {conjunction(d.s_goal)}")
 
     # step 2
-    limits = compute_limits(d)
+    limits = d.limits
     write_text_atomic(out / "limits.lp", f"% step-2 limits of scene {scene.name} "
                       "(mm, mrad, mm/s, mrad/s)\n" + limits.asp_facts())
     files.append("limits.lp")

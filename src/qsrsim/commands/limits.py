@@ -17,12 +17,12 @@ def add_arguments(p):
 def run(args) -> int:
     from qsrsim import PARAMETERS
     from qsrsim.describe import conjunction, describe
-    from qsrsim.limits import UNITS_SI, compute_limits
+    from qsrsim.limits import UNITS_SI
     from qsrsim.scene import load_scene
 
     scene = load_scene(args.scene)
     d = describe(scene)
-    lim = compute_limits(d)
+    lim = d.limits
     if args.json:
         print(json.dumps({"scene": scene.name, "S_init": d.s_init, "limits": lim.as_dict()},
                          indent=2))
