@@ -33,7 +33,10 @@ from pathlib import Path
 import clingo
 import numpy as np
 
-from qsrsim import PARAMETERS, asp, label, schema
+from qsrsim import PARAMETERS
+from qsrsim.core import asp
+from qsrsim.sample import label
+from qsrsim.describe import schema
 
 STEPS = ("setup", "add", "ground", "solve")
 
@@ -105,10 +108,10 @@ def report(title, runs):
 
 def measurements(scene_path: Path, n: int, cache: Path | None):
     """(scene, model, goal facts, [(i, reason, steps, settled, m)]) of n releases."""
-    from qsrsim.describe import describe
-    from qsrsim.limits import compute_limits, sample
-    from qsrsim.measure import measure
-    from qsrsim.scene import load_scene
+    from qsrsim.describe.example import describe
+    from qsrsim.sample.limits import compute_limits, sample
+    from qsrsim.world.measure import measure
+    from qsrsim.world.scene import load_scene
     scene = load_scene(scene_path)
     d = describe(scene)
     base = d.label_base()
@@ -152,9 +155,9 @@ def bench_labels(args):
 # -------------------------------------------------------------- allowed
 
 def bench_allowed(args):
-    from qsrsim.nbins import NBinsClassifier
-    from qsrsim.paths import logic_file
-    from qsrsim.results import NBinsResult
+    from qsrsim.learn.nbins import NBinsClassifier
+    from qsrsim.core.paths import logic_file
+    from qsrsim.learn.results import NBinsResult
     rng = np.random.default_rng(0)
     lo = np.array([-450, -250, 770, -196, -196, -785, -50, -50, -50, -100, -100, -100.0])
     hi = -lo

@@ -3,9 +3,9 @@
 Measures, for N die/table instances with J worker processes:
   * the bare loop: the same initial states released in the same pybullet
     world by J processes, nothing else (no measurement, no ASP, no file);
-  * the pipeline: qsrsim.label.label_dataset (simulate + measure + describe
+  * the pipeline: qsrsim.sample.label.label_dataset (simulate + measure + describe
     and label in ASP + Parquet), in process;
-  * one grounding labelling all N final states (qsrsim.label.label_batch);
+  * one grounding labelling all N final states (qsrsim.sample.label.label_batch);
   * the whole command `qsrsim label -n N --jobs J` as a subprocess.
 Run:  python benchmarks/bench_label.py [-n 3000] [--jobs 2] [--repeats 3]
 """
@@ -29,7 +29,7 @@ _SIM = {}
 
 
 def _bare_init(scene):
-    from qsrsim.sim import Simulator
+    from qsrsim.world.sim import Simulator
     _SIM["sim"] = Simulator(scene, updated=True)
 
 
@@ -53,10 +53,10 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
 
-    from qsrsim import label
-    from qsrsim.describe import describe
-    from qsrsim.limits import compute_limits, sample
-    from qsrsim.scene import load_scene
+    from qsrsim.sample import label
+    from qsrsim.describe.example import describe
+    from qsrsim.sample.limits import compute_limits, sample
+    from qsrsim.world.scene import load_scene
 
     scene = load_scene(SCENE)
     d = describe(scene)

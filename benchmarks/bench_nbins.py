@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from qsrsim import PARAMETERS
-from qsrsim.nbins import NBinsClassifier
+from qsrsim.learn.nbins import NBinsClassifier
 
 
 def synthetic(n, rng):
@@ -64,9 +64,9 @@ def main() -> None:
     print(f"training accuracy {np.mean(clf.predict(X) == y):.3f}, "
           f"{int(y.sum())} desired of {len(y)}")
     if args.asp:
-        from qsrsim.asp import solve
-        from qsrsim.paths import logic_file
-        from qsrsim.results import NBinsResult
+        from qsrsim.core.asp import solve
+        from qsrsim.core.paths import logic_file
+        from qsrsim.learn.results import NBinsResult
         res = NBinsResult.from_model(clf, PARAMETERS, "release", "die", "table")
         Ti = np.rint(T).astype(int)
         facts = res.to_asp() + "".join(

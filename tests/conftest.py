@@ -25,5 +25,5 @@ def cli():
 
 @pytest.fixture(scope="session")
 def die_scene():
-    from qsrsim.scene import load_scene
+    from qsrsim.world.scene import load_scene
     return load_scene(SCENES / "die_table.toml")

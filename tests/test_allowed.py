@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 from qsrsim import PARAMETERS
-from qsrsim.asp import atoms, solve
-from qsrsim.dataset import rows_to_table, write_table
-from qsrsim.nbins import NBinsClassifier
-from qsrsim.paths import logic_file
-from qsrsim.results import (UNIT_SCALE, NBinsResult, bin_int_bounds, read_results,
+from qsrsim.core.asp import atoms, solve
+from qsrsim.sample.dataset import rows_to_table, write_table
+from qsrsim.learn.nbins import NBinsClassifier
+from qsrsim.core.paths import logic_file
+from qsrsim.learn.results import (UNIT_SCALE, NBinsResult, bin_int_bounds, read_results,
                             write_results)
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -113,7 +113,7 @@ def test_results_round_trip_and_scale(fitted):
 
 
 def test_read_results_errors(tmp_path):
-    from qsrsim.errors import InputError
+    from qsrsim.core.errors import InputError
     with pytest.raises(InputError, match="nope.json"):
         read_results(tmp_path / "nope.lp")
     bad = tmp_path / "bad.json"
@@ -178,7 +178,7 @@ def test_condition3_agrees_with_predict_in_one_grounding(fitted):
 
 # ------------------------------------------------------- Conditions 1, 2
 def test_conditions_batch_agrees_with_single_queries(fitted):
-    from qsrsim.commands.allowed import conditions_batch, query
+    from qsrsim.allow.query import conditions_batch, query
     _, result, _ = fitted
     rng = np.random.default_rng(11)
     lims = np.array(result.int_svallim(), dtype=float)

@@ -6,7 +6,7 @@ import sys
 
 from conftest import ROOT
 
-from qsrsim.describe import describe
+from qsrsim.describe.example import describe
 
 
 def test_die_example_description(die_scene):

@@ -14,8 +14,10 @@ from types import SimpleNamespace
 
 import pytest
 
-from qsrsim import asp, label, schema
-from qsrsim.vocabulary import LABEL_FILES, LIMIT_FILES
+from qsrsim.core import asp
+from qsrsim.sample import label
+from qsrsim.describe import schema
+from qsrsim.describe.vocabulary import LABEL_FILES, LIMIT_FILES
 
 OLD = Path(__file__).parent / "data" / "old_logic"
 FACES = ("top", "bottom", "front", "back", "left", "right")
@@ -67,7 +69,7 @@ def scene_text(w, o1="obj", o2="sup"):
 
 
 def random_measurement(rng, w, tols):
-    """A measurement dict like qsrsim.measure.measure's, near the thresholds."""
+    """A measurement dict like qsrsim.world.measure.measure's, near the thresholds."""
     heights = [w["top"], w["ground"] or 0] + ([] if w["floor"] is None else [w["floor"]])
     xmin, xmax, ymin, ymax = w["extent"]
     a2 = w["area"]
@@ -212,8 +214,8 @@ def test_allowed_decides_as_the_reference():
     edge), on random, edge, omitted, conflicting and unknown values."""
     import numpy as np
     from qsrsim import PARAMETERS
-    from qsrsim.nbins import NBinsClassifier
-    from qsrsim.results import UNIT_SCALE, write_results
+    from qsrsim.learn.nbins import NBinsClassifier
+    from qsrsim.learn.results import UNIT_SCALE, write_results
     from test_allowed import KEY, LIM, synthetic
 
     X, y = synthetic(n=600, seed=5)

@@ -12,7 +12,7 @@ from conftest import ROOT, SCENES, run_cli
 from sklearn.base import BaseEstimator, ClassifierMixin
 
 from qsrsim import PARAMETERS, cli
-from qsrsim import evaluate as ev
+from qsrsim.pipeline import evaluate as ev
 
 DIE = SCENES / "die_table.toml"
 SIZES = [60, 120]
@@ -56,7 +56,7 @@ def _params(table):
 
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
-    from qsrsim.scene import load_scene
+    from qsrsim.world.scene import load_scene
     SpyClassifier.seen = []
     out = tmp_path_factory.mktemp("evaluate") / "die"
     methods = _methods()

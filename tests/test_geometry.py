@@ -7,17 +7,17 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from shapely.geometry import box as sbox
 
-from qsrsim.geometry import (FACES, euler_to_matrix, euler_to_quat, matrix_to_euler,
+from qsrsim.world.geometry import (FACES, euler_to_matrix, euler_to_quat, matrix_to_euler,
                              object1_markers, object2_surface, quat_to_matrix, xy_relations)
-from qsrsim.measure import BodyState, SceneModel, measure
-from qsrsim.scene import Body, Shape
-from qsrsim._pybullet import pb
+from qsrsim.world.measure import BodyState, SceneModel, measure
+from qsrsim.world.scene import Body, Shape
+from qsrsim.world._pybullet import pb
 
 CUBE = Body(name="die", shapes=(Shape("box", size=(0.04, 0.04, 0.04)),), mass=0.02)
 
 
 def model_for(body=CUBE, table=None):
-    from qsrsim.scene import Example, Physics, Scene
+    from qsrsim.world.scene import Example, Physics, Scene
     table = table or Body(name="table", shapes=(Shape("box", size=(1.0, 0.6, 0.04),
                                                       offset=(0, 0, 0.73)),))
     sc = Scene(path=None, name="t", action="release", object1=body, object2=table,
@@ -167,7 +167,7 @@ def test_batch_measurement_equals_one_by_one():
         hull = MultiPoint(points[:, :2]).convex_hull
         return (hull.area, other.area, hull.intersection(other).area, hull.distance(other),
                 hull.exterior.distance(other.exterior))
-    from qsrsim.measure import measure_batch
+    from qsrsim.world.measure import measure_batch
     model = model_for()
     rng = np.random.default_rng(4)
     states = [BodyState.from_params(np.concatenate([rng.uniform(-0.7, 0.7, 2), rng.uniform(0, 1, 1),

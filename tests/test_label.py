@@ -11,9 +11,9 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import ROOT
 
-from qsrsim.dataset import load_training, read_meta
-from qsrsim.describe import describe
-from qsrsim.label import _init_worker, label_batch, label_dataset, simulate_chunk, _WORKER
+from qsrsim.sample.dataset import load_training, read_meta
+from qsrsim.describe.example import describe
+from qsrsim.sample.label import _init_worker, label_batch, label_dataset, simulate_chunk, _WORKER
 
 DIE = ROOT / "scenes" / "die_table.toml"
 

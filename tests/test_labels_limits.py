@@ -9,8 +9,8 @@ from collections import defaultdict
 
 import pytest
 
-from qsrsim import asp
-from qsrsim.vocabulary import LABEL_FILES, LIMIT_FILES
+from qsrsim.core import asp
+from qsrsim.describe.vocabulary import LABEL_FILES, LIMIT_FILES
 
 FACES = ("top", "bottom", "front", "back", "left", "right")
 OPPOSITE = dict(top="bottom", bottom="top", front="back", back="front",

@@ -13,7 +13,7 @@ from hypothesis.extra.numpy import arrays
 from sklearn.model_selection import GridSearchCV, cross_val_score
 from sklearn.utils.estimator_checks import check_estimator
 
-from qsrsim.nbins import NBinsClassifier, class_moments
+from qsrsim.learn.nbins import NBinsClassifier, class_moments
 
 # ---------------------------------------------------------------------------
 # Hand-worked example: 2 features, 8 instances, 5 desired (C1) and 3 undesired.

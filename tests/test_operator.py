@@ -1,4 +1,4 @@
-"""Step 4, PDDL side: ``qsrsim operator`` and ``qsrsim.operator``.
+"""Step 4, PDDL side: ``qsrsim operator`` and ``qsrsim.allow.pddl``.
 
 Everything goes through the real ``pddl`` parser and the real pyperplan
 planner (library and command line).
@@ -18,8 +18,8 @@ from pddl.logic.predicates import Predicate
 from pddl.parser.domain import DomainParser
 from pddl.parser.problem import ProblemParser
 
-from qsrsim.errors import InputError
-from qsrsim.operator import (add_allowed, add_allowed_file, add_init_facts,
+from qsrsim.core.errors import InputError
+from qsrsim.allow.pddl import (add_allowed, add_allowed_file, add_init_facts,
                              edit_domain)
 
 ROOT = Path(__file__).resolve().parents[1]

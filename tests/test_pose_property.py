@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from qsrsim import asp, schema
-from qsrsim.measure import BodyState, SceneModel
-from qsrsim.scene import Body, Example, Physics, Scene, Shape
-from qsrsim.vocabulary import DESCRIPTION_FILES
+from qsrsim.core import asp
+from qsrsim.describe import schema
+from qsrsim.world.measure import BodyState, SceneModel
+from qsrsim.world.scene import Body, Example, Physics, Scene, Shape
+from qsrsim.describe.vocabulary import DESCRIPTION_FILES
 
 DIE = Body(name="die", shapes=(Shape("box", size=(0.04, 0.04, 0.04)),), mass=0.02)
 BALL = Body(name="ball", shapes=(Shape("sphere", radius=0.03),), mass=0.05)

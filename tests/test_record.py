@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from qsrsim.commands.record import label_release, parse_state
-from qsrsim.describe import describe
-from qsrsim.errors import InputError
-from qsrsim.geometry import FACES
-from qsrsim.record import Recorder, RolloutItem, record_file
-from qsrsim.scene import load_scene
-from qsrsim.sim import Simulator
+from qsrsim.describe.example import describe
+from qsrsim.core.errors import InputError
+from qsrsim.world.geometry import FACES
+from qsrsim.present.record import Recorder, RolloutItem, record_file
+from qsrsim.world.scene import load_scene
+from qsrsim.world.sim import Simulator
 
 SCENES = Path(__file__).resolve().parent.parent / "scenes"
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from qsrsim.errors import InputError
-from qsrsim.render import Renderer, render_state, render_states
+from qsrsim.core.errors import InputError
+from qsrsim.present.render import Renderer, render_state, render_states
 
 
 def _pixels(path) -> np.ndarray:

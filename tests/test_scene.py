@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from qsrsim.errors import SceneError
-from qsrsim.scene import load_scene
+from qsrsim.core.errors import SceneError
+from qsrsim.world.scene import load_scene
 
 GOOD = """
 name = "t"

@@ -95,10 +95,10 @@ def test_run_describes_labels_and_writes_everything(runs, name):
 
 def _release_both_ways(scene_file, state):
     """Label one release in the updated model and in the example's model."""
-    from qsrsim.describe import describe
-    from qsrsim.label import describe_rollouts
-    from qsrsim.scene import load_scene
-    from qsrsim.sim import Simulator
+    from qsrsim.describe.example import describe
+    from qsrsim.sample.label import describe_rollouts
+    from qsrsim.world.scene import load_scene
+    from qsrsim.world.sim import Simulator
     scene = load_scene(scene_file)
     d = describe(scene)
     rollouts = []

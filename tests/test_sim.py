@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from qsrsim.scene import load_scene
-from qsrsim.sim import Simulator
+from qsrsim.world.scene import load_scene
+from qsrsim.world.sim import Simulator
 
 
 def test_same_state_same_result_whatever_came_before(die_scene):

@@ -19,9 +19,9 @@ from clingo import ast
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from qsrsim import asp
-from qsrsim.paths import logic_dir, logic_file
-from qsrsim.vocabulary import (ASPECTS, DESCRIPTION_FILES, LABEL_FILES,
+from qsrsim.core import asp
+from qsrsim.core.paths import logic_dir, logic_file
+from qsrsim.describe.vocabulary import (ASPECTS, DESCRIPTION_FILES, LABEL_FILES,
                                LIMIT_FILES, load_vocabulary, vocabulary_hash)
 
 GOLDEN = Path(__file__).parent / "golden"

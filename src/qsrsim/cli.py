@@ -9,7 +9,7 @@ import traceback
 
 from qsrsim import __version__
 from qsrsim.commands import VERBS
-from qsrsim.errors import InputError
+from qsrsim.core.errors import InputError
 
 
 def build_parser() -> argparse.ArgumentParser:

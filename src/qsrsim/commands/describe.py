@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from qsrsim.errors import InputError
+from qsrsim.core.errors import InputError
 
 HELP = "run the example simulation and print S_init and S_goal (step 1)"
 
@@ -22,9 +22,9 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from qsrsim.describe import ASPECTS, describe
-    from qsrsim.scene import load_scene
-    from qsrsim.util import write_text_atomic
+    from qsrsim.describe.example import ASPECTS, describe
+    from qsrsim.world.scene import load_scene
+    from qsrsim.core.util import write_text_atomic
 
     scene = load_scene(args.scene)
     if args.facts and Path(args.facts).is_dir():

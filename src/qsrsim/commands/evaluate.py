@@ -3,7 +3,7 @@
 Writes ``accuracy.csv``, ``accuracy.md``, ``accuracy.png`` and
 ``validation.md`` (plus the test pool and training datasets, which a rerun
 resumes) under ``runs/<scene>/evaluation`` or ``--out``; prints a summary.
-See :mod:`qsrsim.evaluate` for the protocol.
+See :mod:`qsrsim.pipeline.evaluate` for the protocol.
 """
 
 from __future__ import annotations
@@ -44,9 +44,9 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from qsrsim.evaluate import (check_arguments, default_methods, evaluate_scene,
+    from qsrsim.pipeline.evaluate import (check_arguments, default_methods, evaluate_scene,
                                  parse_sizes, pick_methods, summary_text)
-    from qsrsim.scene import load_scene
+    from qsrsim.world.scene import load_scene
 
     sizes = parse_sizes(args.sizes)
     check_arguments(sizes, args.seeds, args.test, args.jobs, args.test_budget,

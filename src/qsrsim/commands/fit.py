@@ -1,7 +1,7 @@
 """``qsrsim fit DATA -o RESULTS.lp``: step 3, N-Bins on a labelled dataset.
 
 Reads the labelled rows and the step-2 limits of a dataset, fits
-:class:`qsrsim.nbins.NBinsClassifier` in integer units (SI x 1000), prints
+:class:`qsrsim.learn.nbins.NBinsClassifier` in integer units (SI x 1000), prints
 per parameter the weight, number of bins, sVal, SValLim and the worst
 value (SI units), and writes the ASP facts ``RESULTS.lp`` with the JSON
 twin ``RESULTS.json`` (each written to a temporary file, then renamed, so
@@ -14,7 +14,7 @@ import math
 from pathlib import Path
 
 from qsrsim import PARAMETERS
-from qsrsim.errors import InputError
+from qsrsim.core.errors import InputError
 
 HELP = "step 3: fit N-Bins on a labelled dataset; write sVal, SValLim, worst as ASP facts"
 
@@ -59,7 +59,7 @@ def _fmt(v: float) -> str:
 
 def format_table(result) -> str:
     """The per-parameter table, in SI units."""
-    from qsrsim.results import si_unit
+    from qsrsim.learn.results import si_unit
 
     u = float(result.unit_scale)
     header = ("param", "unit", "weight", "rank", "bins", "sVal", "SValLim", "worst")
@@ -80,8 +80,8 @@ def run(args) -> int:
     # Imported here so that building the CLI parser stays cheap.
     import numpy as np
 
-    from qsrsim.dataset import load_training
-    from qsrsim.results import UNIT_SCALE, fit_training, twin_paths, write_results
+    from qsrsim.sample.dataset import load_training
+    from qsrsim.learn.results import UNIT_SCALE, fit_training, twin_paths, write_results
 
     data = load_training(args.data)
     lp, js = twin_paths(args.output)

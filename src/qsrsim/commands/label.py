@@ -17,8 +17,8 @@ def add_arguments(p):
 def run(args) -> int:
     from pathlib import Path
 
-    from qsrsim.label import label_dataset
-    from qsrsim.scene import load_scene
+    from qsrsim.sample.label import label_dataset
+    from qsrsim.world.scene import load_scene
 
     scene = load_scene(args.scene)
     res = label_dataset(scene, args.n, args.seed, args.jobs, Path(args.output),

@@ -16,9 +16,9 @@ def add_arguments(p):
 
 def run(args) -> int:
     from qsrsim import PARAMETERS
-    from qsrsim.describe import conjunction, describe
-    from qsrsim.limits import UNITS_SI
-    from qsrsim.scene import load_scene
+    from qsrsim.describe.example import conjunction, describe
+    from qsrsim.sample.limits import UNITS_SI
+    from qsrsim.world.scene import load_scene
 
     scene = load_scene(args.scene)
     d = describe(scene)

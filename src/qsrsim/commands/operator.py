@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from qsrsim.errors import InputError
-from qsrsim.operator import add_allowed_file
+from qsrsim.core.errors import InputError
+from qsrsim.allow.pddl import add_allowed_file
 
 HELP = ("step 4 (PDDL): add the allowed precondition to the release action "
         "of a PDDL domain")

@@ -14,8 +14,8 @@ import time
 from pathlib import Path
 
 from qsrsim import PARAMETERS
-from qsrsim.errors import InputError
-from qsrsim.state import parse_state
+from qsrsim.core.errors import InputError
+from qsrsim.core.state import parse_state
 
 # Heavy modules (rerun, pybullet, trimesh, clingo) are imported in the
 # functions: the CLI imports every verb module to build its parser.
@@ -51,15 +51,15 @@ def label_release(scene, description, rollout):
 
     Returns (initial holds, final holds, label or None when unusable).
     """
-    from qsrsim.label import describe_rollouts
+    from qsrsim.sample.label import describe_rollouts
     return describe_rollouts(scene, description, [rollout])[0]
 
 
 def run(args) -> int:
-    from qsrsim.describe import describe
-    from qsrsim.record import Recorder, rollout_path
-    from qsrsim.scene import load_scene
-    from qsrsim.sim import Simulator
+    from qsrsim.describe.example import describe
+    from qsrsim.present.record import Recorder, rollout_path
+    from qsrsim.world.scene import load_scene
+    from qsrsim.world.sim import Simulator
 
     state = parse_state(args.state) if args.state is not None else None
     out = Path(args.output)
@@ -94,7 +94,7 @@ def run(args) -> int:
                 updated=updated, params=params)
     t2 = time.perf_counter()
     if args.png:
-        from qsrsim.render import render_state
+        from qsrsim.present.render import render_state
         render_state(scene, params, args.png, updated=updated)
 
     dt = scene.physics.time_step

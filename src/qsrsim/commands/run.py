@@ -16,8 +16,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from qsrsim.run import run_scene
-    from qsrsim.scene import load_scene
+    from qsrsim.pipeline.run import run_scene
+    from qsrsim.world.scene import load_scene
 
     scene = load_scene(args.scene)
     run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,

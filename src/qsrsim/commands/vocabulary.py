@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from qsrsim.vocabulary import load_vocabulary
+    from qsrsim.describe.vocabulary import load_vocabulary
 
     preds = [p for p in load_vocabulary()
              if args.aspect is None or p.aspect == args.aspect]

@@ -11,8 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qsrsim import PARAMETERS, asp
-from qsrsim.errors import InputError
+from qsrsim import PARAMETERS
+from qsrsim.core import asp
+from qsrsim.core.errors import InputError
 
 UNITS_SI = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s",
             "rad/s", "rad/s", "rad/s")
@@ -44,8 +45,8 @@ class Limits:
 
 
 def compute_limits(description) -> Limits:
-    """Derive the limits from a :class:`qsrsim.describe.Description`."""
-    from qsrsim.vocabulary import LIMIT_FILES
+    """Derive the limits from a :class:`qsrsim.describe.example.Description`."""
+    from qsrsim.describe.vocabulary import LIMIT_FILES
     symbols = asp.solve(asp.encoding_paths(LIMIT_FILES, description.scene.logic), description.facts,
                         description.scene.consts, extra_text="#show bound/4.")
     errors = sorted(str(s.arguments[0]) for s in asp.atoms(symbols, "limit_error", 1))

@@ -4,7 +4,7 @@ A *marker* is a point on an object's surface with a face label from
 ``FACES`` (the paper's set D).  Object1 gets random surface points;
 object2 gets points on the boundary of its concerned surface (a support's
 top, a container's rim and floor).  Nothing here decides a qualitative
-predicate: functions return numbers that :mod:`qsrsim.measure` turns into
+predicate: functions return numbers that :mod:`qsrsim.world.measure` turns into
 integer facts for the ASP vocabulary.
 """
 
@@ -18,7 +18,7 @@ import trimesh
 from shapely.geometry import MultiPoint, Polygon
 from shapely.ops import unary_union
 
-from qsrsim.scene import Body, Shape
+from qsrsim.world.scene import Body, Shape
 
 
 class Tol:

@@ -1,7 +1,7 @@
 """The description vocabulary of ``logic/``: which files derive what.
 
 The encodings live in the top-level ``logic/`` folder (see
-:func:`qsrsim.paths.logic_dir`).  Each list below is complete for its
+:func:`qsrsim.core.paths.logic_dir`).  Each list below is complete for its
 job and ends with ``show.lp``, so ``asp.solve(encoding_paths(LIST), facts)``
 returns exactly the interface atoms:
 
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import clingo
 from clingo import ast
 
-from qsrsim import asp
-from qsrsim.paths import logic_dir, logic_file
+from qsrsim.core import asp
+from qsrsim.core.paths import logic_dir, logic_file
 
 #: the five aspects of Table I of the paper, in order
 ASPECTS = ("p1", "p2", "p3", "p4", "p5")

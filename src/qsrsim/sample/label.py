@@ -24,12 +24,14 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from qsrsim import PARAMETERS, __version__, asp, schema
-from qsrsim.dataset import ASPECTS, read_meta, rows_to_table, write_table
-from qsrsim.errors import InputError
-from qsrsim.limits import Limits, sample
-from qsrsim.measure import SceneModel, measure_batch
-from qsrsim.scene import Scene
+from qsrsim import PARAMETERS, __version__
+from qsrsim.core import asp
+from qsrsim.describe import schema
+from qsrsim.sample.dataset import ASPECTS, read_meta, rows_to_table, write_table
+from qsrsim.core.errors import InputError
+from qsrsim.sample.limits import Limits, sample
+from qsrsim.world.measure import SceneModel, measure_batch
+from qsrsim.world.scene import Scene
 
 #: instances per clingo grounding and per part file
 BATCH = 500
@@ -47,7 +49,7 @@ _WORKER: dict = {}
 def _init_worker(scene: Scene, model: SceneModel, base: str = "",
                  states: np.ndarray | None = None) -> None:
     """Build this process's world once; ``base`` = scene + goal facts."""
-    from qsrsim.sim import Simulator
+    from qsrsim.world.sim import Simulator
     _WORKER["sim"] = Simulator(scene, updated=True)
     _WORKER.update(model=model, scene=scene, base=base, states=states)
 
@@ -88,7 +90,7 @@ def label_facts(scene: Scene, results: list[tuple]) -> str:
 
     The instances are written as ranges (``instance(0..24;26..499).``);
     the final states are the workers' text (the compact form
-    ``final_measured/23``, see :func:`qsrsim.schema.measurement_facts`).
+    ``final_measured/23``, see :func:`qsrsim.describe.schema.measurement_facts`).
     """
     done = [(i, facts) for i, reason, _, _, facts in results if not reason]
     parts = [_instance_ranges([i for i, _ in done])]
@@ -145,7 +147,7 @@ def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int
     reports the greatest in clingo's symbol order, as a sorted listing of
     the holds/3 atoms would last.
     """
-    from qsrsim.vocabulary import LABEL_FILES
+    from qsrsim.describe.vocabulary import LABEL_FILES
     files = [f for f in LABEL_FILES if f != "show.lp"]
     symbols = asp.solve(asp.encoding_paths(files, scene.logic),
                         base_facts + label_facts(scene, results), scene.consts,
@@ -244,7 +246,7 @@ def _check_output(out: Path) -> None:
 
 
 def run_meta(scene: Scene, n: int, seed: int, limits: Limits) -> dict:
-    from qsrsim.vocabulary import vocabulary_hash
+    from qsrsim.describe.vocabulary import vocabulary_hash
     return {"scene": scene.name, "scene_path": str(scene.path), "scene_hash": scene.digest,
             "vocabulary_hash": vocabulary_hash(), "seed": seed, "n": n,
             "version": __version__, "action": scene.action,
@@ -302,7 +304,7 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     more than ``n`` instances is an error, unless ``keep_extra`` (then it is
     kept whole: the first ``n`` instances are there).
     """
-    from qsrsim.describe import describe
+    from qsrsim.describe.example import describe
     if n <= 0:
         raise InputError(f"-n {n}: the number of instances must be positive")
     if jobs <= 0:
@@ -430,8 +432,8 @@ def describe_rollouts(scene: Scene, description, rollouts) -> list[tuple[dict, d
     Returns, per rollout, (initial-state holds, final-state holds, label);
     the label is None for a rollout whose simulation went wrong.
     """
-    from qsrsim.describe import holds_by_state
-    from qsrsim.vocabulary import LABEL_FILES
+    from qsrsim.describe.example import holds_by_state
+    from qsrsim.describe.vocabulary import LABEL_FILES
     model = description.model
     results = [(i, r.reason, r.steps, r.settled,
                 schema.state_facts(schema.term_final(i), model, r.final) if r.ok else None)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from qsrsim import PARAMETERS
-from qsrsim.errors import SceneError
+from qsrsim.core.errors import SceneError
 
 SHAPE_TYPES = ("box", "cylinder", "sphere", "half_cylinder", "mesh")
 KINDS = ("support", "container")

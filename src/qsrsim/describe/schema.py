@@ -11,7 +11,7 @@ the number of facts and terms, and a batch has thousands of states.
 
 from __future__ import annotations
 
-from qsrsim.measure import MM2, SceneModel, measure, BodyState
+from qsrsim.world.measure import MM2, SceneModel, measure, BodyState
 
 def term_initial(i: int) -> str:
     return f"initial({i})"
@@ -53,7 +53,7 @@ COMPACT_FACES = ("top", "bottom", "front", "back", "left", "right")
 
 def measurement_facts(term: str, model: SceneModel, m: dict,
                       compact: bool | None = None) -> str:
-    """Facts of one measured state ``m`` (from :func:`qsrsim.measure.measure`).
+    """Facts of one measured state ``m`` (from :func:`qsrsim.world.measure.measure`).
 
     ``compact`` (default: whether ``term`` is a final state ``final(I)``)
     writes the one fact ``final_measured/23`` instead of the full form.

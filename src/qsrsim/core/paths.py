@@ -13,8 +13,8 @@ def logic_dir() -> Path:
     An installed wheel carries them as package data (``qsrsim/logic``); an
     editable install or a plain checkout reads the top-level ``logic/``.
     """
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "logic", here.parent.parent / "logic"):
+    package = Path(__file__).resolve().parent.parent   # .../qsrsim
+    for candidate in (package / "logic", package.parent.parent / "logic"):
         if (candidate / "schema.lp").is_file():
             return candidate
     raise FileNotFoundError(

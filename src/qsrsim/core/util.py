@@ -7,7 +7,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-from qsrsim.errors import InputError
+from qsrsim.core.errors import InputError
 
 
 @contextmanager

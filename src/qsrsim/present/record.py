@@ -41,11 +41,11 @@ import rerun.blueprint as rrb
 import trimesh
 
 from qsrsim import PARAMETERS
-from qsrsim.errors import InputError
-from qsrsim.geometry import FACES, shape_mesh
-from qsrsim.measure import SceneModel
-from qsrsim.scene import Body, Scene
-from qsrsim.sim import Rollout
+from qsrsim.core.errors import InputError
+from qsrsim.world.geometry import FACES, shape_mesh
+from qsrsim.world.measure import SceneModel
+from qsrsim.world.scene import Body, Scene
+from qsrsim.world.sim import Rollout
 
 APPLICATION_ID = "qsrsim"
 #: timelines of the pose frames

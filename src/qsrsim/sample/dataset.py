@@ -23,7 +23,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from qsrsim import PARAMETERS
-from qsrsim.errors import InputError
+from qsrsim.core.errors import InputError
 
 META_KEY = b"qsrsim"
 ASPECTS = ("p1", "p2", "p3", "p4", "p5")
@@ -51,7 +51,7 @@ def rows_to_table(rows: list[dict], meta: dict | None = None) -> pa.Table:
 
 def write_table(table: pa.Table, path: Path) -> None:
     """Write atomically: a temporary file renamed over ``path``."""
-    from qsrsim.util import atomic_output
+    from qsrsim.core.util import atomic_output
     with atomic_output(path) as tmp:
         pq.write_table(table, tmp)
 

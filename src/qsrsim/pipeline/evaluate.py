@@ -26,7 +26,7 @@ Protocol (decisions recorded in ``docs/decisions.md``):
   Its random stream is seeded with :func:`derived_seed` (scene name and the
   salt :data:`TEST_SALT`); that seed has bit 63 set, so it is never equal to
   a training seed ``1 .. K`` (nor to any seed below 2**63).  The pool is
-  simulated and labelled with :func:`qsrsim.label.label_dataset` in growing
+  simulated and labelled with :func:`qsrsim.sample.label.label_dataset` in growing
   rounds until both halves are full; after :data:`BUDGET_FACTOR` x
   ``--test`` samples (``--test-budget``) with one class still short the run
   stops with an :class:`InputError`.  The test set is the first ``test/2``
@@ -47,7 +47,7 @@ Protocol (decisions recorded in ``docs/decisions.md``):
   ``--cv-scoring accuracy`` selects by plain accuracy instead.  The refit
   model is returned to the parent process, which alone predicts the test
   set: no test row reaches a worker or a ``fit``.
-* **N-Bins** is fitted as :func:`qsrsim.results.fit_training` does: values
+* **N-Bins** is fitted as :func:`qsrsim.learn.results.fit_training` does: values
   and the dataset's limits in integer units (SI x 1000).  ``nbins`` uses the
   paper's ``bin_mul = 1.8, aug_bin = 4`` without CV (it only needs both
   classes); ``nbins_cv`` selects ``bin_mul`` and ``aug_bin`` by CV.
@@ -69,8 +69,8 @@ from typing import Callable
 import numpy as np
 
 from qsrsim import PARAMETERS
-from qsrsim.errors import InputError
-from qsrsim.util import atomic_output, prepare_folder, write_text_atomic
+from qsrsim.core.errors import InputError
+from qsrsim.core.util import atomic_output, prepare_folder, write_text_atomic
 
 DEFAULT_SIZES = (100, 250, 500, 1000, 2000, 3000)
 DEFAULT_SEEDS = 3
@@ -167,7 +167,7 @@ class Method:
 
 
 def _nbins(limits_si):
-    from qsrsim.results import nbins_model
+    from qsrsim.learn.results import nbins_model
     return nbins_model(limits_si)
 
 
@@ -209,7 +209,7 @@ def _forest(_):
 
 def default_methods() -> list[Method]:
     """N-Bins (paper defaults and CV-tuned) and the six scikit-learn learners."""
-    from qsrsim.results import UNIT_SCALE
+    from qsrsim.learn.results import UNIT_SCALE
     return [
         Method("nbins", "N-Bins", _nbins, {}, UNIT_SCALE),
         Method("nbins_cv", "N-Bins (CV)", _nbins,
@@ -347,8 +347,8 @@ def build_test_set(scene, d, test: int, budget: int, jobs: int, path: Path,
                    exclude: set = frozenset(), start: int | None = None,
                    progress=None, log=print) -> TestSet:
     """Sample, simulate and label the test pool until both halves are full."""
-    from qsrsim.dataset import load_training
-    from qsrsim.label import label_dataset
+    from qsrsim.sample.dataset import load_training
+    from qsrsim.sample.label import label_dataset
 
     seed = derived_seed(scene.name, TEST_SALT)
     half = test // 2
@@ -388,8 +388,8 @@ def build_test_set(scene, d, test: int, budget: int, jobs: int, path: Path,
 
 def build_training(scene, d, size: int, seed: int, jobs: int, path: Path, progress=None):
     """A dataset with at least ``size`` labelled rows for ``seed``; its TrainingData."""
-    from qsrsim.dataset import load_training
-    from qsrsim.label import label_dataset
+    from qsrsim.sample.dataset import load_training
+    from qsrsim.sample.label import label_dataset
 
     n = size
     while True:
@@ -575,15 +575,15 @@ def check_in_simulation(scene, d, result, limits_si: np.ndarray,
                         n_random: int = RANDOM_STATES) -> SimulatedCheck:
     """sVal, 100 Condition-2 states and Condition-3-only states released.
 
-    ``result`` is an :class:`qsrsim.results.NBinsResult`.  The random states
+    ``result`` is an :class:`qsrsim.learn.results.NBinsResult`.  The random states
     are drawn uniformly inside the limits, rounded to the integer units of
     the ASP facts (the simulated state is the queried state), classified by
-    :func:`qsrsim.commands.allowed.conditions_batch` (one grounding) and all
+    :func:`qsrsim.allow.query.conditions_batch` (one grounding) and all
     simulated.
     """
-    from qsrsim.commands.allowed import conditions_batch
-    from qsrsim.label import describe_rollouts
-    from qsrsim.run import simulate_states, validate
+    from qsrsim.allow.query import conditions_batch
+    from qsrsim.sample.label import describe_rollouts
+    from qsrsim.pipeline.run import simulate_states, validate
 
     s2 = derived_seed(scene.name, CONDITION2_SALT)
     s3 = derived_seed(scene.name, CONDITION3_SALT)
@@ -663,8 +663,8 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
                    scoring: str = "balanced_accuracy", validate: bool = True,
                    progress=None, log=print) -> Evaluation:
     """Run the protocol on ``scene``; see the module docstring."""
-    from qsrsim.describe import describe
-    from qsrsim.results import NBinsResult
+    from qsrsim.describe.example import describe
+    from qsrsim.learn.results import NBinsResult
 
     sizes = sorted(int(s) for s in sizes)
     budget = check_arguments(sizes, seeds, test, jobs, budget, scoring)

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from qsrsim import PARAMETERS
-from qsrsim.describe import ASPECTS, Description, conjunction, describe
-from qsrsim.errors import InputError
-from qsrsim.label import describe_rollouts, label_dataset
-from qsrsim.limits import UNITS_SI
-from qsrsim.scene import Scene
-from qsrsim.util import prepare_folder, write_text_atomic
+from qsrsim.describe.example import ASPECTS, Description, conjunction, describe
+from qsrsim.core.errors import InputError
+from qsrsim.sample.label import describe_rollouts, label_dataset
+from qsrsim.sample.limits import UNITS_SI
+from qsrsim.world.scene import Scene
+from qsrsim.core.util import prepare_folder, write_text_atomic
 
 VALIDATION_STATES = 100
 
@@ -51,7 +51,7 @@ def description_lp(d: Description) -> str:
 
 def simulate_states(scene: Scene, states: np.ndarray, record: bool = False):
     """Release each state in the updated model: list of Rollout."""
-    from qsrsim.sim import Simulator
+    from qsrsim.world.sim import Simulator
     with Simulator(scene, updated=True) as sim:
         return [sim.release(s, record=record) for s in states]
 
@@ -71,7 +71,7 @@ def validate(scene: Scene, d: Description, result, seed: int) -> tuple[Validatio
     worst = np.array(result.int_worst(), dtype=float) / u
     cond2 = condition2_states(result, VALIDATION_STATES, seed)
     states = np.vstack([sval, worst, cond2])
-    from qsrsim.sim import Simulator
+    from qsrsim.world.sim import Simulator
     with Simulator(scene, updated=True) as sim:   # sVal and worst are recorded
         rollouts = [sim.release(s, record=k < 2) for k, s in enumerate(states)]
     described = describe_rollouts(scene, d, rollouts)
@@ -85,7 +85,7 @@ def validate(scene: Scene, d: Description, result, seed: int) -> tuple[Validatio
 
 
 def _allowed(result, params_si) -> dict:
-    from qsrsim.commands.allowed import query
+    from qsrsim.allow.query import query
     state = {p: int(round(v * result.unit_scale)) for p, v in zip(PARAMETERS, params_si)}
     return query(result, state)
 
@@ -120,8 +120,8 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
               log=print, fresh: bool = False) -> RunResult:
     """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>)."""
-    from qsrsim.dataset import load_training
-    from qsrsim.results import fit_training, write_results
+    from qsrsim.sample.dataset import load_training
+    from qsrsim.learn.results import fit_training, write_results
 
     out = Path(out) if out is not None else Path("runs") / scene.name
     prepare_folder(out)
@@ -163,7 +163,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     ans_sval, ans_worst = _allowed(result, sval), _allowed(result, worst)
     operator = {}
     if scene.operator is not None:
-        from qsrsim.operator import add_allowed_file, add_init_facts, write_atomic
+        from qsrsim.allow.pddl import add_allowed_file, add_init_facts, write_atomic
         edit = add_allowed_file(scene.operator, scene.action, out / "domain.pddl")
         files.append("domain.pddl")
         operator["domain"] = "domain.pddl"
@@ -188,7 +188,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     _recordings(scene, d, data, special, out / "rollouts.rrd", record)
     files.append("rollouts.rrd")
     try:
-        from qsrsim.render import render_states
+        from qsrsim.present.render import render_states
         render_states(scene, [("sVal (suggested)", sval), ("worst", worst)], out / "states.png")
         files.append("states.png")
     except Exception as exc:  # a renderer failure must not lose the run
@@ -204,7 +204,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
 
 def _recordings(scene, d, data, special, path: Path, k: int) -> None:
     """Example, sVal, worst and up to ``k`` training rollouts, half of each label."""
-    from qsrsim.record import Recorder
+    from qsrsim.present.record import Recorder
     labels = data.y
     pos = np.flatnonzero(labels == 1)[: (k + 1) // 2]
     neg = np.flatnonzero(labels == 0)[: k // 2]

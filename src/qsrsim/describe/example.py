@@ -10,11 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-from qsrsim import asp, schema
-from qsrsim.errors import InputError
-from qsrsim.measure import SceneModel
-from qsrsim.scene import Scene
-from qsrsim.sim import Rollout, Simulator
+from qsrsim.core import asp
+from qsrsim.describe import schema
+from qsrsim.core.errors import InputError
+from qsrsim.world.measure import SceneModel
+from qsrsim.world.scene import Scene
+from qsrsim.world.sim import Rollout, Simulator
 
 ASPECTS = ("p1", "p2", "p3", "p4", "p5")
 
@@ -44,7 +45,7 @@ class Description:
     @cached_property
     def limits(self):
         """The step-2 limits derived from S_init (computed once per description)."""
-        from qsrsim.limits import compute_limits
+        from qsrsim.sample.limits import compute_limits
         return compute_limits(self)
 
     def label_base(self) -> str:
@@ -86,7 +87,7 @@ def describe(scene: Scene, record: bool = False) -> Description:
         When the example's simulation went wrong (starts inside object2,
         NaN, shot away): there is nothing to describe.
     """
-    from qsrsim.vocabulary import DESCRIPTION_FILES
+    from qsrsim.describe.vocabulary import DESCRIPTION_FILES
     model = SceneModel.from_scene(scene)
     rollout = run_example(scene, record=record)
     if not rollout.ok:

@@ -1,6 +1,6 @@
 """N-Bins results as ASP facts (``RESULTS.lp``) and a JSON twin.
 
-The pipeline fits :class:`qsrsim.nbins.NBinsClassifier` in *integer units*:
+The pipeline fits :class:`qsrsim.learn.nbins.NBinsClassifier` in *integer units*:
 every parameter of :data:`qsrsim.PARAMETERS` times :data:`UNIT_SCALE`
 (1000: m -> mm, rad -> mrad, m/s -> mm/s, rad/s -> mrad/s), the limits
 likewise.  A candidate release state is an integer vector in the same
@@ -59,7 +59,7 @@ from pathlib import Path
 import numpy as np
 
 from qsrsim import PARAMETERS
-from qsrsim.errors import InputError
+from qsrsim.core.errors import InputError
 
 UNIT_SCALE = 1000
 """Integer units per SI unit, for every parameter (mm per m, mrad per rad)."""
@@ -166,7 +166,7 @@ class NBinsResult:
     @classmethod
     def from_model(cls, model, names, action: str, object1: str,
                    object2: str, bin_mul=None, aug_bin=None) -> "NBinsResult":
-        """Collect the data of a fitted :class:`~qsrsim.nbins.NBinsClassifier`.
+        """Collect the data of a fitted :class:`~qsrsim.learn.nbins.NBinsClassifier`.
 
         The model must have been fitted in integer units (values x 1000).
         """
@@ -343,7 +343,7 @@ def _write_atomic(pairs: list[tuple[Path, str]]) -> None:
     all of them are written."""
     from contextlib import ExitStack
 
-    from qsrsim.util import atomic_output
+    from qsrsim.core.util import atomic_output
     with ExitStack() as stack:
         tmps = [stack.enter_context(atomic_output(path, "results")) for path, _ in pairs]
         for tmp, (_, text) in zip(tmps, pairs):
@@ -357,14 +357,14 @@ def nbins_model(limits_si, bin_mul: float = 1.8, aug_bin: int = 4):
     the class moments, and so the weights, are computed in SI units, the
     units of the paper (``moment_scale = 1 / UNIT_SCALE``).
     """
-    from qsrsim.nbins import NBinsClassifier
+    from qsrsim.learn.nbins import NBinsClassifier
     return NBinsClassifier(bin_mul=bin_mul, aug_bin=aug_bin,
                            limits=np.asarray(limits_si, dtype=float) * UNIT_SCALE,
                            moment_scale=1.0 / UNIT_SCALE)
 
 
 def fit_training(data, bin_mul: float = 1.8, aug_bin: int = 4, source=None):
-    """Fit N-Bins on a :class:`qsrsim.dataset.TrainingData` in integer units.
+    """Fit N-Bins on a :class:`qsrsim.sample.dataset.TrainingData` in integer units.
 
     The bins divide the dataset's step-2 limits.  Raises :class:`InputError`
     naming ``source`` for data N-Bins cannot learn from (no labelled rows,

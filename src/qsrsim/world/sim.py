@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qsrsim._pybullet import Client, pb
+from qsrsim.world._pybullet import Client, pb
 
-from qsrsim.geometry import euler_to_quat, shape_mesh
-from qsrsim.measure import BodyState
-from qsrsim.scene import Body, Scene, Shape
+from qsrsim.world.geometry import euler_to_quat, shape_mesh
+from qsrsim.world.measure import BodyState
+from qsrsim.world.scene import Body, Scene, Shape
 
 #: an object farther than this from the origin (m) has been shot away
 ESCAPE_DISTANCE = 20.0

@@ -7,7 +7,7 @@ from decimal import ROUND_HALF_EVEN, Decimal, InvalidOperation
 import numpy as np
 
 from qsrsim import PARAMETERS
-from qsrsim.errors import InputError
+from qsrsim.core.errors import InputError
 
 
 def parse_items(text: str, names=PARAMETERS, what: str = "--state",

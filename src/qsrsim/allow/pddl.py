@@ -32,8 +32,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from qsrsim.errors import InputError
-from qsrsim.util import write_text_atomic
+from qsrsim.core.errors import InputError
+from qsrsim.core.util import write_text_atomic
 
 __all__ = [
     "OperatorEdit",
@@ -442,7 +442,7 @@ def _read_text(path: Path, what: str) -> str:
 
 
 def write_atomic(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (see :func:`qsrsim.util.atomic_output`)."""
+    """Write ``text`` to ``path`` atomically (see :func:`qsrsim.core.util.atomic_output`)."""
     write_text_atomic(path, text)
 
 

@@ -3,7 +3,7 @@
 :class:`SceneModel` holds what is measured once per scene (markers, the
 surface of object2); :func:`measure` turns one state of object1 into the
 integer quantities listed in ``logic/schema.lp``.  Rendering them as ASP
-facts is :mod:`qsrsim.schema`'s job.
+facts is :mod:`qsrsim.describe.schema`'s job.
 """
 
 from __future__ import annotations
@@ -13,11 +13,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from qsrsim.geometry import (FACE_NORMALS, FACES, Markers, Surface, euler_to_quat,
+from qsrsim.world.geometry import (FACE_NORMALS, FACES, Markers, Surface, euler_to_quat,
                              hull_vertices, matrices_to_euler, matrix_to_euler,
                              object1_markers, object2_surface, quat_to_matrices,
                              quat_to_matrix, xy_relations)
-from qsrsim.scene import Scene
+from qsrsim.world.scene import Scene
 
 MM = 1000.0          # m -> mm, rad -> mrad
 MM2 = 1_000_000.0    # m^2 -> mm^2

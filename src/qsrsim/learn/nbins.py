@@ -201,7 +201,7 @@ class NBinsClassifier(ClassifierMixin, BaseEstimator):
 
     See Also
     --------
-    qsrsim.results.write_results : the model as ASP facts and JSON.
+    qsrsim.learn.results.write_results : the model as ASP facts and JSON.
 
     Notes
     -----
@@ -214,7 +214,7 @@ class NBinsClassifier(ClassifierMixin, BaseEstimator):
     Examples
     --------
     >>> import numpy as np
-    >>> from qsrsim.nbins import NBinsClassifier
+    >>> from qsrsim.learn.nbins import NBinsClassifier
     >>> X = np.array([[0.0], [1.0], [2.0], [3.0]])
     >>> clf = NBinsClassifier(bin_mul=1.0, aug_bin=1).fit(X, [1, 1, 0, 0])
     >>> clf.predict([[0.5], [2.5]]).tolist()

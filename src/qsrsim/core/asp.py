@@ -12,8 +12,8 @@ from pathlib import Path
 
 import clingo
 
-from qsrsim.errors import InputError
-from qsrsim.paths import logic_file
+from qsrsim.core.errors import InputError
+from qsrsim.core.paths import logic_file
 
 
 def encoding_paths(names: Iterable[str], extra: Iterable[Path] = ()) -> list[Path]:

@@ -1,0 +1,1 @@
+"""Presentation: rerun recordings, renders of states, Markdown reports."""

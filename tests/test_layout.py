@@ -1,0 +1,54 @@
+"""The package layout's rules (docs/architecture.md)."""
+
+import ast
+import importlib
+from pathlib import Path
+
+import qsrsim
+
+SRC = Path(qsrsim.__file__).resolve().parent
+
+
+def _imported_modules(path: Path):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            if node.level:  # relative import: resolve against the file's package
+                parts = path.relative_to(SRC.parent).with_suffix("").parts[:-node.level]
+                yield ".".join(parts + (node.module,))
+            else:
+                yield node.module
+
+
+def test_no_library_module_imports_the_command_line():
+    offenders = []
+    for path in SRC.rglob("*.py"):
+        rel = path.relative_to(SRC)
+        if rel.parts[0] == "commands" or rel.name in ("cli.py", "__main__.py"):
+            continue
+        for mod in _imported_modules(path):
+            if mod == "qsrsim.commands" or mod.startswith("qsrsim.commands.") \
+                    or mod == "qsrsim.cli":
+                offenders.append(f"{rel}: {mod}")
+    assert offenders == []
+
+
+def test_the_check_sees_an_offender(tmp_path):
+    bad = SRC / "world" / "_probe_offender.py"
+    bad.write_text("from qsrsim.commands import VERBS\n")
+    try:
+        assert "qsrsim.commands" in set(_imported_modules(bad))
+    finally:
+        bad.unlink()
+
+
+def test_public_names_import_from_the_package():
+    for name in qsrsim.__all__:
+        assert getattr(qsrsim, name) is not None
+    from qsrsim import NBinsClassifier, Simulator, run_scene  # noqa: F401
+    assert NBinsClassifier.__module__ == "qsrsim.learn.nbins"
+    assert importlib.import_module("qsrsim.describe").describe.__module__ \
+        == "qsrsim.describe.example"
