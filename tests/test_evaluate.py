@@ -12,7 +12,10 @@ from conftest import ROOT, SCENES, run_cli
 from sklearn.base import BaseEstimator, ClassifierMixin
 
 from qsrsim import PARAMETERS, cli
+from qsrsim.commands.evaluate import parse_sizes
 from qsrsim.pipeline import evaluate as ev
+from qsrsim.pipeline.methods import Method, cv_folds, default_methods
+from qsrsim.pipeline.datasets import TEST_SALT, derived_seed
 
 DIE = SCENES / "die_table.toml"
 SIZES = [60, 120]
@@ -41,8 +44,8 @@ class SpyClassifier(ClassifierMixin, BaseEstimator):
 
 def _methods():
     """The fast default learners, and the spy (MLP / forest run in the slow test)."""
-    keep = [m for m in ev.default_methods() if m.key not in ("mlp", "forest")]
-    spy = ev.Method("spy", "Spy", lambda limits: SpyClassifier(), {"knob": [0, 1]})
+    keep = [m for m in default_methods() if m.key not in ("mlp", "forest")]
+    spy = Method("spy", "Spy", lambda limits: SpyClassifier(), {"knob": [0, 1]})
     return keep + [spy]
 
 
@@ -98,7 +101,7 @@ def test_test_set_is_balanced_and_unseen(small):
         assert not test & _rows(_params(t)), f"a test row is in the training data of seed {k}"
     pool = pq.read_table(out / "test.parquet")
     meta = json.loads(pool.schema.metadata[b"qsrsim"])
-    assert meta["seed"] == ev.derived_seed("die_table", ev.TEST_SALT)
+    assert meta["seed"] == derived_seed("die_table", TEST_SALT)
     assert meta["seed"] >= 2 ** 63  # never a training seed 1..K
 
 
@@ -134,10 +137,10 @@ def test_report_and_figure(small):
 
 
 def test_fold_rule():
-    assert ev.cv_folds(np.array([0] * 7 + [1] * 50)) == (5, "")
-    folds, note = ev.cv_folds(np.array([0] * 3 + [1] * 50))
+    assert cv_folds(np.array([0] * 7 + [1] * 50)) == (5, "")
+    folds, note = cv_folds(np.array([0] * 3 + [1] * 50))
     assert folds == 3 and "3-fold" in note
-    folds, note = ev.cv_folds(np.array([0] * 1 + [1] * 50))
+    folds, note = cv_folds(np.array([0] * 1 + [1] * 50))
     assert folds is None and note.startswith("not evaluable")
 
 
@@ -154,7 +157,7 @@ def test_bad_sizes_exit_2(sizes, expect, capsys):
 
 
 def test_unsorted_sizes_are_sorted():
-    assert ev.parse_sizes("500, 100,250") == [100, 250, 500]
+    assert parse_sizes("500, 100,250") == [100, 250, 500]
 
 
 @pytest.mark.parametrize("args, expect", [
@@ -203,7 +206,7 @@ def test_cli_every_default_method(tmp_path):
                 "--jobs", 2, "--out", out, "--no-progress", cwd=ROOT)
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "accuracy.csv").open()))
-    assert len(rows) == len(ev.default_methods()) * 2 * 2
+    assert len(rows) == len(default_methods()) * 2 * 2
     assert "N-Bins" in r.stdout and "Condition-2 states desired" in r.stdout
     for name in ("accuracy.md", "accuracy.png", "validation.md", "test_set.csv"):
         assert (out / name).stat().st_size > 0

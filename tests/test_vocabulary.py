@@ -20,9 +20,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from qsrsim.core import asp
+from qsrsim.core.params import ASPECTS
 from qsrsim.core.paths import logic_dir, logic_file
-from qsrsim.describe.vocabulary import (ASPECTS, DESCRIPTION_FILES, LABEL_FILES,
-                               LIMIT_FILES, load_vocabulary, vocabulary_hash)
+from qsrsim.describe.vocabulary import (DESCRIPTION_FILES, LABEL_FILES, LIMIT_FILES,
+                                        load_vocabulary, vocabulary_hash)
 
 GOLDEN = Path(__file__).parent / "golden"
 FACES = ("top", "bottom", "front", "back", "left", "right")

@@ -6,11 +6,9 @@ import json
 from pathlib import Path
 
 from qsrsim.core.errors import InputError
+from qsrsim.core.params import ASPECT_NAMES, ASPECTS
 
 HELP = "run the example simulation and print S_init and S_goal (step 1)"
-
-ASPECT_NAMES = {"p1": "connectedness", "p2": "direction", "p3": "orientation",
-                "p4": "linear velocity", "p5": "angular velocity"}
 
 
 def add_arguments(p):
@@ -22,7 +20,7 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from qsrsim.describe.example import ASPECTS, describe
+    from qsrsim.describe.example import describe
     from qsrsim.world.scene import load_scene
     from qsrsim.core.util import write_text_atomic
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import os
 
+from qsrsim.core.errors import InputError
+
 HELP = "accuracy of N-Bins and other learners on an unseen balanced test set (Fig. 10)"
 
 
@@ -43,9 +45,35 @@ def add_arguments(p):
     p.add_argument("--no-progress", dest="progress", action="store_false")
 
 
+def parse_sizes(text: str) -> list[int]:
+    """``"100,250,500"`` -> ``[100, 250, 500]``; raises InputError.
+
+    Sizes must be positive integers without duplicates; they are sorted.
+    """
+    items = [t.strip() for t in str(text).split(",")]
+    if not text or not str(text).strip() or all(not t for t in items):
+        raise InputError("--sizes: empty; give training sizes like 100,250,500")
+    sizes = []
+    for t in items:
+        if not t:
+            raise InputError(f"--sizes {text!r}: an empty item between commas")
+        try:
+            v = int(t)
+        except ValueError:
+            raise InputError(f"--sizes {text!r}: {t!r} is not an integer") from None
+        if v <= 0:
+            raise InputError(f"--sizes {text!r}: {v} is not a positive number of instances")
+        sizes.append(v)
+    dup = sorted({v for v in sizes if sizes.count(v) > 1})
+    if dup:
+        raise InputError(f"--sizes {text!r}: {', '.join(map(str, dup))} given more than once")
+    return sorted(sizes)
+
+
 def run(args) -> int:
-    from qsrsim.pipeline.evaluate import (check_arguments, default_methods, evaluate_scene,
-                                 parse_sizes, pick_methods, summary_text)
+    from qsrsim.pipeline.evaluate import check_arguments, evaluate_scene
+    from qsrsim.pipeline.methods import default_methods, pick_methods
+    from qsrsim.present.report import summary_text
     from qsrsim.world.scene import load_scene
 
     sizes = parse_sizes(args.sizes)

@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from qsrsim import PARAMETERS
 from qsrsim.core.errors import InputError
+from qsrsim.core.params import AUG_BIN, BIN_MUL, PARAMETERS
 
 HELP = "step 3: fit N-Bins on a labelled dataset; write sVal, SValLim, worst as ASP facts"
 
@@ -46,10 +46,10 @@ def add_arguments(parser) -> None:
                         help="labelled dataset (Parquet) written by `qsrsim label`")
     parser.add_argument("-o", "--output", metavar="RESULTS.lp", type=Path, required=True,
                         help="ASP facts to write; the JSON twin gets the suffix .json")
-    parser.add_argument("--bin-mul", type=_positive_float, default=1.8,
-                        help="binMul of the paper (default 1.8)")
-    parser.add_argument("--aug-bin", type=_positive_int, default=4,
-                        help="augBin of the paper (default 4)")
+    parser.add_argument("--bin-mul", type=_positive_float, default=BIN_MUL,
+                        help=f"binMul of the paper (default {BIN_MUL})")
+    parser.add_argument("--aug-bin", type=_positive_int, default=AUG_BIN,
+                        help=f"augBin of the paper (default {AUG_BIN})")
 
 
 def _fmt(v: float) -> str:

@@ -15,9 +15,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from qsrsim import PARAMETERS
+    from qsrsim.core.params import PARAMETERS, UNITS_SI
     from qsrsim.describe.example import conjunction, describe
-    from qsrsim.sample.limits import UNITS_SI
     from qsrsim.world.scene import load_scene
 
     scene = load_scene(args.scene)

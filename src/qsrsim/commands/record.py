@@ -13,8 +13,8 @@ import math
 import time
 from pathlib import Path
 
-from qsrsim import PARAMETERS
 from qsrsim.core.errors import InputError
+from qsrsim.core.params import PARAMETERS
 from qsrsim.core.state import parse_state
 
 # Heavy modules (rerun, pybullet, trimesh, clingo) are imported in the
@@ -56,7 +56,7 @@ def label_release(scene, description, rollout):
 
 
 def run(args) -> int:
-    from qsrsim.describe.example import describe
+    from qsrsim.describe.example import conjunction, describe
     from qsrsim.present.record import Recorder, rollout_path
     from qsrsim.world.scene import load_scene
     from qsrsim.world.sim import Simulator
@@ -102,8 +102,8 @@ def run(args) -> int:
             1: "label 1 (desired)", 0: "label 0 (undesired)"}[label]
     print(f"{rollout_path(name)}: {what}; {rollout.steps} steps ({rollout.steps * dt:.3f} s), "
           f"settled={rollout.settled}, model={'updated' if updated else 'original'}")
-    print(f"  initial: {' & '.join(initial.get(a, '?') for a in ('p1', 'p2', 'p3', 'p4', 'p5'))}")
-    print(f"  final:   {' & '.join(final.get(a, '?') for a in ('p1', 'p2', 'p3', 'p4', 'p5'))}")
+    print(f"  initial: {conjunction(initial)}")
+    print(f"  final:   {conjunction(final)}")
     print(f"wrote {out} (simulate+describe {t1 - t0:.2f} s, record {t2 - t1:.2f} s); "
           f"open it with: rerun {out}")
     if args.png:

@@ -4,21 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-HELP = "list the description vocabulary: aspect, predicate/arity and meaning"
+from qsrsim.core.params import ASPECT_NAMES
 
-_ASPECT_NAMES = {
-    "p1": "connectedness",
-    "p2": "direction",
-    "p3": "orientation",
-    "p4": "linear velocity",
-    "p5": "angular velocity",
-}
+HELP = "list the description vocabulary: aspect, predicate/arity and meaning"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--aspect", choices=sorted(_ASPECT_NAMES),
-                        help="list only this aspect (p1 connectedness, p2 direction, "
-                             "p3 orientation, p4 linear velocity, p5 angular velocity)")
+    parser.add_argument("--aspect", choices=sorted(ASPECT_NAMES),
+                        help="list only this aspect ("
+                             + ", ".join(f"{a} {n}" for a, n in ASPECT_NAMES.items()) + ")")
     parser.add_argument("--format", choices=("text", "asp"), default="text",
                         help="text: one aligned line per predicate (default); "
                              "asp: the vocabulary/4 facts")

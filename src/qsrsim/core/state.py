@@ -6,8 +6,8 @@ from decimal import ROUND_HALF_EVEN, Decimal, InvalidOperation
 
 import numpy as np
 
-from qsrsim import PARAMETERS
 from qsrsim.core.errors import InputError
+from qsrsim.core.params import PARAMETERS
 
 
 def parse_items(text: str, names=PARAMETERS, what: str = "--state",

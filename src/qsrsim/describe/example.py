@@ -11,13 +11,12 @@ from dataclasses import dataclass
 from functools import cached_property
 
 from qsrsim.core import asp
+from qsrsim.core.params import ASPECTS
 from qsrsim.describe import schema
 from qsrsim.core.errors import InputError
 from qsrsim.world.measure import SceneModel
 from qsrsim.world.scene import Scene
 from qsrsim.world.sim import Rollout, Simulator
-
-ASPECTS = ("p1", "p2", "p3", "p4", "p5")
 
 
 @dataclass

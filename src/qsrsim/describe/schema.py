@@ -11,7 +11,9 @@ the number of facts and terms, and a batch has thousands of states.
 
 from __future__ import annotations
 
-from qsrsim.world.measure import MM2, SceneModel, measure, BodyState
+from qsrsim.core.params import AREA_SCALE, UNIT_SCALE
+from qsrsim.world.measure import BodyState, SceneModel, measure
+
 
 def term_initial(i: int) -> str:
     return f"initial({i})"
@@ -29,20 +31,22 @@ def scene_facts(model: SceneModel) -> str:
     if model.kind == "container":
         top = s.markers.points[s.markers.faces == 0]
         xs, ys = top[:, 0], top[:, 1]
-    hx, hy, hz = (int(round(v * 1000)) for v in model.half_size)
+    def mm(v) -> int:
+        return int(round(v * UNIT_SCALE))
+
+    hx, hy, hz = (mm(v) for v in model.half_size)
     lines = [
         f"object1({o1}).",
         f"object2({o2},{model.kind}).",
         f"action({model.action}).",
-        f"top_height({o2},{int(round(s.height * 1000))}).",
-        f"surface_extent({o2},{int(round(xs.min() * 1000))},{int(round(xs.max() * 1000))},"
-        f"{int(round(ys.min() * 1000))},{int(round(ys.max() * 1000))}).",
+        f"top_height({o2},{mm(s.height)}).",
+        f"surface_extent({o2},{mm(xs.min())},{mm(xs.max())},{mm(ys.min())},{mm(ys.max())}).",
         "ground_height(0).",
         f"half_size({o1},{hx},{hy},{hz}).",
-        f"surface_area({o2},{round(s.hull.area * MM2)}).",
+        f"surface_area({o2},{round(s.hull.area * AREA_SCALE)}).",
     ]
     if s.floor is not None:
-        lines.append(f"floor_height({o2},{int(round(s.floor * 1000))}).")
+        lines.append(f"floor_height({o2},{mm(s.floor)}).")
     lines += [f"has_face({o1},{f})." for f in model.faces]
     return "\n".join(lines) + "\n"
 

@@ -26,9 +26,6 @@ from clingo import ast
 from qsrsim.core import asp
 from qsrsim.core.paths import logic_dir, logic_file
 
-#: the five aspects of Table I of the paper, in order
-ASPECTS = ("p1", "p2", "p3", "p4", "p5")
-
 #: files that define a vocabulary/4 fact for each predicate, in the
 #: order ``qsrsim vocabulary`` lists them
 ASPECT_FILES = ("connectedness.lp", "direction.lp", "orientation.lp",

@@ -41,6 +41,8 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets, type_of_target
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from qsrsim.core.params import AUG_BIN, BIN_MUL
+
 __all__ = ["NBinsClassifier", "Suggestion", "class_moments", "feature_weights",
            "feature_ranks", "number_of_bins"]
 
@@ -221,7 +223,7 @@ class NBinsClassifier(ClassifierMixin, BaseEstimator):
     [1, 0]
     """
 
-    def __init__(self, bin_mul=1.8, aug_bin=4, limits=None, moment_scale=None):
+    def __init__(self, bin_mul=BIN_MUL, aug_bin=AUG_BIN, limits=None, moment_scale=None):
         self.bin_mul = bin_mul
         self.aug_bin = aug_bin
         self.limits = limits

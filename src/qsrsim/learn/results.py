@@ -58,11 +58,8 @@ from pathlib import Path
 
 import numpy as np
 
-from qsrsim import PARAMETERS
 from qsrsim.core.errors import InputError
-
-UNIT_SCALE = 1000
-"""Integer units per SI unit, for every parameter (mm per m, mrad per rad)."""
+from qsrsim.core.params import AUG_BIN, BIN_MUL, PARAMETERS, UNIT_SCALE, UNITS_ASP, UNITS_SI
 
 WEIGHT_SCALE = 1_000_000
 """``weight/5`` facts carry W_f in millionths."""
@@ -72,8 +69,8 @@ STRENGTH_BUDGET = 2 ** 28
 
 FORMAT_VERSION = 1
 
-_SI_UNIT = {"mm": "m", "mrad": "rad", "mm_s": "m/s", "mrad_s": "rad/s"}
-_ASP_UNIT = dict(zip(PARAMETERS, ["mm"] * 3 + ["mrad"] * 3 + ["mm_s"] * 3 + ["mrad_s"] * 3))
+_SI_UNIT = dict(zip(UNITS_ASP, UNITS_SI))
+_ASP_UNIT = dict(zip(PARAMETERS, UNITS_ASP))
 _IDENT = re.compile(r"^_*[a-z][A-Za-z0-9_']*$")
 
 
@@ -350,7 +347,7 @@ def _write_atomic(pairs: list[tuple[Path, str]]) -> None:
             tmp.write_text(text, encoding="utf-8")
 
 
-def nbins_model(limits_si, bin_mul: float = 1.8, aug_bin: int = 4):
+def nbins_model(limits_si, bin_mul: float = BIN_MUL, aug_bin: int = AUG_BIN):
     """An unfitted N-Bins for data in integer units (SI x :data:`UNIT_SCALE`).
 
     Bins divide ``limits_si`` x UNIT_SCALE (exact integer bins for ASP);
@@ -363,7 +360,7 @@ def nbins_model(limits_si, bin_mul: float = 1.8, aug_bin: int = 4):
                            moment_scale=1.0 / UNIT_SCALE)
 
 
-def fit_training(data, bin_mul: float = 1.8, aug_bin: int = 4, source=None):
+def fit_training(data, bin_mul: float = BIN_MUL, aug_bin: int = AUG_BIN, source=None):
     """Fit N-Bins on a :class:`qsrsim.sample.dataset.TrainingData` in integer units.
 
     The bins divide the dataset's step-2 limits.  Raises :class:`InputError`

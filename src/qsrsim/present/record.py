@@ -40,8 +40,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 import trimesh
 
-from qsrsim import PARAMETERS
 from qsrsim.core.errors import InputError
+from qsrsim.core.params import ASPECT_NAMES, ASPECTS, PARAMETERS
 from qsrsim.world.geometry import FACES, shape_mesh
 from qsrsim.world.measure import SceneModel
 from qsrsim.world.scene import Body, Scene
@@ -64,9 +64,6 @@ FACE_COLORS = (
 )
 #: colours of object2's markers: support top / container rim, container floor
 SURFACE_COLORS = ((20, 20, 20), (90, 90, 90))
-
-ASPECT_NAMES = {"p1": "connectedness", "p2": "direction", "p3": "orientation",
-                "p4": "linear velocity", "p5": "angular velocity"}
 
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
 
@@ -139,7 +136,7 @@ def description_text(name: str, scene: Scene, rollout: Rollout,
         "| aspect | initial state | final state |",
         "|---|---|---|",
     ]
-    for a in ("p1", "p2", "p3", "p4", "p5"):
+    for a in ASPECTS:
         lines.append(f"| {a} {ASPECT_NAMES[a]} | `{initial_holds.get(a, '?')}` "
                      f"| `{final_holds.get(a, '?')}` |")
     v = rollout.initial.params() if params is None else np.asarray(params, dtype=float)

@@ -22,11 +22,10 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from qsrsim import PARAMETERS
 from qsrsim.core.errors import InputError
+from qsrsim.core.params import ASPECTS, PARAMETERS
 
 META_KEY = b"qsrsim"
-ASPECTS = ("p1", "p2", "p3", "p4", "p5")
 
 
 def schema(meta: dict | None = None) -> pa.Schema:

@@ -24,10 +24,11 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from qsrsim import PARAMETERS, __version__
+from qsrsim import __version__
 from qsrsim.core import asp
+from qsrsim.core.params import ASPECTS, DEFAULT_LABEL_ASPECTS, PARAMETERS
 from qsrsim.describe import schema
-from qsrsim.sample.dataset import ASPECTS, read_meta, rows_to_table, write_table
+from qsrsim.sample.dataset import read_meta, rows_to_table, write_table
 from qsrsim.core.errors import InputError
 from qsrsim.sample.limits import Limits, sample
 from qsrsim.world.measure import SceneModel, measure_batch
@@ -95,7 +96,7 @@ def label_facts(scene: Scene, results: list[tuple]) -> str:
     done = [(i, facts) for i, reason, _, _, facts in results if not reason]
     parts = [_instance_ranges([i for i, _ in done])]
     parts += [facts for _, facts in done]
-    if tuple(scene.label_aspects) != ("p1", "p3"):  # the scene's own replace the defaults
+    if tuple(scene.label_aspects) != DEFAULT_LABEL_ASPECTS:  # the scene's own replace the defaults
         parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
     return "".join(parts)
 
@@ -137,8 +138,6 @@ batch_rowed(I) :- batch_row(I,_).
 #show (I,A,P) : holds(final(I),A,P), not batch_rowed(I).
 """
 
-_ROW_ASPECTS = ("p1", "p2", "p3", "p4", "p5")
-
 
 def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int, dict]:
     """Label a batch in one grounding: {index: {"label": 0|1, "p1".."p5": text}}.
@@ -173,13 +172,13 @@ def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int
     if others:                      # several rows of one state, or no row
         best: dict[tuple[int, str], object] = {}
         for i, row in rows.items():
-            best.update(((i, a), p) for a, p in zip(_ROW_ASPECTS, row.arguments[1:]))
+            best.update(((i, a), p) for a, p in zip(ASPECTS, row.arguments[1:]))
         for i, args in others:
             entry = out.setdefault(i, {})
             if len(args) == 2:       # a further row
                 label_, *preds = args[1].arguments
                 entry["label"] = label_.number
-                pairs = list(zip(_ROW_ASPECTS, preds))
+                pairs = list(zip(ASPECTS, preds))
             elif args[2].type == clingo.SymbolType.Number:   # (I, L, 0)
                 entry["label"] = args[1].number
                 pairs = []
@@ -195,7 +194,7 @@ def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int
 
 def _decode_row(row) -> dict:
     label_, *preds = row.arguments
-    return {"label": label_.number, **{a: str(p) for a, p in zip(_ROW_ASPECTS, preds)}}
+    return {"label": label_.number, **{a: str(p) for a, p in zip(ASPECTS, preds)}}
 
 
 def batch_rows(states: np.ndarray, results: list[tuple], labels: dict[int, dict]) -> list[dict]:

@@ -11,12 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qsrsim import PARAMETERS
 from qsrsim.core import asp
 from qsrsim.core.errors import InputError
-
-UNITS_SI = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s",
-            "rad/s", "rad/s", "rad/s")
+from qsrsim.core.params import PARAMETERS, UNIT_SCALE
 
 
 @dataclass(frozen=True)
@@ -34,7 +31,7 @@ class Limits:
     @property
     def si(self) -> np.ndarray:
         """(12, 2) float limits in SI units."""
-        return np.column_stack([self.lo, self.hi]) / 1000.0
+        return np.column_stack([self.lo, self.hi]) / UNIT_SCALE
 
     def as_dict(self) -> dict:
         """{parameter: [lo, hi]} in SI units (stored with datasets)."""

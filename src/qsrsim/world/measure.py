@@ -17,10 +17,8 @@ from qsrsim.world.geometry import (FACE_NORMALS, FACES, Markers, Surface, euler_
                              hull_vertices, matrices_to_euler, matrix_to_euler,
                              object1_markers, object2_surface, quat_to_matrices,
                              quat_to_matrix, xy_relations)
+from qsrsim.core.params import AREA_SCALE, UNIT_SCALE
 from qsrsim.world.scene import Scene
-
-MM = 1000.0          # m -> mm, rad -> mrad
-MM2 = 1_000_000.0    # m^2 -> mm^2
 
 
 @dataclass(frozen=True)
@@ -125,10 +123,10 @@ def measure_batch(model: SceneModel, states) -> list[dict]:
         np.arccos(np.clip(face_cos, -1.0, 1.0)),
         lin, np.linalg.norm(lin, axis=1), ang, np.linalg.norm(ang, axis=1),
     ])
-    iv = np.rint(v * MM).astype(np.int64).tolist()
+    iv = np.rint(v * UNIT_SCALE).astype(np.int64).tolist()
     hull_xy = (np.einsum("nj,kij->kni", model.hull_points, R) + pos[:, None, :])[:, :, :2]
     xy = np.rint(xy_relations(hull_xy, model.surface.hull)
-                 * np.array([MM2, MM2, MM2, MM, MM])).astype(np.int64).tolist()
+                 * np.array([AREA_SCALE, AREA_SCALE, AREA_SCALE, UNIT_SCALE, UNIT_SCALE])).astype(np.int64).tolist()
     faces = model.faces
     f = 10 + len(faces)
     return [{

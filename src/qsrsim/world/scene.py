@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from qsrsim import PARAMETERS
 from qsrsim.core.errors import SceneError
+from qsrsim.core.params import ASPECTS, DEFAULT_LABEL_ASPECTS, PARAMETERS
 
 SHAPE_TYPES = ("box", "cylinder", "sphere", "half_cylinder", "mesh")
 KINDS = ("support", "container")
@@ -102,7 +102,7 @@ class Scene:
     physics: Physics
     operator: Path | None = None
     problem: Path | None = None
-    label_aspects: tuple[str, ...] = ("p1", "p3")
+    label_aspects: tuple[str, ...] = DEFAULT_LABEL_ASPECTS
     consts: dict = field(default_factory=dict)
     logic: tuple[Path, ...] = ()
     digest: str = ""
@@ -326,9 +326,9 @@ def load_scene(path: str | Path) -> Scene:
         pr_path = (path.parent / problem).resolve()
         if not pr_path.is_file():
             top.fail("problem", f"PDDL problem not found: {pr_path}")
-    aspects = top.get("label_aspects", ["p1", "p3"])
+    aspects = top.get("label_aspects", list(DEFAULT_LABEL_ASPECTS))
     if (not isinstance(aspects, list) or not aspects
-            or any(a not in ("p1", "p2", "p3", "p4", "p5") for a in aspects)):
+            or any(a not in ASPECTS for a in aspects)):
         top.fail("label_aspects", f"expected a non-empty list drawn from p1..p5, got {aspects!r}")
 
     o1 = _body(path, top.table_of("object1", required=True), True, (0.85, 0.1, 0.1, 1.0))
