@@ -1,8 +1,8 @@
 % =====================================================================
 % angular_velocity.lp -- aspect P5: angular velocity of object1.
 %
-% Input (schema.lp): state/1, object1/1, ang_vel/5 (about world axes),
-% or final_measured/23.
+% Input: spin/5 of state_input.lp (ang_vel/5 of schema.lp, about the
+% world axes, or final_measured/23).
 %
 % Each component gets a sign with the dead band spin_tol.  No spinning
 % component: not_rotating; exactly one: rotating_pos_<axis> or
@@ -18,9 +18,6 @@ count as rotation about that axis.  Default 200.
 *%
 #const spin_tol = 200.
 
-% optional input: the compact form of final states (schema.lp)
-#defined final_measured/23.
-
 %*! spin_band(Sg,Lo,Hi)
 An angular component W has sign Sg when Lo <= W <= Hi: 1 when
 W > spin_tol, -1 when W < -spin_tol, 0 otherwise (#inf/#sup: unbounded).
@@ -34,24 +31,16 @@ Signs (-1, 0, 1) of object1's angular velocity components in state S,
 each with the dead band spin_tol; one triple per state.  The number of
 spinning axes is |Sx|+|Sy|+|Sz|.
 *%
-ang_sign(S,O1,Sx,Sy,Sz) :- state(S), object1(O1), ang_vel(S,O1,Wx,Wy,Wz),
-    spin_band(Sx,X1,X2), X1 <= Wx, Wx <= X2,
-    spin_band(Sy,Y1,Y2), Y1 <= Wy, Wy <= Y2,
-    spin_band(Sz,Z1,Z2), Z1 <= Wz, Wz <= Z2.
-% compact form: with spin_tol >= 0 the sign of a component V is
+% With spin_tol >= 0 the sign of a component V is
 % (|V-t| - |V-t-1| - |V+t| + |V+t+1|) / 2 with t = spin_tol (the first pair of
 % absolute values steps from -1 to 1 at V > t, the second at V < -t): one
 % atom per state, no join; a negative spin_tol (two signs possible) takes
-% the bands as the full form does
-ang_sign(final(I),O1,Sx,Sy,Sz) :-
-    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,Wx,Wy,Wz,_,_,_,_),
-    object1(O1), spin_tol >= 0,
+% the bands
+ang_sign(S,O1,Sx,Sy,Sz) :- spin(S,O1,Wx,Wy,Wz), spin_tol >= 0,
     Sx = (|Wx-spin_tol|-|Wx-spin_tol-1|-|Wx+spin_tol|+|Wx+spin_tol+1|)/2,
     Sy = (|Wy-spin_tol|-|Wy-spin_tol-1|-|Wy+spin_tol|+|Wy+spin_tol+1|)/2,
     Sz = (|Wz-spin_tol|-|Wz-spin_tol-1|-|Wz+spin_tol|+|Wz+spin_tol+1|)/2.
-ang_sign(final(I),O1,Sx,Sy,Sz) :-
-    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,Wx,Wy,Wz,_,_,_,_),
-    object1(O1), spin_tol < 0,
+ang_sign(S,O1,Sx,Sy,Sz) :- spin(S,O1,Wx,Wy,Wz), spin_tol < 0,
     spin_band(Sx,X1,X2), X1 <= Wx, Wx <= X2,
     spin_band(Sy,Y1,Y2), Y1 <= Wy, Wy <= Y2,
     spin_band(Sz,Z1,Z2), Z1 <= Wz, Wz <= Z2.

@@ -1,10 +1,9 @@
 % =====================================================================
 % connectedness.lp -- aspect P1: how object1 is connected to object2.
 %
-% Input (schema.lp): state/1, object1/1, object2/2, top_height/2,
-% floor_height/2 (containers), ground_height/1, lowest/3, highest/3 (or
-% final_measured/23), and the rcc8/4 relation and footprint/4 class of
-% rcc8.lp.
+% Input: object2/2, top_height/2, floor_height/2 (containers),
+% ground_height/1 (schema.lp), heights/4 of state_input.lp, and the
+% rcc8/4 relation and footprint/4 class of rcc8.lp.
 %
 % A predicate combines a vertical band of object1's lowest point L (and
 % highest point U) relative to object2 with the footprint class of the
@@ -79,22 +78,15 @@ vband_range(O2,below,#inf,F-contact_tol-1,#inf,#sup) :-
 %*! vband(S,O1,O2,B)
 Vertical band B of object1 relative to object2 in state S: above, level,
 sunk, below (support); above, at_rim, in_band, below (container).
-Decided for a state with both lowest/3 and highest/3 (or final_measured).
+Decided for every state with heights/4.
 *%
-vband(S,O1,O2,B) :- state(S), object1(O1), lowest(S,O1,L), highest(S,O1,U),
-    vband_range(O2,B,L1,L2,U1,U2), L1 <= L, L <= L2, U1 <= U, U <= U2.
-vband(final(I),O1,O2,B) :-
-    final_measured(I,_,_,L,U,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
-    object1(O1),
+vband(S,O1,O2,B) :- heights(S,O1,L,U),
     vband_range(O2,B,L1,L2,U1,U2), L1 <= L, L <= L2, U1 <= U, U <= U2.
 
 %*! on_ground(S,O1)
 Object1's lowest point is at most contact_tol above the ground.
 *%
-on_ground(S,O1) :- lowest(S,O1,L), state(S), ground(G), L <= G + contact_tol.
-on_ground(final(I),O1) :-
-    final_measured(I,_,_,L,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
-    object1(O1), ground(G), L <= G + contact_tol.
+on_ground(S,O1) :- heights(S,O1,L,_), ground(G), L <= G + contact_tol.
 
 %*! holds(S,p1,P)
 P is the connectedness predicate of state S (exactly one per state).

@@ -2,8 +2,8 @@
 % direction.lp -- aspect P2: cardinal direction of object1 relative to
 % object2 (world x is east, world y is north).
 %
-% Input (schema.lp): state/1, object1/1, object2/2, position/5 (or
-% final_measured/23), surface_extent/5.
+% Input: object2/2, surface_extent/5 (schema.lp), origin_xy/4 of
+% state_input.lp.
 %
 % Object1's origin X,Y is placed in one tile of the 3 x 3 grid that
 % object2's surface extent Xmin..Xmax, Ymin..Ymax cuts out of the plane:
@@ -12,9 +12,6 @@
 % extent fall in the middle band.  The nine tiles are the nine
 % predicates, so exactly one holds(S,p2,_) per state.
 % =====================================================================
-
-% optional input: the compact form of final states (schema.lp)
-#defined final_measured/23.
 
 %*! column_range(O2,C,Lo,Hi)
 Object1's x lies in column C (west, mid, east) of object2's grid when
@@ -47,12 +44,7 @@ row_range(O2,north,Ymin,#sup) :- object2(O2,_),
 %*! tile(S,O1,O2,C,R)
 Object1 lies in column C and row R of object2's direction grid.
 *%
-tile(S,O1,O2,C,R) :- state(S), object1(O1), position(S,O1,X,Y,_),
-    column_range(O2,C,X1,X2), X1 <= X, X <= X2,
-    row_range(O2,R,Y1,Y2), Y1 <= Y, Y <= Y2.
-tile(final(I),O1,O2,C,R) :-
-    final_measured(I,X,Y,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_),
-    object1(O1),
+tile(S,O1,O2,C,R) :- origin_xy(S,O1,X,Y),
     column_range(O2,C,X1,X2), X1 <= X, X <= X2,
     row_range(O2,R,Y1,Y2), Y1 <= Y, Y <= Y2.
 

@@ -1,7 +1,8 @@
 % =====================================================================
 % linear_velocity.lp -- aspect P4: linear velocity of object1.
 %
-% Input (schema.lp): state/1, object1/1, lin_vel/5 (or final_measured/23).
+% Input: velocity/5 of state_input.lp (lin_vel/5 of schema.lp, or
+% final_measured/23).
 %
 % Each world component of the velocity gets a sign: +1 when it exceeds
 % move_tol, -1 when it is below -move_tol, 0 otherwise.  The 27 sign
@@ -19,9 +20,6 @@ count as motion along that axis.  Default 20.
 *%
 #const move_tol = 20.
 
-% optional input: the compact form of final states (schema.lp)
-#defined final_measured/23.
-
 %*! move_band(Sg,Lo,Hi)
 A velocity component V has sign Sg when Lo <= V <= Hi: 1 when
 V > move_tol, -1 when V < -move_tol, 0 otherwise (#inf/#sup: unbounded).
@@ -34,24 +32,16 @@ move_band(0,-move_tol,move_tol).
 Signs (-1, 0, 1) of object1's linear velocity components in state S,
 each with the dead band move_tol; one triple per state.
 *%
-lin_sign(S,O1,Sx,Sy,Sz) :- state(S), object1(O1), lin_vel(S,O1,Vx,Vy,Vz),
-    move_band(Sx,X1,X2), X1 <= Vx, Vx <= X2,
-    move_band(Sy,Y1,Y2), Y1 <= Vy, Vy <= Y2,
-    move_band(Sz,Z1,Z2), Z1 <= Vz, Vz <= Z2.
-% compact form: with move_tol >= 0 the sign of a component V is
+% With move_tol >= 0 the sign of a component V is
 % (|V-t| - |V-t-1| - |V+t| + |V+t+1|) / 2 with t = move_tol (the first pair of
 % absolute values steps from -1 to 1 at V > t, the second at V < -t): one
 % atom per state, no join; a negative move_tol (two signs possible) takes
-% the bands as the full form does
-lin_sign(final(I),O1,Sx,Sy,Sz) :-
-    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,Vx,Vy,Vz,_,_,_,_,_,_,_),
-    object1(O1), move_tol >= 0,
+% the bands
+lin_sign(S,O1,Sx,Sy,Sz) :- velocity(S,O1,Vx,Vy,Vz), move_tol >= 0,
     Sx = (|Vx-move_tol|-|Vx-move_tol-1|-|Vx+move_tol|+|Vx+move_tol+1|)/2,
     Sy = (|Vy-move_tol|-|Vy-move_tol-1|-|Vy+move_tol|+|Vy+move_tol+1|)/2,
     Sz = (|Vz-move_tol|-|Vz-move_tol-1|-|Vz+move_tol|+|Vz+move_tol+1|)/2.
-lin_sign(final(I),O1,Sx,Sy,Sz) :-
-    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,Vx,Vy,Vz,_,_,_,_,_,_,_),
-    object1(O1), move_tol < 0,
+lin_sign(S,O1,Sx,Sy,Sz) :- velocity(S,O1,Vx,Vy,Vz), move_tol < 0,
     move_band(Sx,X1,X2), X1 <= Vx, Vx <= X2,
     move_band(Sy,Y1,Y2), Y1 <= Vy, Vy <= Y2,
     move_band(Sz,Z1,Z2), Z1 <= Vz, Vz <= Z2.

@@ -1,8 +1,9 @@
 % =====================================================================
 % orientation.lp -- aspect P3: orientation of object1.
 %
-% Input (schema.lp): state/1, object1/1, has_face/2, face_angle/4,
-% tilt/3, tilt_heading/3 (or final_measured/23).
+% Input: has_face/2, and state/1 with face_angle/4 (schema.lp) or
+% face_angles/8 (state_input.lp); tilt_pose/4 and origin_xy/4 of
+% state_input.lp.
 %
 % Decision list, per state:
 %   1. object1 has no named face (no has_face/2 with top, bottom, front,
@@ -65,9 +66,6 @@ Object1 has at least one named face.
 *%
 faced(O1) :- object1(O1), has_face(O1,F), face_rank(F,_).
 
-% optional input: the compact form of final states (schema.lp)
-#defined final_measured/23.
-
 %*! up_candidate(S,O1,F,A,K)
 Face F (rank K) of object1 has angle A <= upright_tol to +z in state S
 (full form).
@@ -93,29 +91,29 @@ A_J >= A_K for the higher ones.
 *%
 up_face(S,O1,F) :- up_candidate(S,O1,F,_,_), not beaten(S,O1,F).
 up_face(final(I),O1,top) :-
-    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
     A1 <= upright_tol,
-    A2 >= A1, A3 >= A1, A4 >= A1, A5 >= A1, A6 >= A1, object1(O1).
+    A2 >= A1, A3 >= A1, A4 >= A1, A5 >= A1, A6 >= A1.
 up_face(final(I),O1,bottom) :-
-    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
     A2 <= upright_tol,
-    A1 > A2, A3 >= A2, A4 >= A2, A5 >= A2, A6 >= A2, object1(O1).
+    A1 > A2, A3 >= A2, A4 >= A2, A5 >= A2, A6 >= A2.
 up_face(final(I),O1,front) :-
-    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
     A3 <= upright_tol,
-    A1 > A3, A2 > A3, A4 >= A3, A5 >= A3, A6 >= A3, object1(O1).
+    A1 > A3, A2 > A3, A4 >= A3, A5 >= A3, A6 >= A3.
 up_face(final(I),O1,back) :-
-    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
     A4 <= upright_tol,
-    A1 > A4, A2 > A4, A3 > A4, A5 >= A4, A6 >= A4, object1(O1).
+    A1 > A4, A2 > A4, A3 > A4, A5 >= A4, A6 >= A4.
 up_face(final(I),O1,left) :-
-    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
     A5 <= upright_tol,
-    A1 > A5, A2 > A5, A3 > A5, A4 > A5, A6 >= A5, object1(O1).
+    A1 > A5, A2 > A5, A3 > A5, A4 > A5, A6 >= A5.
 up_face(final(I),O1,right) :-
-    final_measured(I,_,_,_,_,_,_,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
     A6 <= upright_tol,
-    A1 > A6, A2 > A6, A3 > A6, A4 > A6, A5 > A6, object1(O1).
+    A1 > A6, A2 > A6, A3 > A6, A4 > A6, A5 > A6.
 
 %*! some_face_up(S,O1)
 Some face of object1 points up in state S (full form).
@@ -125,10 +123,10 @@ some_face_up(S,O1) :- up_face(S,O1,_), state(S).
 %*! no_face_up(S,O1,T,H)
 Object1 has faces, none up in state S; its tilt is T, tilt heading H.
 *%
-no_face_up(S,O1,T,H) :- state(S), faced(O1), tilt(S,O1,T),
-    tilt_heading(S,O1,H), not some_face_up(S,O1).
-no_face_up(final(I),O1,T,H) :-
-    final_measured(I,_,_,_,_,T,H,A1,A2,A3,A4,A5,A6,_,_,_,_,_,_,_,_,_,_),
+no_face_up(S,O1,T,H) :- state(S), faced(O1), tilt_pose(S,O1,T,H),
+    not some_face_up(S,O1).
+no_face_up(final(I),O1,T,H) :- tilt_pose(final(I),O1,T,H),
+    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
     A1 > upright_tol, A2 > upright_tol, A3 > upright_tol,
     A4 > upright_tol, A5 > upright_tol, A6 > upright_tol, faced(O1).
 
@@ -146,10 +144,7 @@ Predicate Name/Arity of aspect Aspect belongs to the description
 vocabulary; Meaning says what it means (listed by qsrsim vocabulary).
 *%
 vocabulary(p3,orientation_free,1,"object1 has no distinguished face (a sphere): any pose is the same orientation").
-holds(S,p3,orientation_free(O1)) :- state(S), object1(O1), not faced(O1),
-    position(S,O1,_,_,_).
-holds(final(I),p3,orientation_free(O1)) :- object1(O1), not faced(O1),
-    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_).
+holds(S,p3,orientation_free(O1)) :- origin_xy(S,O1,_,_), not faced(O1).
 vocabulary(p3,straight_along_z,1,"object1 stands straight along z: its top face points up").
 holds(S,p3,straight_along_z(O1)) :- up_face(S,O1,top).
 vocabulary(p3,upside_down,1,"object1 is upside down: its bottom face points up").

@@ -2,9 +2,8 @@
 % rcc8.lp -- RCC-8 relation between the xy projections of object1 and
 % object2 (their convex hulls, measured by Python as areas and gaps).
 %
-% Input (schema.lp): state/1, object1/1, object2/2, xy_area/3,
-% xy_overlap/4, xy_gap/4, xy_boundary_gap/4; or final_measured/23 with
-% surface_area/2.
+% Input: xy_pair/8 of state_input.lp (from xy_area/3, xy_overlap/4,
+% xy_gap/4, xy_boundary_gap/4 of schema.lp, or final_measured/23).
 % rcc8/4 is a helper relation for connectedness.lp; it is not one of
 % the five aspects and declares no vocabulary/4 fact.
 %
@@ -31,23 +30,6 @@ Area (mm2) up to which an area difference (or an overlap) counts as zero.
 Default 20.
 *%
 #const area_tol = 20.
-
-% optional input: the compact form of final states (schema.lp)
-#defined final_measured/23.
-#defined surface_area/2.
-
-%*! xy_pair(S,O1,O2,A1,A2,Ov,G,B)
-All measurements of the xy hulls of object1 (area A1) and object2
-(area A2) in state S: overlap area Ov, gap G, boundary gap B.
-*%
-xy_pair(S,O1,O2,A1,A2,Ov,G,B) :-
-    state(S), object1(O1), object2(O2,_),
-    xy_area(S,O1,A1), xy_area(S,O2,A2),
-    xy_overlap(S,O1,O2,Ov), xy_gap(S,O1,O2,G),
-    xy_boundary_gap(S,O1,O2,B).
-xy_pair(final(I),O1,O2,A1,A2,Ov,G,B) :-
-    final_measured(I,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,A1,Ov,G,B),
-    object1(O1), object2(O2,_), surface_area(O2,A2).
 
 %*! rcc8(S,O1,O2,R)
 RCC-8 relation R (dc, ec, po, eq, tpp, ntpp, tppi, ntppi) of object1's

@@ -1,7 +1,7 @@
 % =====================================================================
 % schema.lp -- the input interface of the description vocabulary.
 %
-% Python (src/qsrsim/schema.py) measures a scene and its states and
+% Python (src/qsrsim/describe/schema.py) measures a scene and its states and
 % writes only the integer facts listed here; every qualitative predicate
 % is decided by the other files of logic/.  Units: millimetres (mm),
 % square millimetres (mm2), milliradians (mrad), mm/s and mrad/s.
@@ -15,10 +15,10 @@
 % A state comes in one of two forms.  The full form is state(S) plus the
 % measurement facts below, at most one fact per measurement, state and
 % object (Python writes it for init, goal and initial(I); qsrsim
-% describe --facts writes it).  The compact form final_measured/23 (at
-% the end) carries in one fact what the description vocabulary reads of
-% a final state final(I); Python writes it for the final states of a
-% labelled batch, where parsing dominates.  Both forms give the same
+% describe --facts writes it).  The compact form final_measured/23
+% (state_input.lp) carries in one fact what the description vocabulary
+% reads of a final state final(I); Python writes it for the final states
+% of a labelled batch, where parsing dominates.  Both forms give the same
 % holds/3 for the same measurements.
 % =====================================================================
 
@@ -66,7 +66,8 @@ Half extents (mm) of object1's markers along its local axes.
 %*! surface_area(O2,A)
 Area (mm2) of the convex hull of the xy projection of object2's surface
 markers.  Object2 does not move, so this is xy_area(S,O2,A) of every
-state; the compact form final_measured/23 takes it from here.
+state; the compact form final_measured/23 (state_input.lp) takes it
+from here.
 *%
 
 % --------------------------- state facts -----------------------------
@@ -144,19 +145,6 @@ boundaries touch or cross.
 *%
 
 % ----------------------- compact final states -------------------------
-
-%*! final_measured(I,X,Y,L,U,T,H,Ftop,Fbottom,Ffront,Fback,Fleft,Fright,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B)
-The measurements of state final(I) of the scene's object1 (object1/1)
-over object2 (object2/2) in one fact.  The vocabulary describes final(I)
-from it as it would from state(final(I)) with the full-form facts
-  position(final(I),O1,X,Y,_)      (z is not read by the vocabulary)
-  lowest L, highest U, tilt T, tilt_heading H,
-  face_angle of the faces top, bottom, front, back, left, right in
-  this order (#sup for a face without has_face/2: a sphere has six),
-  lin_vel Vx,Vy,Vz and ang_vel Wx,Wy,Wz,
-  xy_area(final(I),O1,A1), xy_area(final(I),O2,A2) with A2 from
-  surface_area/2, xy_overlap Ov, xy_gap G, xy_boundary_gap B.
-euler/5, speed/3 and ang_speed/3 are not given (only limits.lp reads
-euler, of init).  One fact per instance: about seven times less text to
-parse than the full form (measured with benchmarks/bench_asp.py).
-*%
+% final_measured/23, the compact form of a final state final(I), is
+% declared argument by argument in state_input.lp, which also derives
+% from either form what the vocabulary reads.

@@ -1,8 +1,9 @@
 % =====================================================================
 % show.lp -- the output interface of logic/ (DESIGN.md section 4, 5).
-% The only file with #show; load it with the description files, and
-% with labels.lp or limits.lp.  vocabulary/4 is not shown (qsrsim reads
-% it from the model's atoms).
+% Load it with the description files, and with labels.lp or limits.lp.
+% The other #show directives of logic/ are those of allowed.lp (its own
+% interface) and of show/*.lp (what the Python side reads of a batch,
+% of the limits' reasons and of the vocabulary).
 % =====================================================================
 #show holds/3.
 #show label/2.

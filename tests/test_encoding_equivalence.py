@@ -22,6 +22,13 @@ from qsrsim.describe.vocabulary import LABEL_FILES, LIMIT_FILES
 OLD = Path(__file__).parent / "data" / "old_logic"
 FACES = ("top", "bottom", "front", "back", "left", "right")
 ALL_FILES = list(dict.fromkeys(LABEL_FILES + LIMIT_FILES))
+
+
+def reference(files):
+    """The reference files of ``files`` (the reference predates state_input.lp,
+    which its aspect files did without)."""
+    return [OLD / f for f in files if (OLD / f).is_file()]
+
 # everything the reference encodings derive that a user can look at
 SHOW = ("#show rcc8/4. #show footprint/4. #show bound/4. #show lin_sign/5. "
         "#show ang_sign/5. #show vband/4. #show tile/5.")
@@ -141,7 +148,7 @@ def test_full_form_decides_as_the_reference(seed):
         text += "instance(0..24).\n"
         if rng.random() < 0.3:
             text += "user_label_aspect(p4). user_label_aspect(p2).\n"
-        old = shown([OLD / f for f in ALL_FILES], text, consts)
+        old = shown(reference(ALL_FILES), text, consts)
         new = shown(asp.encoding_paths(ALL_FILES), text, consts)
         assert old == new, (w, consts, sorted(old ^ new)[:8])
 
@@ -159,7 +166,7 @@ def test_compact_form_decides_as_the_full_form(seed):
             compact += schema.measurement_facts(f"final({i})", MODEL, m)
         full += "instance(0..39).\n"
         compact += "instance(0..39).\n"
-        old = {s for s in shown([OLD / f for f in LABEL_FILES], full, consts, "")
+        old = {s for s in shown(reference(LABEL_FILES), full, consts, "")
                if s.startswith(keep)}
         new = {s for s in shown(asp.encoding_paths(LABEL_FILES), compact, consts, "")
                if s.startswith(keep)}
@@ -172,7 +179,7 @@ def reference_label_batch(base, results, consts, aspects):
                           for i, reason, _, _, m in results if not reason)
     if tuple(aspects) != ("p1", "p3"):
         text += "".join(f"user_label_aspect({a}).\n" for a in aspects)
-    symbols = asp.solve([OLD / f for f in LABEL_FILES], text, consts)
+    symbols = asp.solve(reference(LABEL_FILES), text, consts)
     out: dict[int, dict] = {}
     for s in asp.atoms(symbols, "label", 2):
         out.setdefault(s.arguments[0].number, {})["label"] = s.arguments[1].number

@@ -4,6 +4,8 @@ import ast
 import importlib
 from pathlib import Path
 
+import pytest
+
 import qsrsim
 
 SRC = Path(qsrsim.__file__).resolve().parent
@@ -52,3 +54,36 @@ def test_public_names_import_from_the_package():
     assert NBinsClassifier.__module__ == "qsrsim.learn.nbins"
     assert importlib.import_module("qsrsim.describe").describe.__module__ \
         == "qsrsim.describe.example"
+
+
+HEAVY = ("numpy", "clingo", "pybullet", "sklearn", "scipy", "rerun", "pyarrow",
+         "matplotlib", "trimesh", "shapely", "pddl", "joblib")
+
+
+def test_building_the_parser_imports_no_heavy_package():
+    """Every verb module is imported to build the parser (``qsrsim --help``),
+    so verbs import their heavy modules inside ``run`` (docs/decisions.md)."""
+    import subprocess
+    import sys
+    code = ("import sys; from qsrsim.cli import build_parser; build_parser(); "
+            f"print(sorted(m for m in {HEAVY!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]", out
+
+
+@pytest.mark.slow
+def test_every_module_imports_on_its_own():
+    """No import cycle: each module imports first in a fresh interpreter."""
+    import pkgutil
+    import subprocess
+    import sys
+    names = [m.name for m in pkgutil.walk_packages(qsrsim.__path__, "qsrsim.")
+             if not m.name.endswith("__main__")]
+    code = ("import importlib, subprocess, sys\n"
+            "bad = [n for n in sys.argv[1:] if subprocess.run([sys.executable, '-c', "
+            "f'import {n}'], capture_output=True).returncode]\n"
+            "print(bad)")
+    out = subprocess.run([sys.executable, "-c", code, *names], capture_output=True,
+                         text=True, check=True).stdout.strip()
+    assert out == "[]", out

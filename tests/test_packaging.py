@@ -22,8 +22,10 @@ def wheel(tmp_path_factory):
 
 def test_wheel_contains_every_encoding(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
-    for lp in (ROOT / "logic").glob("*.lp"):
-        assert f"qsrsim/logic/{lp.name}" in names
+    lps = list((ROOT / "logic").rglob("*.lp"))
+    assert any(lp.parent.name == "show" for lp in lps)  # subfolders ship too
+    for lp in lps:
+        assert f"qsrsim/logic/{lp.relative_to(ROOT / 'logic').as_posix()}" in names
 
 
 def test_installed_copy_works_outside_the_checkout(wheel, tmp_path):

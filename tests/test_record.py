@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from qsrsim.commands.record import label_release, parse_state
+from qsrsim.commands.record import label_release
+from qsrsim.core.state import parse_state
 from qsrsim.describe.example import describe
 from qsrsim.core.errors import InputError
 from qsrsim.world.geometry import FACES

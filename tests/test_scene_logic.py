@@ -22,7 +22,7 @@ def test_own_rules_change_labels_and_limits(tmp_path, cli):
     # desired, and the constant of the release band is overridden in ASP
     scene = scene_with(tmp_path, """
         #const z_above_hi = 40. [override]
-        label_mismatch(I,p1) :- instance(I), final_measured(I,X,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_,_), X > 0.
+        label_mismatch(I,p1) :- instance(I), origin_xy(final(I),_,X,_), X > 0.
     """)
     r = cli("limits", scene, "--json")
     assert r.returncode == 0, r.stderr

@@ -7,6 +7,7 @@ container (a basket, rim 300 mm, floor 20 mm), and for a box-shaped die
 
 from __future__ import annotations
 
+import ast as ast_py
 import re
 import subprocess
 import sys
@@ -494,30 +495,140 @@ def test_clingo_command_line_agrees_with_asp_solve(tmp_path):
 
 # ---------------------------------------------------------- file style
 
-def test_style_of_logic_files():
-    mine = ["rcc8.lp", "connectedness.lp", "direction.lp", "orientation.lp",
-            "linear_velocity.lp", "angular_velocity.lp", "labels.lp", "limits.lp"]
-    for name in mine:
-        text = logic_file(name).read_text()
-        assert "#show" not in text, name
-        for const in re.findall(r"#const\s+(\w+)", text):
-            assert f"%*! {const}\n" in text, (name, const)
-        heads = set()
+def _elsewhere(stm, path):
+    """Whether a statement comes from a file ``path`` includes."""
+    return Path(stm.location.begin.filename).resolve() != Path(path).resolve()
 
-        def on_statement(stm, heads=heads):
-            if (stm.ast_type == ast.ASTType.Rule
-                    and stm.head.ast_type == ast.ASTType.Literal
-                    and stm.head.atom.ast_type == ast.ASTType.SymbolicAtom):
-                term = stm.head.atom.symbol
-                heads.add((term.name, len(term.arguments)))
 
-        ast.parse_files([str(logic_file(name))], on_statement)
-        documented = {(m[1], len(m[2].split(",")) if m[2] else 0)
-                      for m in re.finditer(r"%\*! (\w+)(?:\(([^)]*)\))?", text)}
-        assert heads <= documented, (name, sorted(heads - documented))
+def _heads(path):
+    """(name, arity) of every rule head of ``path`` (not of files it includes)."""
+    heads = set()
+
+    def on_statement(stm):
+        if _elsewhere(stm, path):
+            return
+        if (stm.ast_type == ast.ASTType.Rule
+                and stm.head.ast_type == ast.ASTType.Literal
+                and stm.head.atom.ast_type == ast.ASTType.SymbolicAtom):
+            term = stm.head.atom.symbol
+            heads.add((term.name, len(term.arguments)))
+
+    ast.parse_files([str(path)], on_statement)
+    return heads
+
+
+def _documented(text):
+    """(name, arity) of every ``%*! name(Args)`` docstring, and the names of
+    the documented constants (``%*! name`` or ``%*! #const name=...``)."""
+    preds = {(m[1], len(m[2].split(",")) if m[2] else 0)
+             for m in re.finditer(r"%\*! (\w+)(?:\(([^)]*)\))?", text)}
+    consts = set(re.findall(r"%\*! (\w+)\n", text))
+    consts |= set(re.findall(r"%\*! #const (\w+)\s*=", text))
+    return preds, consts
+
+
+def _shown(path):
+    """Names of the predicates (or tuple terms: '') a file's #show directives show."""
+    names = set()
+
+    def on_statement(stm):
+        if _elsewhere(stm, path):
+            return
+        if stm.ast_type == ast.ASTType.ShowSignature:
+            names.add((stm.name, stm.arity))
+        elif stm.ast_type == ast.ASTType.ShowTerm:
+            t = stm.term
+            names.add((t.name if t.ast_type == ast.ASTType.Function else "", None))
+
+    ast.parse_files([str(path)], on_statement)
+    return names
+
+
+def _check_documented(name):
+    text = logic_file(name).read_text()
+    preds, consts = _documented(text)
+    for const in re.findall(r"#const\s+(\w+)", text):
+        assert const in consts, (name, const)
+    heads = _heads(logic_file(name))
+    assert heads <= preds, (name, sorted(heads - preds))
+    return text, preds
+
+
+# the vocabulary: loaded together, no #show of their own
+VOCABULARY_LP = ["schema.lp", "state_input.lp", "params.lp", "rcc8.lp", "connectedness.lp",
+                 "direction.lp", "orientation.lp", "linear_velocity.lp",
+                 "angular_velocity.lp", "labels.lp", "limits.lp"]
+# the output interfaces of the vocabulary (show.lp) and of the Python calls
+SHOW_LP = ["show.lp", "show/batch_rows.lp", "show/bounds.lp", "show/vocabulary.lp"]
+# loaded directly by users (`python -m clingo logic/allowed.lp RESULTS.lp ...`)
+TOP_LEVEL_LP = ["allowed.lp"]
+
+
+@pytest.mark.parametrize("name", VOCABULARY_LP)
+def test_style_of_logic_files(name):
+    text, _ = _check_documented(name)
+    assert "#show" not in text, name
+
+
+@pytest.mark.parametrize("name", SHOW_LP)
+def test_style_of_show_files(name):
+    _check_documented(name)
+    assert _shown(logic_file(name)), f"{name} shows nothing"
+
+
+@pytest.mark.parametrize("name", TOP_LEVEL_LP)
+def test_style_of_top_level_files(name):
+    """A file users load directly: documented header with its usage, every
+    constant and head documented, every shown predicate documented (its
+    #show lines are its interface), and it grounds on its own."""
+    text, preds = _check_documented(name)
+    assert text.startswith("% ====") and "Usage:" in text.split("% ====")[1], name
+    shown = _shown(logic_file(name))
+    assert shown, f"{name} has no #show: its output would be every atom"
+    documented_names = {p for p, _ in preds}
+    undocumented = sorted(n for n, _ in shown if n not in documented_names)
+    assert undocumented == [], (name, undocumented)
+    for sig, arity in shown:
+        if arity is not None:   # #show p/n: p/n itself is documented
+            assert (sig, arity) in preds, (name, sig, arity)
+    proc = subprocess.run([sys.executable, "-m", "clingo", "--outf=0", "-V0",
+                           str(logic_file(name))], capture_output=True, text=True,
+                          cwd=logic_dir().parent)
+    assert "SATISFIABLE" in proc.stdout.splitlines(), proc.stdout + proc.stderr
+    assert "error" not in proc.stderr.lower(), proc.stderr
+
+
+def test_show_lives_only_in_show_and_top_level_files():
+    root = logic_dir()
+    with_show = sorted(p.relative_to(root).as_posix() for p in root.rglob("*.lp")
+                       if "#show" in p.read_text())
+    assert with_show == sorted(SHOW_LP + TOP_LEVEL_LP)
+    everything = sorted(p.relative_to(root).as_posix() for p in root.rglob("*.lp"))
+    assert everything == sorted(VOCABULARY_LP + SHOW_LP + TOP_LEVEL_LP), \
+        "a new .lp file needs a place in the style tests"
+
+
+def test_no_show_directive_in_python_strings():
+    import qsrsim
+    src = Path(qsrsim.__file__).resolve().parent
+    offenders = []
+    for path in src.rglob("*.py"):
+        tree = ast_py.parse(path.read_text())
+        # a #show mentioned in prose is fine: docstrings are the first
+        # statement of a module, class or function
+        docs = {id(scope.body[0].value) for scope in ast_py.walk(tree)
+                if isinstance(getattr(scope, "body", None), list) and scope.body
+                and isinstance(scope.body[0], ast_py.Expr)}
+        offenders += [f"{path.relative_to(src)}:{node.lineno}" for node in ast_py.walk(tree)
+                      if isinstance(node, ast_py.Constant) and isinstance(node.value, str)
+                      and "#show" in node.value and id(node) not in docs]
+    assert offenders == []
+
+
+def test_the_file_lists_are_complete():
     assert set(DESCRIPTION_FILES) <= {p.name for p in logic_dir().glob("*.lp")}
     assert "show.lp" in DESCRIPTION_FILES and "labels.lp" in LABEL_FILES
-    assert "limits.lp" in LIMIT_FILES
+    assert "limits.lp" in LIMIT_FILES and "state_input.lp" in DESCRIPTION_FILES
 
 
 def test_vocabulary_hash_is_stable_hex():

@@ -32,6 +32,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from pddl.logic.base import And
+from pddl.logic.predicates import Predicate
+from pddl.parser.domain import DomainParser
+from pddl.parser.problem import ProblemParser
+
 from qsrsim.core.errors import InputError
 from qsrsim.core.util import write_text_atomic
 
@@ -196,7 +201,6 @@ class OperatorEdit:
 
 
 def _parse_domain(text: str, source: str):
-    from pddl.parser.domain import DomainParser
     try:
         return DomainParser()(text)
     except Exception as exc:  # lark and pddl raise many kinds
@@ -400,8 +404,6 @@ def edit_domain(domain_text: str, action: str, predicate: str = "allowed",
 
 def _verify(text: str, action: str, literal_words: Sequence[str], source: str) -> None:
     """The edited domain parses and the action's precondition has the literal."""
-    from pddl.logic.base import And
-    from pddl.logic.predicates import Predicate
     try:
         dom = _parse_domain(text, source)
     except InputError as exc:  # an edit that breaks the domain is a bug here
@@ -474,7 +476,6 @@ def add_init_facts(problem_text: str, facts: Iterable[Sequence[str]],
     for the domain's constants).  Atoms already in ``:init`` are not added
     again; the rest of the text is kept as it is.
     """
-    from pddl.parser.problem import ProblemParser
     try:
         problem = ProblemParser()(problem_text)
     except Exception as exc:

@@ -16,9 +16,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from qsrsim.allow.query import parse_consts, parse_state, query
-from qsrsim.learn.results import read_results, si_unit
-
 HELP = "step 4: is a release state allowed (Conditions 1-3 of Allowed/3)?"
 
 EXIT_REFUSED = 3
@@ -62,11 +59,21 @@ def format_answer(ans: dict) -> str:
         lines.append("  outside SValLim:")
         for p, d in ans["outside_svallim"].items():
             lo, hi = d["svallim"]
-            lines.append(f"    {p} = {d['value']:g} {si_unit(p)} not in [{lo:g}, {hi:g}]")
+            lines.append(f"    {p} = {d['value']:g} {_si_unit(p)} not in [{lo:g}, {hi:g}]")
     return "\n".join(lines)
 
 
+def _si_unit(name: str) -> str:
+    from qsrsim.learn.results import si_unit
+    return si_unit(name)
+
+
 def run(args) -> int:
+    # imported here: every verb module is imported to build the parser, and
+    # clingo and numpy would add about a second to `qsrsim --help`
+    from qsrsim.allow.query import parse_consts, parse_state, query
+    from qsrsim.learn.results import read_results
+
     result = read_results(args.results)
     state = parse_state(args.state, result.parameters, result.unit_scale)
     ans = query(result, state, parse_consts(args.const))

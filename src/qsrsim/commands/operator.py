@@ -6,7 +6,6 @@ import argparse
 from pathlib import Path
 
 from qsrsim.core.errors import InputError
-from qsrsim.allow.pddl import add_allowed_file
 
 HELP = ("step 4 (PDDL): add the allowed precondition to the release action "
         "of a PDDL domain")
@@ -30,6 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from qsrsim.allow.pddl import add_allowed_file   # pddl (lark): not at start-up
+
     params = None
     if args.params is not None:
         params = [p.strip() for p in args.params.split(",")]

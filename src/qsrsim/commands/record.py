@@ -15,7 +15,6 @@ from pathlib import Path
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
-from qsrsim.core.state import parse_state
 
 # Heavy modules (rerun, pybullet, trimesh, clingo) are imported in the
 # functions: the CLI imports every verb module to build its parser.
@@ -56,6 +55,7 @@ def label_release(scene, description, rollout):
 
 
 def run(args) -> int:
+    from qsrsim.core.state import parse_state
     from qsrsim.describe.example import conjunction, describe
     from qsrsim.present.record import Recorder, rollout_path
     from qsrsim.world.scene import load_scene

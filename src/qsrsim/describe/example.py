@@ -13,6 +13,7 @@ from functools import cached_property
 from qsrsim.core import asp
 from qsrsim.core.params import ASPECTS
 from qsrsim.describe import schema
+from qsrsim.describe.vocabulary import DESCRIPTION_FILES
 from qsrsim.core.errors import InputError
 from qsrsim.world.measure import SceneModel
 from qsrsim.world.scene import Scene
@@ -44,6 +45,7 @@ class Description:
     @cached_property
     def limits(self):
         """The step-2 limits derived from S_init (computed once per description)."""
+        # imported here: step 2's limits read a Description (an import cycle)
         from qsrsim.sample.limits import compute_limits
         return compute_limits(self)
 
@@ -86,7 +88,6 @@ def describe(scene: Scene, record: bool = False) -> Description:
         When the example's simulation went wrong (starts inside object2,
         NaN, shot away): there is nothing to describe.
     """
-    from qsrsim.describe.vocabulary import DESCRIPTION_FILES
     model = SceneModel.from_scene(scene)
     rollout = run_example(scene, record=record)
     if not rollout.ok:

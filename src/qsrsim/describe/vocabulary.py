@@ -2,8 +2,9 @@
 
 The encodings live in the top-level ``logic/`` folder (see
 :func:`qsrsim.core.paths.logic_dir`).  Each list below is complete for its
-job and ends with ``show.lp``, so ``asp.solve(encoding_paths(LIST), facts)``
-returns exactly the interface atoms:
+job and ends with the file of its ``#show`` directives, so
+``asp.solve(encoding_paths(LIST), facts)`` returns exactly the atoms the
+job reads:
 
 ``DESCRIPTION_FILES``
     measurement facts -> ``holds(S, Aspect, Pred)`` for every state S.
@@ -13,6 +14,15 @@ returns exactly the interface atoms:
 ``LIMIT_FILES``
     plus ``limits.lp``: ``limit(Param, Lo, Hi)`` / ``limit_error(Param)``
     from the state ``init`` and the scene facts.
+``BOUND_FILES``
+    ``LIMIT_FILES`` plus ``show/bounds.lp``: also ``bound/4``, the
+    reasons of the limits.
+``BATCH_FILES``
+    the labelling rules with ``show/batch_rows.lp`` instead of
+    ``show.lp``: one row term per instance (``label_batch``).
+``VOCABULARY_FILES``
+    ``DESCRIPTION_FILES`` plus ``show/vocabulary.lp``: the
+    ``vocabulary/4`` facts.
 """
 
 from __future__ import annotations
@@ -31,10 +41,15 @@ from qsrsim.core.paths import logic_dir, logic_file
 ASPECT_FILES = ("connectedness.lp", "direction.lp", "orientation.lp",
                 "linear_velocity.lp", "angular_velocity.lp")
 
-DESCRIPTION_FILES = ["schema.lp", "params.lp", "rcc8.lp", *ASPECT_FILES,
-                     "show.lp"]
+#: the input schema, what is read of a state, and the rules deciding
+#: holds/3 (no #show)
+_RULES = ["schema.lp", "state_input.lp", "params.lp", "rcc8.lp", *ASPECT_FILES]
+DESCRIPTION_FILES = _RULES + ["show.lp"]
 LABEL_FILES = DESCRIPTION_FILES + ["labels.lp"]
 LIMIT_FILES = DESCRIPTION_FILES + ["limits.lp"]
+BOUND_FILES = LIMIT_FILES + ["show/bounds.lp"]
+BATCH_FILES = _RULES + ["labels.lp", "show/batch_rows.lp"]
+VOCABULARY_FILES = DESCRIPTION_FILES + ["show/vocabulary.lp"]
 
 
 @dataclass(frozen=True)
@@ -87,8 +102,7 @@ def load_vocabulary() -> list[Predicate]:
     of ``DESCRIPTION_FILES`` (with no facts), sorted by aspect and then
     by where they are declared in ``logic/``.
     """
-    symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES), "",
-                        extra_text="#show vocabulary/4.")
+    symbols = asp.solve(asp.encoding_paths(VOCABULARY_FILES), "")
     positions = _fact_positions()
     found = []
     for sym in asp.atoms(symbols, "vocabulary", 4):
@@ -102,8 +116,10 @@ def load_vocabulary() -> list[Predicate]:
 
 
 def vocabulary_hash() -> str:
-    """sha256 (hex) over the bytes of all ``logic/*.lp`` files, by name."""
+    """sha256 (hex) over the bytes of all ``.lp`` files of ``logic/`` (and
+    its subfolders), by relative path."""
     digest = hashlib.sha256()
-    for path in sorted(logic_dir().glob("*.lp"), key=lambda p: p.name):
+    root = logic_dir()
+    for path in sorted(root.rglob("*.lp"), key=lambda p: p.relative_to(root).as_posix()):
         digest.update(path.read_bytes())
     return digest.hexdigest()

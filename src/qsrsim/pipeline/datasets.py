@@ -70,6 +70,16 @@ def _select_balanced(data, n: int, half: int, exclude: set):
     return np.sort(np.concatenate(picks)), excluded
 
 
+def labelled(scene, d, n: int, seed: int, jobs: int, path: Path, progress=None
+             ) -> TrainingData:
+    """The labelled rows of a dataset of at least ``n`` instances of ``seed``
+    at ``path`` (simulated and labelled as far as needed; a larger one is
+    kept whole)."""
+    label_dataset(scene, n, seed, jobs, path, progress=progress, description=d,
+                  keep_extra=True)
+    return load_training(path)
+
+
 def build_test_set(scene, d, test: int, budget: int, jobs: int, path: Path,
                    exclude: set = frozenset(), start: int | None = None,
                    progress=None, log=print) -> TestSet:
@@ -78,9 +88,7 @@ def build_test_set(scene, d, test: int, budget: int, jobs: int, path: Path,
     half = test // 2
     n = min(budget, start or max(4 * test, 500))
     while True:
-        label_dataset(scene, n, seed, jobs, path, progress=progress, description=d,
-                      keep_extra=True)
-        data = load_training(path)
+        data = labelled(scene, d, n, seed, jobs, path, progress)
         inside = data.instances < n
         c1 = int(np.sum(inside & (data.y == 1)))
         c0 = int(np.sum(inside & (data.y == 0)))
@@ -115,9 +123,7 @@ def build_training(scene, d, size: int, seed: int, jobs: int, path: Path,
     """A dataset with at least ``size`` labelled rows for ``seed``; its TrainingData."""
     n = size
     while True:
-        label_dataset(scene, n, seed, jobs, path, progress=progress, description=d,
-                      keep_extra=True)
-        data = load_training(path)
+        data = labelled(scene, d, n, seed, jobs, path, progress)
         if len(data.y) >= size:
             order = np.argsort(data.instances, kind="stable")
             data.X, data.y, data.instances = (data.X[order], data.y[order],

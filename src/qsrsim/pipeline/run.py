@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pyperplan.planner import search_plan
+from pyperplan.search import breadth_first_search
 
 from qsrsim.allow.pddl import add_allowed_file, add_init_facts, write_atomic
 from qsrsim.allow.query import query
@@ -42,12 +44,7 @@ def _allowed(result, params_si) -> dict:
 
 
 def _plan(domain: Path, problem: Path) -> list[str] | None | str:
-    """A plan from pyperplan, None when there is none, or why not planned."""
-    try:
-        from pyperplan.planner import search_plan
-        from pyperplan.search import breadth_first_search
-    except ImportError:
-        return "pyperplan is not installed (pip install pyperplan)"
+    """A plan from pyperplan (a list of action names), or None when there is none."""
     logging.disable(logging.CRITICAL)
     try:
         found = search_plan(str(domain), str(problem), breadth_first_search, None)

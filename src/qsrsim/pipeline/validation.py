@@ -42,22 +42,19 @@ class Validation:
 
 
 @dataclass
-class SimulatedCheck:
-    """:class:`Validation` plus the random states of the Condition-3 check."""
+class SimulatedCheck(Validation):
+    """:class:`Validation` plus the random states of the Condition-3 check:
+    how many were simulated, and how many of them landed desired, in all,
+    among those only Condition 3 allows, and among those refused."""
 
-    sval_label: int | None
-    worst_label: int | None
-    cond2_states: int
-    cond2_desired: int
-    cond2_unusable: int
-    random_states: int
-    random_desired: int
-    cond3_only: int
-    cond3_only_desired: int
-    refused: int
-    refused_desired: int
-    cond1_or_2: int
-    seeds: dict
+    random_states: int = 0
+    random_desired: int = 0
+    cond3_only: int = 0
+    cond3_only_desired: int = 0
+    refused: int = 0
+    refused_desired: int = 0
+    cond1_or_2: int = 0
+    seeds: dict = field(default_factory=dict)
 
 
 def simulate_states(scene: Scene, states: np.ndarray, record: bool = False):
@@ -122,10 +119,7 @@ def check_in_simulation(scene, d, result, limits_si: np.ndarray,
     only3 = [lab for c, lab in zip(conditions, labels) if c == [3]]
     refused = [lab for c, lab in zip(conditions, labels) if not c]
     return SimulatedCheck(
-        sval_label=v.sval_label, worst_label=v.worst_label,
-        cond2_states=v.cond2_states, cond2_desired=v.cond2_desired,
-        cond2_unusable=v.cond2_unusable,
-        random_states=n_random, random_desired=sum(1 for x in labels if x == 1),
+        **vars(v), random_states=n_random, random_desired=sum(1 for x in labels if x == 1),
         cond3_only=len(only3), cond3_only_desired=sum(1 for x in only3 if x == 1),
         refused=len(refused), refused_desired=sum(1 for x in refused if x == 1),
         cond1_or_2=sum(1 for c in conditions if 1 in c or 2 in c),

@@ -28,10 +28,10 @@ own rerun logging.
 from __future__ import annotations
 
 import functools
-import os
 import re
 import uuid
 from collections.abc import Iterable, Mapping
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,6 +42,7 @@ import trimesh
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import ASPECT_NAMES, ASPECTS, PARAMETERS
+from qsrsim.core.util import atomic_output
 from qsrsim.world.geometry import FACES, shape_mesh
 from qsrsim.world.measure import SceneModel
 from qsrsim.world.scene import Body, Scene
@@ -271,28 +272,25 @@ class Recorder:
         with Recorder("runs/die_table/rollouts.rrd") as rec:
             rec.add(name, scene, model, rollout, init_holds, final_holds, label)
 
-    The stream (:attr:`stream`) writes to a temporary file beside ``path``;
-    :meth:`close` adds a blueprint (a tab per rollout), flushes, and renames
-    it to ``path``.  On an exception inside the ``with`` block the temporary
-    file is removed and an existing ``path`` is left as it was.
+    The stream (:attr:`stream`) writes to the temporary file of
+    :func:`qsrsim.core.util.atomic_output` beside ``path``; :meth:`close`
+    adds a blueprint (a tab per rollout), flushes, and lets it replace
+    ``path``.  On an exception inside the ``with`` block the temporary file
+    is removed and an existing ``path`` is left as it was.
     """
 
     def __init__(self, path: str | Path, recording_id: str | None = None,
                  recording_name: str | None = None):
         self.path = Path(path)
-        if self.path.is_dir():
-            raise InputError(f"{self.path}: is a directory")
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise InputError(f"{self.path}: cannot write ({exc.strerror})") from None
-        self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+        self._output = ExitStack()
+        self.tmp = self._output.enter_context(atomic_output(self.path))
         self.recording_id = recording_id or str(uuid.uuid4())
         self.stream = rr.RecordingStream(application_id=APPLICATION_ID,
                                          recording_id=self.recording_id)
         try:
             self.stream.save(str(self.tmp))
         except Exception as exc:  # rerun reports unwritable paths as errors of its own
+            self._output.close()
             raise InputError(f"{self.path}: cannot write ({exc})") from None
         self.stream.send_recording_name(recording_name or self.path.stem)
         self.names: list[str] = []
@@ -314,15 +312,14 @@ class Recorder:
         if not self._open:
             return self.path
         self._open = False
-        try:
-            self.stream.send_blueprint(blueprint(self.names), make_active=True,
-                                       make_default=True)
-            self.stream.flush()
-            self.stream.disconnect()
-            self.tmp.replace(self.path)
-        except OSError as exc:
-            self.tmp.unlink(missing_ok=True)
-            raise InputError(f"{self.path}: cannot write ({exc.strerror})") from None
+        with self._output:   # the file replaces ``path`` when this block ends
+            try:
+                self.stream.send_blueprint(blueprint(self.names), make_active=True,
+                                           make_default=True)
+                self.stream.flush()
+                self.stream.disconnect()
+            except OSError as exc:
+                raise InputError(f"{self.path}: cannot write ({exc.strerror})") from None
         return self.path
 
     def abort(self) -> None:
@@ -332,7 +329,8 @@ class Recorder:
             try:
                 self.stream.disconnect()
             finally:
-                self.tmp.unlink(missing_ok=True)
+                # atomic_output drops its temporary file when its block fails
+                self._output.__exit__(RuntimeError, RuntimeError("aborted"), None)
 
     def __enter__(self) -> "Recorder":
         return self

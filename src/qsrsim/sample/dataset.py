@@ -24,6 +24,7 @@ import pyarrow.parquet as pq
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import ASPECTS, PARAMETERS
+from qsrsim.core.util import atomic_output
 
 META_KEY = b"qsrsim"
 
@@ -50,7 +51,6 @@ def rows_to_table(rows: list[dict], meta: dict | None = None) -> pa.Table:
 
 def write_table(table: pa.Table, path: Path) -> None:
     """Write atomically: a temporary file renamed over ``path``."""
-    from qsrsim.core.util import atomic_output
     with atomic_output(path) as tmp:
         pq.write_table(table, tmp)
 

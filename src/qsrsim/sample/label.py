@@ -30,6 +30,7 @@ from qsrsim.core.params import ASPECTS, DEFAULT_LABEL_ASPECTS, PARAMETERS
 from qsrsim.describe import schema
 from qsrsim.sample.dataset import read_meta, rows_to_table, write_table
 from qsrsim.core.errors import InputError
+from qsrsim.core.util import write_text_atomic
 from qsrsim.sample.limits import Limits, sample
 from qsrsim.world.measure import SceneModel, measure_batch
 from qsrsim.world.scene import Scene
@@ -120,24 +121,6 @@ def _instance_ranges(indices: list[int]) -> str:
                                   for a, b in _runs(indices)) + ").\n"
 
 
-#: the output of one batch (instead of show.lp): per instance whose final
-#: state holds one predicate in each aspect one term (I, (L, P1..P5)); for
-#: any other final state its label/2 and holds/3 as (I, L) and (I, A, P)
-#: (an aspect not described, several predicates in one aspect, no
-#: instance/1 fact).  Python pays a few clingo API calls per shown term;
-#: the row (L, P1..P5) is one symbol shared by every instance with the
-#: same outcome, so it is decoded once.
-_BATCH_SHOW = """
-batch_row(I,(L,P1,P2,P3,P4,P5)) :- label(I,L), holds(final(I),p1,P1),
-    holds(final(I),p2,P2), holds(final(I),p3,P3), holds(final(I),p4,P4),
-    holds(final(I),p5,P5).
-batch_rowed(I) :- batch_row(I,_).
-#show.
-#show (I,R) : batch_row(I,R).
-#show (I,L,0) : label(I,L), not batch_rowed(I).
-#show (I,A,P) : holds(final(I),A,P), not batch_rowed(I).
-"""
-
 
 def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int, dict]:
     """Label a batch in one grounding: {index: {"label": 0|1, "p1".."p5": text}}.
@@ -146,11 +129,12 @@ def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int
     reports the greatest in clingo's symbol order, as a sorted listing of
     the holds/3 atoms would last.
     """
-    from qsrsim.describe.vocabulary import LABEL_FILES
-    files = [f for f in LABEL_FILES if f != "show.lp"]
-    symbols = asp.solve(asp.encoding_paths(files, scene.logic),
+    from qsrsim.describe.vocabulary import BATCH_FILES
+    # the output is that of logic/show/batch_rows.lp: (I, (L, P1..P5)) per
+    # instance, else (I, L, 0) and (I, A, P)
+    symbols = asp.solve(asp.encoding_paths(BATCH_FILES, scene.logic),
                         base_facts + label_facts(scene, results), scene.consts,
-                        extra_text=_BATCH_SHOW, sort=False)
+                        sort=False)
     out: dict[int, dict] = {}
     decoded: dict = {}              # row symbol -> {"label": L, "p1": ..., "p5": ...}
     rows: dict[int, object] = {}    # instance -> its (first) row symbol
@@ -330,7 +314,7 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
             _same_run(json.loads(manifest.read_text()), meta, parts)
         done_tables += _read_parts(parts)
     parts.mkdir(exist_ok=True)
-    (parts / "manifest.json").write_text(json.dumps(meta, sort_keys=True))
+    write_text_atomic(parts / "manifest.json", json.dumps(meta, sort_keys=True))
 
     done: set[int] = set()
     for t in done_tables:

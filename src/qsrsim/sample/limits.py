@@ -14,6 +14,7 @@ import numpy as np
 from qsrsim.core import asp
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS, UNIT_SCALE
+from qsrsim.describe.vocabulary import BOUND_FILES
 
 
 @dataclass(frozen=True)
@@ -43,9 +44,8 @@ class Limits:
 
 def compute_limits(description) -> Limits:
     """Derive the limits from a :class:`qsrsim.describe.example.Description`."""
-    from qsrsim.describe.vocabulary import LIMIT_FILES
-    symbols = asp.solve(asp.encoding_paths(LIMIT_FILES, description.scene.logic), description.facts,
-                        description.scene.consts, extra_text="#show bound/4.")
+    symbols = asp.solve(asp.encoding_paths(BOUND_FILES, description.scene.logic),
+                        description.facts, description.scene.consts)
     errors = sorted(str(s.arguments[0]) for s in asp.atoms(symbols, "limit_error", 1))
     if errors:
         raise InputError(

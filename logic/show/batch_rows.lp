@@ -1,0 +1,30 @@
+% =====================================================================
+% show/batch_rows.lp -- the output of one labelled batch, read by
+% qsrsim.sample.label.label_batch; loaded instead of show.lp with the
+% description files and labels.lp.
+%
+% Python pays a few clingo API calls per shown term, so the common case
+% is one term per instance: (I, (L, P1, P2, P3, P4, P5)) when final(I)
+% holds one predicate in each aspect; the row term is shared by every
+% instance with the same outcome and decoded once.  Any other final
+% state (an aspect not described, several predicates in one aspect) is
+% shown as its label (I, L, 0) and its holds/3 atoms (I, A, P).
+% =====================================================================
+
+%*! batch_row(I,R)
+Row R = (L,P1,P2,P3,P4,P5) of instance I: its label and the predicate of
+each aspect of final(I).
+*%
+batch_row(I,(L,P1,P2,P3,P4,P5)) :- label(I,L), holds(final(I),p1,P1),
+    holds(final(I),p2,P2), holds(final(I),p3,P3), holds(final(I),p4,P4),
+    holds(final(I),p5,P5).
+
+%*! batch_rowed(I)
+Instance I has at least one batch_row/2.
+*%
+batch_rowed(I) :- batch_row(I,_).
+
+#show.
+#show (I,R) : batch_row(I,R).
+#show (I,L,0) : label(I,L), not batch_rowed(I).
+#show (I,A,P) : holds(final(I),A,P), not batch_rowed(I).
