@@ -18,6 +18,13 @@ Allowed: fits N-Bins on 3000 synthetic die releases and times one
 grounding of ``logic/allowed.lp`` judging ``--candidates`` states in its
 batch form (``candidate_state/6``), split the same way.
 
+``--compare DIR``: labels the largest batch alternately with the ``.lp``
+files of DIR (another version of ``logic/``, e.g. ``git archive`` of an
+older commit; a file it lacks is empty, or ours under ``show/``, which is
+what this code reads of a batch) and with the package's, in one
+process, and prints the medians of both and their ratio: on a shared
+machine that is fairer than two runs one after the other.
+
 Prints medians (min, max) in ms.  Not a test: the figures depend on the
 machine.
 """
@@ -186,6 +193,51 @@ def bench_allowed(args):
                        args.repeats))
 
 
+def bench_compare(args):
+    """Alternate label_batch between the logic of ``args.compare`` and ours."""
+    import shutil
+    import tempfile
+
+    from qsrsim.core import paths
+    scene, model, base, done = measurements(args.scene, max(args.sizes), args.cache)
+    batch = [(i, reason, steps, settled,
+              None if m is None else schema.measurement_facts(schema.term_final(i), model, m))
+             for i, reason, steps, settled, m in done]
+    ours = paths.logic_dir()
+    other = Path(tempfile.mkdtemp(prefix="qsrsim-logic-"))
+    for f in ours.rglob("*.lp"):
+        rel = f.relative_to(ours)
+        target = other / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        given = args.compare / rel
+        if given.is_file():
+            target.write_text(given.read_text())
+        else:   # show/ is the Python side's output: ours; other files: empty
+            target.write_text(f.read_text() if rel.parts[0] == "show" else "")
+    real = paths.logic_dir
+    runs = {}
+    outputs = {}
+    try:
+        for r in range(args.repeats):
+            for name, folder in ((("dir", other), ("ours", ours)) if r % 2 == 0
+                                 else (("ours", ours), ("dir", other))):
+                paths.logic_dir = lambda folder=folder: folder
+                got = split_timed(lambda: outputs.__setitem__(
+                    name, label.label_batch(scene, base, batch)), 1)
+                for k, v in got.items():
+                    runs.setdefault(name, {}).setdefault(k, []).extend(v)
+    finally:
+        paths.logic_dir = real
+        shutil.rmtree(other, ignore_errors=True)
+    print(f"label_batch, {len(batch)} instances, {args.repeats} alternating rounds; "
+          f"same rows: {outputs['dir'] == outputs['ours']}")
+    for k in runs["ours"]:
+        a = statistics.median(runs["dir"][k]) * 1e3
+        b = statistics.median(runs["ours"][k]) * 1e3
+        print(f"  {k:<8} {args.compare}: {a:8.1f} ms   logic/: {b:8.1f} ms   "
+              f"ratio {b / a if a else float('nan'):.3f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", type=Path, default=Path("scenes/die_table.toml"))
@@ -196,7 +248,12 @@ def main() -> None:
     ap.add_argument("--candidates", type=int, default=1000)
     ap.add_argument("--no-label", action="store_true")
     ap.add_argument("--no-allowed", action="store_true")
+    ap.add_argument("--compare", type=Path, default=None, metavar="DIR",
+                    help="alternate the labelling between DIR's .lp files and logic/")
     args = ap.parse_args()
+    if args.compare is not None:
+        bench_compare(args)
+        return
     if not args.no_label:
         bench_labels(args)
     if not args.no_allowed:
