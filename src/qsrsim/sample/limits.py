@@ -11,12 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from qsrsim import PARAMETERS
 from qsrsim.core import asp
 from qsrsim.core.errors import InputError
-
-UNITS_SI = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s",
-            "rad/s", "rad/s", "rad/s")
+from qsrsim.core.params import PARAMETERS, UNIT_SCALE
+from qsrsim.describe.vocabulary import BOUND_FILES
 
 
 @dataclass(frozen=True)
@@ -34,7 +32,7 @@ class Limits:
     @property
     def si(self) -> np.ndarray:
         """(12, 2) float limits in SI units."""
-        return np.column_stack([self.lo, self.hi]) / 1000.0
+        return np.column_stack([self.lo, self.hi]) / UNIT_SCALE
 
     def as_dict(self) -> dict:
         """{parameter: [lo, hi]} in SI units (stored with datasets)."""
@@ -46,9 +44,8 @@ class Limits:
 
 def compute_limits(description) -> Limits:
     """Derive the limits from a :class:`qsrsim.describe.example.Description`."""
-    from qsrsim.describe.vocabulary import LIMIT_FILES
-    symbols = asp.solve(asp.encoding_paths(LIMIT_FILES, description.scene.logic), description.facts,
-                        description.scene.consts, extra_text="#show bound/4.")
+    symbols = asp.solve(asp.encoding_paths(BOUND_FILES, description.scene.logic),
+                        description.facts, description.scene.consts)
     errors = sorted(str(s.arguments[0]) for s in asp.atoms(symbols, "limit_error", 1))
     if errors:
         raise InputError(
