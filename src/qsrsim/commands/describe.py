@@ -26,12 +26,16 @@ def run(args) -> int:
     from qsrsim.world.scene import load_scene
     from qsrsim.core.util import write_text_atomic
 
+    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
+
     scene = load_scene(args.scene)
     if args.facts and Path(args.facts).is_dir():
         raise InputError(f"--facts {args.facts}: is a directory")
+    refuse_overwriting_inputs([("--facts", args.facts)], scene.input_files)
     d = describe(scene)
     if args.facts:
-        write_text_atomic(Path(args.facts), d.facts, what="--facts")
+        with output_lock(args.facts, "--facts"):
+            write_text_atomic(Path(args.facts), d.facts, what="--facts")
     if args.json:
         print(json.dumps({"scene": scene.name, "S_init": d.s_init, "S_goal": d.s_goal,
                           "settled": d.rollout.settled,

@@ -9,6 +9,7 @@ See :mod:`qsrsim.pipeline.evaluate` for the protocol.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 HELP = "accuracy of N-Bins and other learners on an unseen balanced test set (Fig. 10)"
 
@@ -46,6 +47,7 @@ def add_arguments(p):
 def run(args) -> int:
     from qsrsim.pipeline.evaluate import (check_arguments, default_methods, evaluate_scene,
                                  parse_sizes, pick_methods, summary_text)
+    from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inputs
     from qsrsim.world.scene import load_scene
 
     sizes = parse_sizes(args.sizes)
@@ -53,10 +55,16 @@ def run(args) -> int:
                     args.cv_scoring)
     methods = pick_methods(default_methods(), args.methods)
     scene = load_scene(args.scene)
-    ev = evaluate_scene(scene, sizes=sizes, seeds=args.seeds, test=args.test,
-                        jobs=args.jobs, out=args.out, budget=args.test_budget,
-                        methods=methods, scoring=args.cv_scoring,
-                        validate=args.validation, progress=args.progress)
+    out = Path(args.out) if args.out else Path("runs") / scene.name / "evaluation"
+    names = ["test.parquet", "test_set.csv", "accuracy.csv", "accuracy.md", "accuracy.png",
+             "validation.md"] + [f"train-seed{k}.parquet" for k in range(1, args.seeds + 1)]
+    refuse_overwriting_inputs([("--out", out / f) for f in names], scene.input_files)
+    prepare_folder(out)
+    with output_lock(out, "--out"):
+        ev = evaluate_scene(scene, sizes=sizes, seeds=args.seeds, test=args.test,
+                            jobs=args.jobs, out=out, budget=args.test_budget,
+                            methods=methods, scoring=args.cv_scoring,
+                            validate=args.validation, progress=args.progress)
     print(summary_text(ev.summary, ev.methods, ev.sizes))
     c = ev.check
     if c is not None:

@@ -83,13 +83,17 @@ def run(args) -> int:
     from qsrsim.sample.dataset import load_training
     from qsrsim.learn.results import UNIT_SCALE, fit_training, twin_paths, write_results
 
-    data = load_training(args.data)
+    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
+
     lp, js = twin_paths(args.output)
+    refuse_overwriting_inputs([("-o", lp), ("-o (JSON twin)", js)], [("DATA", args.data)])
+    data = load_training(args.data)
     if not lp.parent.is_dir():
         raise InputError(f"{lp}: output folder {lp.parent} does not exist")
     model = fit_training(data, args.bin_mul, args.aug_bin, source=args.data)
-    result = write_results(model, PARAMETERS, data.action, data.object1,
-                           data.object2, lp)
+    with output_lock(lp, "-o"):
+        result = write_results(model, PARAMETERS, data.action, data.object1,
+                               data.object2, lp)
     n0, n1 = (int(c) for c in model.class_counts_)
     print(f"N-Bins for {data.action}({data.object1}, {data.object2}): "
           f"{n0 + n1} instances, {n1} desired, {n0} undesired; "

@@ -55,7 +55,13 @@ def label_release(scene, description, rollout):
     return describe_rollouts(scene, description, [rollout])[0]
 
 
+def _same_output(a, b) -> bool:
+    import os
+    return os.path.realpath(a) == os.path.realpath(b)
+
+
 def run(args) -> int:
+    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
     from qsrsim.describe.example import describe
     from qsrsim.present.record import Recorder, rollout_path
     from qsrsim.world.scene import load_scene
@@ -68,6 +74,15 @@ def run(args) -> int:
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise InputError(f"--duration {args.duration:g}: expected a positive number of seconds")
     scene = load_scene(args.scene)
+    if args.duration is not None:
+        from qsrsim.world.scene import check_steps
+        try:
+            check_steps(args.duration, scene.physics.time_step, "--duration")
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+    refuse_overwriting_inputs([("-o", out), ("--png", args.png)], scene.input_files)
+    if args.png is not None and _same_output(out, args.png):
+        raise InputError(f"--png {args.png}: is the recording -o {out}; give two files")
     params = state if state is not None else scene.example.vector
     updated = (args.state is not None) if args.updated is None else args.updated
     name = args.name or ("example" if args.state is None else "release")
@@ -89,7 +104,7 @@ def run(args) -> int:
             rollout = sim.release(params, duration=duration, record=True)
     initial, final, label = label_release(scene, d, rollout)
     t1 = time.perf_counter()
-    with Recorder(out, recording_name=f"{scene.name} {name}") as rec:
+    with output_lock(out, "-o"), Recorder(out, recording_name=f"{scene.name} {name}") as rec:
         rec.add(name, scene, d.model, rollout, initial, final, label,
                 updated=updated, params=params)
     t2 = time.perf_counter()

@@ -7,13 +7,140 @@ object, one grounding of the whole batch, symbols copied out inside
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import clingo
 
 from qsrsim.core.errors import InputError
-from qsrsim.core.paths import logic_file
+from qsrsim.core.paths import logic_dir, logic_file
+
+# ----------------------------------------------------------------------
+# clingo's integers
+
+#: clingo's integers are signed 32-bit: arithmetic beyond this wraps round
+#: silently (4294967396 acts as 100).
+INT32_MAX = 2**31 - 1
+
+#: the largest magnitude of a constant or of a measured length, angle or
+#: rate written for the vocabulary: floor(sqrt(2**31 - 1)) = 46340, so
+#: that the product of two of them (``|V|*F/100`` in limits.lp) and sums
+#: of up to 16 of them (``H+D+z_above_hi``, the ``|V-t| - |V-t-1| ...``
+#: of the velocity rules) stay inside INT32_MAX.  In the units of the
+#: facts: 46.34 m, 46.34 m/s, 46.34 rad, 46.34 rad/s.
+INT_BOUND = 46340
+
+#: the largest area (mm2) written for the vocabulary (1000 m2); areas are
+#: only compared and subtracted pairwise (``A1 - Ov``), never multiplied.
+AREA_BOUND = 10**9
+
+
+def check_int(value: int, what: str, bound: int = INT_BOUND, unit: str = "") -> int:
+    """``value`` when ``|value| <= bound``, else an InputError naming ``what``.
+
+    Every integer that Python hands to clingo goes through here (scene
+    constants, measurement facts, states), so that no term of the
+    vocabulary can wrap round clingo's 32-bit integers.
+    """
+    if not -bound <= value <= bound:
+        u = f" {unit}" if unit else ""
+        raise InputError(f"{what} = {value}{u} is outside [-{bound}, {bound}], the range "
+                         f"qsrsim allows for clingo's 32-bit integers")
+    return value
+
+
+# ----------------------------------------------------------------------
+# the #const definitions of encodings
+
+@dataclass(frozen=True)
+class Constant:
+    """One ``#const name = value.`` of an encoding."""
+
+    name: str
+    default: str          # the value as written, e.g. "60" or "paper"
+    numeric: bool         # an integer (or integer arithmetic), not a symbol
+    file: Path
+
+
+_NUMERIC = re.compile(r"^[\s\d()+*/-]+$")
+
+
+def defined_constants(paths: Iterable[Path | str]) -> dict[str, Constant]:
+    """The ``#const`` definitions of ``paths``: {name: Constant}.
+
+    Read with clingo's own parser (comments, ``[override]`` and symbolic
+    values such as ``#const allowed_mode = paper.`` included).  A file that
+    does not parse is an :class:`InputError` with clingo's message.
+    The first definition of a name wins, as in clingo without ``[override]``.
+    """
+    import clingo.ast
+
+    found: dict[str, Constant] = {}
+    for path in paths:
+        path = Path(path)
+        messages: list[str] = []
+
+        def on_statement(stm, path=path):
+            if stm.ast_type == clingo.ast.ASTType.Definition:
+                text = str(stm.value)
+                c = Constant(stm.name, text, bool(_NUMERIC.match(text)), path)
+                if stm.name not in found or not stm.is_default:
+                    found[stm.name] = c
+
+        try:
+            clingo.ast.parse_files([str(path)], on_statement,
+                                   logger=lambda code, msg: messages.append(" ".join(msg.split())),
+                                   message_limit=5)
+        except RuntimeError as exc:
+            detail = "; ".join(messages) or str(exc)
+            raise InputError(f"ASP program rejected by clingo: {detail}") from None
+    return found
+
+
+@lru_cache(maxsize=4)
+def _package_constants(folder: Path) -> dict[str, Constant]:
+    return defined_constants(sorted(folder.glob("*.lp")))
+
+
+def known_constants(extra: Iterable[Path | str] = ()) -> dict[str, Constant]:
+    """Constants a user may set: those of every encoding in ``logic/``
+    (``allowed.lp`` included) and of ``extra`` files (a scene's own
+    ``logic = [...]``)."""
+    out = dict(_package_constants(logic_dir()))
+    for name, c in defined_constants(extra).items():
+        out.setdefault(name, c)
+    return out
+
+
+def check_constants(values: Mapping[str, object], extra: Iterable[Path | str] = (),
+                    where=lambda name: f"-c {name}") -> None:
+    """InputError for a constant no encoding defines (a typo), for an
+    integer where a symbol is expected or the reverse, and for an integer
+    outside :data:`INT_BOUND`.  ``values``: {name: int or str}; ``where(name)``
+    says where the value was given (default ``-c NAME``)."""
+    import difflib
+
+    known = known_constants(extra)
+    for name, value in values.items():
+        c = known.get(name)
+        if c is None:
+            close = difflib.get_close_matches(name, known, n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise InputError(f"{where(name)}: unknown constant{hint}; the encodings define "
+                             f"{', '.join(sorted(known))}")
+        if isinstance(value, bool):
+            raise InputError(f"{where(name)}: expected an integer, got {value!r}")
+        if isinstance(value, int):
+            if not c.numeric:
+                raise InputError(f"{where(name)}: expects a symbol such as {c.default} "
+                                 f"(see {c.file.name}), got the integer {value}")
+            check_int(value, where(name))
+        elif c.numeric:
+            raise InputError(f"{where(name)}: expects an integer such as {c.default} "
+                             f"(see {c.file.name}), got {value!r}")
 
 
 def encoding_paths(names: Iterable[str], extra: Iterable[Path] = ()) -> list[Path]:

@@ -47,8 +47,19 @@ def parse_items(text: str, names=PARAMETERS, what: str = "--state",
 
 
 def parse_state(text: str, what: str = "--state") -> np.ndarray:
-    """The 12-parameter vector (SI) of ``x=..,y=..``; omitted parameters are 0."""
+    """The 12-parameter vector (SI) of ``x=..,y=..``; omitted parameters are 0.
+
+    Each value must fit clingo's integers once in mm, mrad, mm/s or mrad/s
+    (at most :data:`qsrsim.core.asp.INT_BOUND` / 1000 = 46.34 in SI units).
+    """
+    from qsrsim.core.asp import INT_BOUND
     values = parse_items(text, PARAMETERS, what)
+    limit = Decimal(INT_BOUND) / 1000
+    for name, v in values.items():
+        if abs(v) > limit:
+            raise InputError(f"{what}: {name}={v} is outside [-{limit}, {limit}], the "
+                             f"range qsrsim allows for clingo's 32-bit integers "
+                             f"(x 1000 in mm, mrad, mm/s, mrad/s)")
     return np.array([float(values.get(p, 0)) for p in PARAMETERS], dtype=float)
 
 

@@ -88,14 +88,51 @@ def describe(scene: Scene, record: bool = False) -> Description:
         NaN, shot away): there is nothing to describe.
     """
     from qsrsim.describe.vocabulary import DESCRIPTION_FILES
-    model = SceneModel.from_scene(scene)
+    from qsrsim.core.errors import SceneError
+    from qsrsim.world.geometry import GeometryError
+    try:
+        model = SceneModel.from_scene(scene)
+    except GeometryError as exc:
+        raise SceneError(scene.path, None, str(exc)) from None
     rollout = run_example(scene, record=record)
     if not rollout.ok:
+        if rollout.reason == "penetrating":
+            raise InputError(penetration_hint(scene, model, rollout))
         raise InputError(f"{scene.path}: the example simulation went wrong "
                          f"({rollout.reason}); check [example]")
-    facts = example_facts(scene, model, rollout)
+    try:
+        facts = example_facts(scene, model, rollout)
+    except InputError as exc:      # a measurement beyond clingo's integers
+        raise InputError(f"{scene.path}: {exc}") from None
     symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES, scene.logic), facts, scene.consts)
     return Description(scene, model, rollout, facts, holds_by_state(symbols))
+
+
+def penetration_hint(scene: Scene, model: SceneModel, rollout: Rollout) -> str:
+    """Why the example starts inside object2: object1's size against the
+    room it has, and which setting to change (a mesh's scale when object1
+    is larger than object2's surface, else the release height)."""
+    from qsrsim.world.measure import measure
+    o1, o2 = scene.object1, scene.object2
+    size = 2 * float(max(model.half_size))
+    lo_x, lo_y, hi_x, hi_y = model.surface.hull.bounds
+    room = max(hi_x - lo_x, hi_y - lo_y)
+    lowest = measure(model, rollout.initial)["lowest"] / 1000
+    top = model.surface.height
+    where = (f"{scene.path}: the example starts with {o1.name} inside {o2.name} "
+             f"(penetrating): {o1.name} is {size:.3g} m across, {o2.name}'s surface "
+             f"{room:.3g} m, and {o1.name}'s lowest point is at z = {lowest:.3g} m "
+             f"against the surface at {top:.3g} m")
+    meshes = [(i, s) for i, s in enumerate(o1.shapes) if s.type == "mesh"]
+    if size > room or size > 2.0:
+        if meshes:
+            i, s = meshes[0]
+            return (f"{where}; {o1.name} is far too large: is its mesh {s.file.name} in "
+                    f"millimetres or centimetres? set object1.shapes[{i}].scale "
+                    f"(now {s.scale:g}) to {s.scale * 0.001:g} or {s.scale * 0.01:g}")
+        return f"{where}; {o1.name} is far too large: check the sizes in [object1] shapes"
+    return (f"{where}; raise [example] z by at least {max(top - lowest, 0) + 0.005:.3g} m "
+            "or check object1's shapes")
 
 
 def conjunction(preds: dict[str, str]) -> str:

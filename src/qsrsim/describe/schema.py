@@ -11,7 +11,22 @@ the number of facts and terms, and a batch has thousands of states.
 
 from __future__ import annotations
 
+from qsrsim.core.asp import AREA_BOUND, INT_BOUND, check_int
 from qsrsim.world.measure import MM2, SceneModel, measure, BodyState
+
+
+def _check_range(where: str, linear, areas=()) -> None:
+    """InputError when a measurement would not fit clingo's integers.
+
+    ``linear``/``areas``: (name, value) pairs bounded by INT_BOUND (lengths
+    in mm, angles in mrad, rates) and AREA_BOUND (mm2)."""
+    for name, v in linear:
+        if not -INT_BOUND <= v <= INT_BOUND:
+            check_int(v, f"{where}: measured {name}", unit="(mm, mrad, mm/s or mrad/s)")
+    for name, v in areas:
+        if not -AREA_BOUND <= v <= AREA_BOUND:
+            check_int(v, f"{where}: measured {name}", AREA_BOUND, "mm2")
+
 
 def term_initial(i: int) -> str:
     return f"initial({i})"
@@ -43,6 +58,12 @@ def scene_facts(model: SceneModel) -> str:
     ]
     if s.floor is not None:
         lines.append(f"floor_height({o2},{int(round(s.floor * 1000))}).")
+    ext = [int(round(v * 1000)) for v in (xs.min(), xs.max(), ys.min(), ys.max())]
+    _check_range(f"object2 {o2}", [("top_height", int(round(s.height * 1000))),
+                           ("surface_extent", max(ext, key=abs)),
+                           ("half_size", max((hx, hy, hz), key=abs))]
+                 + ([("floor_height", int(round(s.floor * 1000)))] if s.floor is not None else []),
+                 [("surface_area", round(s.hull.area * MM2))])
     lines += [f"has_face({o1},{f})." for f in model.faces]
     return "\n".join(lines) + "\n"
 
@@ -60,6 +81,7 @@ def measurement_facts(term: str, model: SceneModel, m: dict,
     """
     if compact is None:
         compact = term.startswith("final(")
+    _check_measured(term, m)
     if compact:
         return final_measured_fact(term[len("final("):-1], m)
     o1, o2 = model.object1, model.object2
@@ -88,6 +110,18 @@ def measurement_facts(term: str, model: SceneModel, m: dict,
     ]
     parts += [f"face_angle({term},{o1},{f},{a})." for f, a in m["face_angle"].items()]
     return "\n".join(parts) + "\n"
+
+
+def _check_measured(term: str, m: dict) -> None:
+    linear = [*m["position"], *m["lin_vel"], *m["ang_vel"], m["speed"], m["ang_speed"],
+              m["lowest"], m["highest"], m["xy"][3], m["xy"][4]]
+    if (max(map(abs, linear)) > INT_BOUND
+            or max(abs(m["xy"][0]), abs(m["xy"][1]), abs(m["xy"][2])) > AREA_BOUND):
+        names = ["position x", "position y", "position z", "lin_vel x", "lin_vel y",
+                 "lin_vel z", "ang_vel x", "ang_vel y", "ang_vel z", "speed", "ang_speed",
+                 "lowest", "highest", "xy_gap", "xy_boundary_gap"]
+        _check_range(f"state {term}", zip(names, linear),
+                     zip(("xy_area", "xy_area", "xy_overlap"), m["xy"][:3]))
 
 
 def final_measured_fact(index, m: dict) -> str:

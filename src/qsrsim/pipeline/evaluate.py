@@ -144,6 +144,10 @@ def check_arguments(sizes, seeds: int, test: int, jobs: int, budget: int | None,
     budget = BUDGET_FACTOR * test if budget is None else budget
     if budget < test:
         raise InputError(f"--test-budget {budget}: must be at least --test ({test})")
+    from qsrsim.sample.label import MAX_INSTANCES
+    for what, v in (("--sizes", max(sizes)), ("--test-budget", budget), ("--seeds", seeds)):
+        if v > MAX_INSTANCES:
+            raise InputError(f"{what} {v}: at most {MAX_INSTANCES}")
     return budget
 
 

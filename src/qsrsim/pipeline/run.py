@@ -119,7 +119,29 @@ class RunResult:
 def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
               log=print, fresh: bool = False) -> RunResult:
-    """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>)."""
+    """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>).
+
+    ``out`` is locked for the run; a file of ``out`` that is one of the
+    scene's inputs is refused before anything is written."""
+    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
+    from qsrsim.sample.label import check_sampling
+    check_sampling(n, seed, jobs)
+    if record < 0:
+        raise InputError(f"--record {record}: must be >= 0")
+    out = Path(out) if out is not None else Path("runs") / scene.name
+    refuse_overwriting_inputs([("--out", out / f) for f in RUN_FILES], scene.input_files)
+    prepare_folder(out)
+    with output_lock(out, "--out"):
+        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh)
+
+
+#: every file ``run_scene`` writes in its folder
+RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.parts",
+             "nbins.lp", "nbins.json", "domain.pddl", "problem.pddl", "rollouts.rrd",
+             "states.png", "report.md")
+
+
+def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunResult:
     from qsrsim.sample.dataset import load_training
     from qsrsim.learn.results import fit_training, write_results
 

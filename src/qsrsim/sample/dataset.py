@@ -49,11 +49,70 @@ def rows_to_table(rows: list[dict], meta: dict | None = None) -> pa.Table:
     return pa.Table.from_pydict(cols, schema=sch)
 
 
+#: schema metadata key of the SHA-256 of a dataset's values
+HASH_KEY = b"qsrsim_sha256"
+
+
+def content_hash(table: pa.Table) -> str:
+    """SHA-256 of a table's column names, null masks and values.
+
+    Computed from the values (not the file's bytes), so it survives
+    Parquet's choice of pages and compression; any changed value,
+    row or column changes it.
+    """
+    import hashlib
+    h = hashlib.sha256()
+    for name, col in zip(table.column_names, table.columns):
+        h.update(name.encode() + b"\0" + str(col.type).encode() + b"\0")
+        h.update(np.asarray(col.is_null().to_numpy(zero_copy_only=False), dtype=bool).tobytes())
+        if pa.types.is_string(col.type) or pa.types.is_large_string(col.type):
+            h.update("\x1f".join(v or "" for v in col.to_pylist()).encode())
+        else:
+            filled = col.fill_null(False if pa.types.is_boolean(col.type) else 0)
+            h.update(np.ascontiguousarray(filled.to_numpy()).tobytes())
+    return h.hexdigest()
+
+
 def write_table(table: pa.Table, path: Path) -> None:
-    """Write atomically: a temporary file renamed over ``path``."""
+    """Write atomically: a temporary file renamed over ``path``.
+
+    Every Parquet page carries a CRC checksum, and the schema metadata
+    the SHA-256 of the values (:func:`content_hash`); :func:`read_verified`
+    checks both.
+    """
     from qsrsim.core.util import atomic_output
+    md = dict(table.schema.metadata or {})
+    md[HASH_KEY] = content_hash(table).encode()
+    table = table.replace_schema_metadata(md)
     with atomic_output(path) as tmp:
-        pq.write_table(table, tmp)
+        pq.write_table(table, tmp, write_page_checksum=True)
+
+
+def read_verified(path: Path) -> pa.Table:
+    """Read a Parquet file, verifying its page checksums and content hash.
+
+    Raises
+    ------
+    InputError
+        When the file is missing, is not Parquet, or was changed after
+        it was written (a page checksum or the content hash differs).
+    """
+    path = Path(path)
+    try:
+        table = pq.read_table(path, page_checksum_verification=True)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such dataset") from None
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError(f"{path}: corrupt or not a Parquet dataset "
+                         f"({' '.join(str(exc).split())[:200]})") from None
+    md = table.schema.metadata or {}
+    want = md.get(HASH_KEY)
+    if want is not None:
+        body = table.replace_schema_metadata({k: v for k, v in md.items() if k != HASH_KEY})
+        if content_hash(body) != want.decode():
+            raise InputError(f"{path}: the dataset's values do not match the content hash "
+                             "it was written with (the file was changed or damaged)")
+    return table
 
 
 def read_meta(path: Path) -> dict:
@@ -76,10 +135,19 @@ def read_meta(path: Path) -> dict:
 def read_table(path: Path) -> tuple[pa.Table, dict]:
     """Read a dataset and its metadata, checking the columns."""
     meta = read_meta(path)
-    table = pq.read_table(path)
+    table = read_verified(path)
     missing = [f.name for f in schema() if f.name not in table.column_names]
     if missing:
         raise InputError(f"{path}: missing column(s) {', '.join(missing)}")
+    for f in schema():
+        col = table.column(f.name)
+        if col.type != f.type:
+            try:
+                col = col.cast(f.type)
+            except (pa.ArrowInvalid, pa.ArrowNotImplementedError, pa.ArrowTypeError):
+                raise InputError(f"{path}: column {f.name!r} holds {col.type} values, "
+                                 f"expected {f.type}") from None
+            table = table.set_column(table.schema.get_field_index(f.name), f.name, col)
     return table, meta
 
 
@@ -122,5 +190,28 @@ def load_training(path: Path) -> TrainingData:
     except (KeyError, TypeError, ValueError, IndexError) as exc:
         raise InputError(f"{path}: metadata lacks {exc}") from None
     ids = np.asarray(table.column("instance").to_numpy(zero_copy_only=False))[keep]
+    bad_label = ~np.isin(label[keep], (0, 1))
+    if bad_label.any():
+        raise InputError(f"{path}: instance {int(ids[bad_label][0])}: label "
+                         f"{label[keep][bad_label][0]:g} is not 0, 1 or null")
+    _check_state_range(path, X, ids, limits)
     return TrainingData(X=X, y=label[keep].astype(int), limits=limits,
                         action=action, object1=o1, object2=o2, meta=meta, instances=ids)
+
+
+def _check_state_range(path, X: np.ndarray, ids: np.ndarray, limits: np.ndarray) -> None:
+    """Every state and limit must be finite and fit clingo's integers in
+    integer units (x 1000): ``|v| <= INT_BOUND / 1000``."""
+    from qsrsim.core.asp import INT_BOUND
+    bound = INT_BOUND / 1000
+    bad = ~np.isfinite(X) | (np.abs(X) > bound)
+    if bad.any():
+        r, c = map(int, np.argwhere(bad)[0])
+        raise InputError(f"{path}: instance {int(ids[r])}: {PARAMETERS[c]} = {X[r, c]:g} is not "
+                         f"a finite number within [-{bound:g}, {bound:g}] (clingo's 32-bit "
+                         "integers, x 1000 in mm, mrad, mm/s, mrad/s)")
+    bad = ~np.isfinite(limits) | (np.abs(limits) > bound) | (limits[:, :1] > limits[:, 1:])
+    if bad.any():
+        r = int(np.argwhere(bad)[0][0])
+        raise InputError(f"{path}: metadata limits of {PARAMETERS[r]} {limits[r].tolist()} are "
+                         f"not an ordered pair of finite numbers within [-{bound:g}, {bound:g}]")

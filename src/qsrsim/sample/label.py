@@ -27,7 +27,7 @@ import pyarrow.parquet as pq
 from qsrsim import PARAMETERS, __version__
 from qsrsim.core import asp
 from qsrsim.describe import schema
-from qsrsim.sample.dataset import ASPECTS, read_meta, rows_to_table, write_table
+from qsrsim.sample.dataset import ASPECTS, read_meta, read_verified, rows_to_table, write_table
 from qsrsim.core.errors import InputError
 from qsrsim.sample.limits import Limits, sample
 from qsrsim.world.measure import SceneModel, measure_batch
@@ -35,6 +35,11 @@ from qsrsim.world.scene import Scene
 
 #: instances per clingo grounding and per part file
 BATCH = 500
+#: the most instances one dataset may hold (-n): the sampled states alone
+#: take 96 bytes each, and 1e6 instances are about 8 minutes on 2 cores
+MAX_INSTANCES = 1_000_000
+#: seeds are numpy SeedSequence entropy: non-negative, at most 64 bits
+MAX_SEED = 2**64 - 1
 #: instances per task sent to a worker at most (simulated, then labelled
 #: there in one grounding)
 CHUNK = 250
@@ -273,8 +278,8 @@ def _read_parts(parts: Path) -> list[pa.Table]:
     tables = []
     for f in sorted(parts.glob("part-*.parquet")):
         try:
-            tables.append(pq.read_table(f))
-        except (pa.ArrowInvalid, OSError):
+            tables.append(read_verified(f))
+        except InputError:
             f.unlink()  # a part cut short by a kill: redo its instances
     return tables
 
@@ -303,7 +308,34 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     ``out`` (and its part folder) held and starts over.  A dataset holding
     more than ``n`` instances is an error, unless ``keep_extra`` (then it is
     kept whole: the first ``n`` instances are there).
+
+    ``out`` is locked for the whole run (:func:`qsrsim.core.util.output_lock`):
+    a second run on the same output stops at once with an
+    :class:`InputError` and touches nothing, even with ``fresh``.
     """
+    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
+    check_sampling(n, seed, jobs)
+    out = Path(out)
+    _check_output(out)
+    refuse_overwriting_inputs([("-o", out), ("-o", _parts_dir(out))], scene.input_files)
+    with output_lock(out, "-o"):
+        return _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
+                             keep_extra)
+
+
+def check_sampling(n: int, seed: int, jobs: int | None = None) -> None:
+    """InputError for an ``-n``, ``--seed`` or ``--jobs`` out of range."""
+    if not 0 < n <= MAX_INSTANCES:
+        raise InputError(f"-n {n}: the number of instances must be between 1 and "
+                         f"{MAX_INSTANCES}")
+    if not 0 <= seed <= MAX_SEED:
+        raise InputError(f"--seed {seed}: must be an integer between 0 and 2**64-1")
+    if jobs is not None and jobs <= 0:
+        raise InputError(f"--jobs {jobs}: must be positive")
+
+
+def _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
+                  keep_extra) -> LabelResult:
     from qsrsim.describe.example import describe
     if n <= 0:
         raise InputError(f"-n {n}: the number of instances must be positive")
@@ -324,10 +356,12 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     if out.exists():
         old = read_meta(out)
         _same_run(old, meta, out)
-        done_tables.append(pq.read_table(out))
+        done_tables.append(read_verified(out))
     if parts.exists():
         manifest = parts / "manifest.json"
-        if manifest.exists():
+        # a part folder with no part holds nothing to mix with (a run that
+        # stopped before its first batch): its manifest is replaced
+        if manifest.exists() and any(parts.glob("part-*.parquet")):
             _same_run(json.loads(manifest.read_text()), meta, parts)
         done_tables += _read_parts(parts)
     parts.mkdir(exist_ok=True)
@@ -369,7 +403,7 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
         bar.close()
 
     # merge: everything finished, sorted by instance, written atomically
-    tables = ([pq.read_table(out)] if out.exists() else []) + _read_parts(parts)
+    tables = ([read_verified(out)] if out.exists() else []) + _read_parts(parts)
     merged = pa.concat_tables([t.select(rows_to_table([], meta).column_names).cast(
         rows_to_table([], meta).schema.remove_metadata()) for t in tables])
     merged = merged.sort_by("instance")
@@ -377,6 +411,10 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     keep = np.concatenate([[True], ids[1:] != ids[:-1]]) if len(ids) else np.zeros(0, bool)
     merged = merged.filter(pa.array(keep)).replace_schema_metadata(
         rows_to_table([], meta).schema.metadata)
+    if len(merged) != n or (n and merged.column("instance")[n - 1].as_py() != n - 1):
+        raise InputError(f"{out}: the finished run holds {len(merged)} instances, not the "
+                         f"{n} of -n {n}; nothing was replaced (the parts in {parts} are "
+                         "kept; rerun the same command to complete them)")
     write_table(merged, out)
     shutil.rmtree(parts, ignore_errors=True)
 

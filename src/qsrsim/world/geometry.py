@@ -18,7 +18,15 @@ import trimesh
 from shapely.geometry import MultiPoint, Polygon
 from shapely.ops import unary_union
 
+from functools import lru_cache
+from pathlib import Path
+
+from qsrsim.core.errors import InputError
 from qsrsim.world.scene import Body, Shape
+
+
+class GeometryError(InputError, ValueError):
+    """A scene's objects cannot be measured (no top surface, no floor)."""
 
 
 class Tol:
@@ -120,6 +128,42 @@ def euler_to_quat(rpy) -> np.ndarray:
 # ----------------------------------------------------------------------
 # shapes as meshes
 
+def read_mesh(path) -> trimesh.Trimesh:
+    """A mesh file (OBJ/STL) as a triangle mesh, a fresh copy each call.
+
+    Raises
+    ------
+    ValueError
+        Naming what is wrong: the file does not parse as a mesh, has no
+        triangles, has non-finite vertices, or is flat.
+    """
+    path = Path(path)
+    st = path.stat()
+    return _read_mesh(str(path), st.st_mtime_ns, st.st_size).copy()
+
+
+@lru_cache(maxsize=32)
+def _read_mesh(path: str, mtime: int, size: int) -> trimesh.Trimesh:
+    try:
+        # trimesh may raise anything on a damaged file (even an ImportError
+        # of an optional decoder for binary noise in an .stl)
+        mesh = trimesh.load(path, force="mesh")
+    except ImportError:   # trimesh guessing a text encoding for binary noise
+        raise ValueError("not a readable mesh (neither binary nor text STL/OBJ that "
+                         "trimesh can parse)") from None
+    except Exception as exc:  # noqa: BLE001 - every failure is the file's
+        raise ValueError(f"not a readable mesh ({type(exc).__name__}: "
+                         f"{' '.join(str(exc).split())[:120]})") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise ValueError("the mesh has no triangles (empty or not a mesh file)")
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise ValueError("the mesh has non-finite vertex coordinates")
+    if np.min(mesh.extents) <= 0:
+        raise ValueError(f"the mesh is flat (extents {np.round(mesh.extents, 6).tolist()}); "
+                         "a solid is expected")
+    return mesh
+
+
 def shape_mesh(shape: Shape, placed: bool = True) -> trimesh.Trimesh:
     """Triangle mesh of one shape, in its object's frame when ``placed``."""
     if shape.type == "box":
@@ -137,8 +181,7 @@ def shape_mesh(shape: Shape, placed: bool = True) -> trimesh.Trimesh:
                          np.column_stack([ring, np.full(len(ring), h)])])
         mesh = trimesh.convex.convex_hull(pts)  # the half slab is convex
     else:
-        loaded = trimesh.load(shape.file, force="mesh")
-        mesh = loaded.copy()
+        mesh = read_mesh(shape.file)
         mesh.apply_scale(shape.scale)
     if placed:
         T = np.eye(4)
@@ -294,7 +337,8 @@ def object2_surface(body: Body) -> Surface:
     mesh = body_mesh(body)
     surfaces = _up_surfaces(mesh)
     if not surfaces:
-        raise ValueError(f"object2 {body.name!r} has no upward-facing surface")
+        raise GeometryError(f"object2 {body.name!r} has no upward-facing surface "
+                            "(nothing to release over; check its shapes and their rpy)")
     heights = sorted(surfaces, reverse=True)
     top_h = heights[0]
     top = surfaces[top_h]
@@ -306,7 +350,9 @@ def object2_surface(body: Body) -> Surface:
     else:
         below = [h for h in heights[1:]]
         if not below:
-            raise ValueError(f"container {body.name!r} has no floor below its rim")
+            raise GeometryError(f"container {body.name!r} has no floor below its rim "
+                                "(a container needs an upward face below its top; "
+                                "or use kind = \"support\")")
         floor = max(below, key=lambda h: surfaces[h].area)
         n_rim = n // 2
         rim = _boundary_points(top, n_rim, top_h)

@@ -20,6 +20,34 @@ import numpy as np
 from qsrsim import PARAMETERS
 from qsrsim.core.errors import SceneError
 
+#: the physics time step (s) must lie in [MIN_TIME_STEP, MAX_TIME_STEP]:
+#: coarser steps are not a simulation of contact (at 10 s a rollout would
+#: be 0 steps), finer ones only multiply the work
+MIN_TIME_STEP = 1e-4
+MAX_TIME_STEP = 0.05
+#: physics steps per rollout at most (duration / time_step); 100000 is
+#: 416 s of simulated time at the default 1/240 s
+MAX_STEPS = 100_000
+
+
+def rollout_steps(duration: float, time_step: float) -> int:
+    """Physics steps of a rollout of ``duration`` s (what Simulator.release runs)."""
+    return int(round(duration / time_step))
+
+
+def check_steps(duration: float, time_step: float, what: str) -> None:
+    """ValueError (with the reason) when ``duration`` at ``time_step`` gives
+    fewer than 1 or more than :data:`MAX_STEPS` physics steps."""
+    steps = rollout_steps(duration, time_step)
+    if steps < 1:
+        raise ValueError(f"{what} {duration:g} s is shorter than one time step "
+                         f"({time_step:g} s)")
+    if steps > MAX_STEPS:
+        raise ValueError(f"{what} {duration:g} s at time_step {time_step:g} s is {steps} "
+                         f"physics steps per rollout; at most {MAX_STEPS} "
+                         f"({MAX_STEPS * time_step:g} s at this time step)")
+
+
 SHAPE_TYPES = ("box", "cylinder", "sphere", "half_cylinder", "mesh")
 KINDS = ("support", "container")
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -106,6 +134,18 @@ class Scene:
     consts: dict = field(default_factory=dict)
     logic: tuple[Path, ...] = ()
     digest: str = ""
+
+    @property
+    def input_files(self) -> list[tuple[str, Path]]:
+        """Every file the scene reads, as (what, path): the scene file, its
+        meshes, its own logic files and its PDDL files (never outputs)."""
+        files = [("SCENE", self.path)]
+        files += [("mesh", s.file) for b in (self.object1, self.object2, *self.clutter)
+                  for s in b.shapes if s.file is not None]
+        files += [("logic", f) for f in self.logic]
+        files += [(w, f) for w, f in (("operator", self.operator), ("problem", self.problem))
+                  if f is not None]
+        return files
 
     @property
     def marker_seed(self) -> int:
@@ -234,6 +274,11 @@ def _shape(path: Path, raw, prefix: str) -> Shape:
             r.fail("file", f"expected an .obj or .stl file, got {mesh_path.name}")
         args["file"] = mesh_path
         args["scale"] = r.number("scale", 1.0, positive=True)
+        from qsrsim.world.geometry import read_mesh
+        try:
+            read_mesh(mesh_path)
+        except ValueError as exc:
+            r.fail("file", f"{mesh_path.name}: {exc}")
         args["concave"] = r.boolean("concave", False)
     r.finish()
     return Shape(**args)
@@ -361,8 +406,12 @@ def load_scene(path: str | Path) -> Scene:
     ph = top.table_of("physics")
     physics = Physics()
     if ph is not None:
+        time_step = ph.number("time_step", physics.time_step, positive=True)
+        if not MIN_TIME_STEP <= time_step <= MAX_TIME_STEP:
+            ph.fail("time_step", f"expected a time step between {MIN_TIME_STEP:g} and "
+                                 f"{MAX_TIME_STEP:g} s, got {time_step:g}")
         physics = Physics(
-            time_step=ph.number("time_step", physics.time_step, positive=True),
+            time_step=time_step,
             solver_iterations=ph.integer("solver_iterations", physics.solver_iterations, minimum=1),
             rest_speed=ph.number("rest_speed", physics.rest_speed, positive=True),
             rest_spin=ph.number("rest_spin", physics.rest_spin, positive=True),
@@ -370,6 +419,14 @@ def load_scene(path: str | Path) -> Scene:
             max_duration=ph.number("max_duration", physics.max_duration, positive=True),
         )
         ph.finish()
+        try:
+            check_steps(physics.max_duration, physics.time_step, "max_duration")
+        except ValueError as exc:
+            ph.fail("max_duration", str(exc))
+    try:
+        check_steps(duration, physics.time_step, "duration")
+    except ValueError as exc:
+        ex.fail("duration", str(exc))
 
     logic_raw = top.get("logic", [])
     if not isinstance(logic_raw, list) or any(not isinstance(f, str) for f in logic_raw):
@@ -385,10 +442,15 @@ def load_scene(path: str | Path) -> Scene:
 
     consts_raw = top.get("consts", {})
     if not isinstance(consts_raw, dict) or any(
-            not _NAME.match(k) or isinstance(v, bool) or not isinstance(v, int)
+            not _NAME.match(k) or isinstance(v, bool) or not isinstance(v, (int, str))
+            or (isinstance(v, str) and not _NAME.match(v))
             for k, v in consts_raw.items()):
-        top.fail("consts", "expected a table of ASP constant names to integers")
+        top.fail("consts", "expected a table of ASP constant names to integers "
+                           "(or to lower-case symbols for symbolic constants)")
     top.finish()
+    # a misspelt constant is refused like an unknown key; 32-bit range checked
+    from qsrsim.core.asp import check_constants
+    check_constants(consts_raw, logic, where=lambda k: f"{path}: consts.{k}")
 
     digest = hashlib.sha256(data).hexdigest()
     referenced = [s.file for body in (o1, o2, *clutter) for s in body.shapes
