@@ -86,3 +86,14 @@ def test_bad_out(tmp_path, cli):
     f.write_text("x")
     r = cli("run", ROOT / "scenes" / "die_table.toml", "-n", "10", "--out", f)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "--out" in r.stderr
+
+
+def test_run_points_to_the_report_and_the_report_defines_its_terms(die_run):
+    """Issue 15: the run's last line says to open report.md first; the report
+    defines each of the paper's terms it uses in a line of its own."""
+    out, stdout = die_run
+    assert stdout.strip().splitlines()[-1].startswith(f"open {out / 'report.md'} first")
+    lines = (out / "report.md").read_text().splitlines()
+    for term in ("sVal", "SValLim", "W_f", "NB_f", "Condition 1", "Condition 2", "Condition 3"):
+        defining = [ln for ln in lines if ln.startswith(f"- **{term}**: ")]
+        assert len(defining) == 1, term

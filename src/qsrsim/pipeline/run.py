@@ -221,6 +221,7 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
     write_text_atomic(out / "report.md", report)
     files.append("report.md")
     log(f"wrote {', '.join(files)} to {out}/ in {time.perf_counter() - t0:.1f} s")
+    log(f"open {out / 'report.md'} first: it explains every figure and links the other files")
     return RunResult(out, d, lab, result, validation, files)
 
 
@@ -301,5 +302,22 @@ def report_md(scene, d, limits, lab, result, ans_sval, ans_worst, v: Validation,
           "(the paper: all desired)", "",
           "## Artefacts", ""]
     L += [f"- [{f}]({f})" for f in files + ["report.md"]]
-    L += ["", f"Total time {seconds:.1f} s."]
+    L += ["", "## Terms", "", *TERMS, "", f"Total time {seconds:.1f} s."]
     return "\n".join(L) + "\n"
+
+
+#: one line per term the report uses (the paper's names)
+TERMS = [
+    "- **sVal**: the suggested (safest) release state: per parameter, the centre of "
+    "its bin with the largest strength.",
+    "- **SValLim**: the limits of those bins, one interval per parameter around sVal.",
+    "- **W_f**: the N-Bins weight of parameter f (the weights sum to 1): how much its "
+    "mean, variance, skewness and kurtosis differ between desired and undesired instances.",
+    "- **NB_f**: the number of equal bins parameter f's step-2 limits are cut into "
+    "(more for a higher-ranked weight).",
+    "- **Condition 1**: the state equals sVal, within one integer unit (mm, mrad, mm/s, "
+    "mrad/s) per parameter.",
+    "- **Condition 2**: every parameter of the state lies inside SValLim.",
+    "- **Condition 3**: the N-Bins cumulative strength of the state is > 0 (N-Bins "
+    "predicts desired).",
+]
