@@ -49,11 +49,15 @@ def scene(tmp_path, name="s", object1=BOX, object2=TABLE, kind="support", extra=
     return path
 
 
-def fails(capsys, verb_args, verb=None, must=()):
-    """Run the CLI; assert exit 2 and one error line; return that line."""
+def fails(capsys, verb_args, verb=None, must=(), keep=()):
+    """Run the CLI; assert exit 2, one error line, and that the files of
+    ``keep`` (earlier outputs) are unchanged; return that line."""
+    before = {Path(k): Path(k).read_bytes() for k in keep}
     capsys.readouterr()
     code = main([str(a) for a in verb_args])
     err = capsys.readouterr().err.strip()
+    for k, data in before.items():
+        assert k.read_bytes() == data, f"{k} changed"
     assert code == 2, err
     verb = verb or verb_args[0]
     assert err.startswith(f"qsrsim {verb}: error: "), err
@@ -211,7 +215,10 @@ def test_run_refuses_an_out_folder_holding_its_inputs(tmp_path, capsys):
 @pytest.mark.parametrize("value", ["4294967396", "46341", "-2147483648"])
 def test_scene_constant_outside_the_integer_bound(tmp_path, capsys, value):
     s = scene(tmp_path, extra=f"[consts]\nz_above_hi = {value}\n")
+    facts = tmp_path / "facts.lp"
+    facts.write_text("% an earlier output\n")
     fails(capsys, ["limits", s], must=[f"consts.z_above_hi = {value}", "[-46340, 46340]"])
+    fails(capsys, ["describe", s, "--facts", facts], must=["consts.z_above_hi"], keep=[facts])
 
 
 def test_scene_constant_at_the_bound_is_used(tmp_path, capsys):
@@ -268,6 +275,8 @@ def test_physics_bounds(tmp_path, capsys, physics, must):
     out = tmp_path / "d.parquet"
     fails(capsys, ["label", s, "-n", "50", "-o", out], must=[must])
     assert not out.exists() and not (tmp_path / "d.parquet.parts").exists()
+    out.write_bytes(b"an earlier output")
+    fails(capsys, ["label", s, "-n", "50", "--fresh", "-o", out], must=[must], keep=[out])
 
 
 def test_example_duration_bound(tmp_path, capsys):
@@ -300,7 +309,10 @@ def _mesh_scene(tmp_path, content: bytes, name: str):
 ])
 def test_bad_mesh_files(tmp_path, capsys, name, content, must):
     s = _mesh_scene(tmp_path, content, name)
+    rrd = tmp_path / "r.rrd"
+    rrd.write_bytes(b"an earlier recording")
     fails(capsys, ["describe", s], must=[f"object1.shapes[0].file: {name}", must])
+    fails(capsys, ["record", s, "-o", rrd], must=[name, must], keep=[rrd])
 
 
 def test_object2_without_upward_face(tmp_path, capsys):
@@ -314,7 +326,10 @@ def test_object2_without_upward_face(tmp_path, capsys):
 
 def test_container_without_floor(tmp_path, capsys):
     s = scene(tmp_path, kind="container")
-    fails(capsys, ["describe", s], must=["container 'table' has no floor below its rim"])
+    facts = tmp_path / "f.lp"
+    facts.write_text("% an earlier output\n")
+    fails(capsys, ["describe", s, "--facts", facts],
+          must=["container 'table' has no floor below its rim"], keep=[facts])
 
 
 def test_negative_seed_leaves_nothing_behind(tmp_path, capsys):
@@ -357,8 +372,10 @@ def test_fit_on_a_string_label_column(tmp_path, small_dataset, capsys):
     bad = tmp_path / "s.parquet"
     pq.write_table(t.set_column(t.schema.get_field_index("label"), "label",
                                 pa.array(labels, pa.string())), bad)
-    fails(capsys, ["fit", bad, "-o", tmp_path / "r.lp"],
-          must=["column 'label' holds string values, expected int8"])
+    lp = tmp_path / "r.lp"
+    lp.write_text("% an earlier result\n")
+    fails(capsys, ["fit", bad, "-o", lp],
+          must=["column 'label' holds string values, expected int8"], keep=[lp])
 
 
 def test_fit_on_labels_other_than_0_1(tmp_path, small_dataset, capsys):
@@ -375,8 +392,10 @@ def test_fit_on_labels_other_than_0_1(tmp_path, small_dataset, capsys):
 
 def test_misspelt_scene_constant(tmp_path, capsys):
     s = scene(tmp_path, extra="[consts]\nz_above_hgi = 1000\n")
-    fails(capsys, ["limits", s], must=["consts.z_above_hgi: unknown constant",
-                                       "did you mean z_above_hi?"])
+    out = tmp_path / "d.parquet"
+    out.write_bytes(b"an earlier dataset")
+    fails(capsys, ["label", s, "-n", "5", "--fresh", "-o", out],
+          must=["consts.z_above_hgi: unknown constant", "did you mean z_above_hi?"], keep=[out])
 
 
 def test_constants_of_the_scenes_own_logic_and_symbolic_ones(tmp_path, capsys):
@@ -411,9 +430,14 @@ def test_flipped_bytes_are_refused(tmp_path, small_dataset, capsys):
     for i in range(len(b) // 3, len(b) // 3 + 400):
         b[i] ^= 0x55
     bad.write_bytes(bytes(b))
-    err = fails(capsys, ["fit", bad, "-o", tmp_path / "r.lp"])
+    lp = tmp_path / "r.lp"
+    lp.write_text("% an earlier result\n")
+    err = fails(capsys, ["fit", bad, "-o", lp], keep=[lp])
     assert "flipped.parquet" in err and ("checksum" in err or "corrupt" in err)
-    assert not (tmp_path / "r.lp").exists()
+    assert not (tmp_path / "r.json").exists()
+    # resuming onto the damaged dataset refuses too, and leaves it for inspection
+    fails(capsys, ["label", DIE, "-n", "120", "--jobs", "1", "--no-progress", "-o", bad],
+          must=["flipped.parquet"], keep=[bad])
 
 
 def test_changed_values_with_valid_pages_are_refused(tmp_path, small_dataset, capsys):
