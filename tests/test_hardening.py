@@ -494,3 +494,11 @@ def test_far_too_large_mesh_names_the_size_and_the_scale(tmp_path, capsys):
     s = scene(tmp_path, object1='{ type = "mesh", file = "die.obj" }')
     fails(capsys, ["describe", s], must=["die is 1.6 m across", "far too large",
                                          "object1.shapes[0].scale", "0.001"])
+
+
+def test_help_states_the_bounds(capsys):
+    from qsrsim.sample.label import MAX_INSTANCES
+    with pytest.raises(SystemExit):
+        main(["label", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"1 to {MAX_INSTANCES}" in text and "0 to 2**64-1" in text

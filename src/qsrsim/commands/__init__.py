@@ -13,8 +13,9 @@ def add_sampling_arguments(p, n_default: int = 3000) -> None:
     """``-n``, ``--seed``, ``--jobs`` and the progress switches (label, run)."""
     import os
     p.add_argument("-n", type=int, default=n_default,
-                   help=f"number of training instances (default {n_default})")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+                   help=f"number of training instances, 1 to 1000000 (default {n_default})")
+    p.add_argument("--seed", type=int, default=0,
+                   help="random seed, 0 to 2**64-1 (default 0)")
     p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1,
                    help="worker processes (default: all cores)")
     p.add_argument("--progress", dest="progress", action="store_true", default=None,
