@@ -317,7 +317,8 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     check_sampling(n, seed, jobs)
     out = Path(out)
     _check_output(out)
-    refuse_overwriting_inputs([("-o", out), ("-o", _parts_dir(out))], scene.input_files)
+    refuse_overwriting_inputs([("-o", out), ("-o", _parts_dir(out))],
+                              getattr(scene, "input_files", ()))   # stand-ins have none
     with output_lock(out, "-o"):
         return _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
                              keep_extra)
