@@ -9,6 +9,7 @@ See :mod:`qsrsim.pipeline.evaluate` for the protocol.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 from qsrsim.core.errors import InputError
 
@@ -71,6 +72,7 @@ def parse_sizes(text: str) -> list[int]:
 
 
 def run(args) -> int:
+    from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inputs
     from qsrsim.pipeline.evaluate import check_arguments, evaluate_scene
     from qsrsim.pipeline.methods import default_methods, pick_methods
     from qsrsim.present.report import summary_text
@@ -81,10 +83,16 @@ def run(args) -> int:
                     args.cv_scoring)
     methods = pick_methods(default_methods(), args.methods)
     scene = load_scene(args.scene)
-    ev = evaluate_scene(scene, sizes=sizes, seeds=args.seeds, test=args.test,
-                        jobs=args.jobs, out=args.out, budget=args.test_budget,
-                        methods=methods, scoring=args.cv_scoring,
-                        validate=args.validation, progress=args.progress)
+    out = Path(args.out) if args.out else Path("runs") / scene.name / "evaluation"
+    names = ["test.parquet", "test_set.csv", "accuracy.csv", "accuracy.md", "accuracy.png",
+             "validation.md"] + [f"train-seed{k}.parquet" for k in range(1, args.seeds + 1)]
+    refuse_overwriting_inputs([("--out", out / f) for f in names], scene.input_files)
+    prepare_folder(out)
+    with output_lock(out, "--out"):
+        ev = evaluate_scene(scene, sizes=sizes, seeds=args.seeds, test=args.test,
+                            jobs=args.jobs, out=out, budget=args.test_budget,
+                            methods=methods, scoring=args.cv_scoring,
+                            validate=args.validation, progress=args.progress)
     print(summary_text(ev.summary, ev.methods, ev.sizes))
     c = ev.check
     if c is not None:

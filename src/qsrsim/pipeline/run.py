@@ -26,7 +26,7 @@ from qsrsim.allow.pddl import add_allowed_file, add_init_facts, write_atomic
 from qsrsim.allow.query import query
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
-from qsrsim.core.util import prepare_folder
+from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inputs
 from qsrsim.describe.example import Description, conjunction, describe
 from qsrsim.learn.results import fit_training, write_results
 from qsrsim.pipeline.validation import Validation, simulate_states, validate
@@ -34,7 +34,7 @@ from qsrsim.present.record import RolloutItem, record_file
 from qsrsim.present.render import render_states
 from qsrsim.present.report import write_description, write_limits, write_run_report
 from qsrsim.sample.dataset import load_training
-from qsrsim.sample.label import describe_rollouts, label_dataset
+from qsrsim.sample.label import check_sampling, describe_rollouts, label_dataset
 from qsrsim.world.scene import Scene
 
 
@@ -77,12 +77,27 @@ class RunResult:
 def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
               log=print, fresh: bool = False) -> RunResult:
-    """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>)."""
+    """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>).
 
-    out = Path(out) if out is not None else Path("runs") / scene.name
-    prepare_folder(out)
+    ``out`` is locked for the run; a file of ``out`` that is one of the
+    scene's inputs is refused before anything is written."""
+    check_sampling(n, seed, jobs)
     if record < 0:
         raise InputError(f"--record {record}: must be >= 0")
+    out = Path(out) if out is not None else Path("runs") / scene.name
+    refuse_overwriting_inputs([("--out", out / f) for f in RUN_FILES], scene.input_files)
+    prepare_folder(out)
+    with output_lock(out, "--out"):
+        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh)
+
+
+#: every file ``run_scene`` writes in its folder
+RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.parts",
+             "nbins.lp", "nbins.json", "domain.pddl", "problem.pddl", "rollouts.rrd",
+             "states.png", "report.md")
+
+
+def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunResult:
     t0 = time.perf_counter()
     files = []
 
@@ -154,6 +169,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     write_run_report(out / "report.md", run)
     files.append("report.md")
     log(f"wrote {', '.join(files)} to {out}/ in {time.perf_counter() - t0:.1f} s")
+    log(f"open {out / 'report.md'} first: it explains every figure and links the other files")
     return run
 
 

@@ -53,6 +53,23 @@ def write_limits(path: Path, scene, limits) -> None:
                       "(mm, mrad, mm/s, mrad/s)\n" + limits.asp_facts())
 
 
+#: one line per term the run report uses (the paper's names)
+TERMS = [
+    "- **sVal**: the suggested (safest) release state: per parameter, the centre of "
+    "its bin with the largest strength.",
+    "- **SValLim**: the limits of those bins, one interval per parameter around sVal.",
+    "- **W_f**: the N-Bins weight of parameter f (the weights sum to 1): how much its "
+    "mean, variance, skewness and kurtosis differ between desired and undesired instances.",
+    "- **NB_f**: the number of equal bins parameter f's step-2 limits are cut into "
+    "(more for a higher-ranked weight).",
+    "- **Condition 1**: the state equals sVal, within one integer unit (mm, mrad, mm/s, "
+    "mrad/s) per parameter.",
+    "- **Condition 2**: every parameter of the state lies inside SValLim.",
+    "- **Condition 3**: the N-Bins cumulative strength of the state is > 0 (N-Bins "
+    "predicts desired).",
+]
+
+
 def run_report_md(run) -> str:
     """``report.md`` of a :class:`qsrsim.pipeline.run.RunResult`."""
     scene, d, lab, result, v = run.scene, run.description, run.label, run.result, run.validation
@@ -109,7 +126,7 @@ def run_report_md(run) -> str:
           "(the paper: all desired)", "",
           "## Artefacts", ""]
     L += [f"- [{f}]({f})" for f in run.files + ["report.md"]]
-    L += ["", f"Total time {run.seconds:.1f} s."]
+    L += ["", "## Terms", "", *TERMS, "", f"Total time {run.seconds:.1f} s."]
     return "\n".join(L) + "\n"
 
 
