@@ -9,7 +9,11 @@ rest within the time budget), and the final-state predicates ``p1`` ..
 ``p5`` as ASP text.  The file's schema metadata key ``qsrsim`` holds a JSON
 object: ``scene``, ``scene_hash``, ``vocabulary_hash``, ``seed``, ``n``,
 ``version``, ``action``, ``object1``, ``object2``, ``label_aspects`` and
-``limits`` (parameter -> [lo, hi] in SI units).
+``limits`` (parameter -> [lo, hi] in SI units).  A scene with
+``[uncertainty]`` adds ``uncertainty`` (its factor ranges and noise) to the
+metadata and one column per drawn factor (``mass_factor``,
+``friction_factor``, ``restitution_factor``, ``support_friction_factor``):
+the multiplier that instance was simulated with.
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ import pyarrow.parquet as pq
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import ASPECTS, PARAMETERS
 from qsrsim.core.util import atomic_output
+from qsrsim.sample.uncertainty import factor_column
+from qsrsim.world.scene import FACTORS
 
 META_KEY = b"qsrsim"
 
@@ -36,6 +42,9 @@ def schema(meta: dict | None = None) -> pa.Schema:
     fields += [pa.field("label", pa.int8()), pa.field("reason", pa.string()),
                pa.field("steps", pa.int32()), pa.field("settled", pa.bool_())]
     fields += [pa.field(a, pa.string()) for a in ASPECTS]
+    # a scene with [uncertainty]: each instance's drawn physical factors
+    factors = ((meta or {}).get("uncertainty") or {}).get("factors", {})
+    fields += [pa.field(factor_column(name), pa.float64()) for name in FACTORS if name in factors]
     s = pa.schema(fields)
     if meta is not None:
         s = s.with_metadata({META_KEY: json.dumps(meta, sort_keys=True)})

@@ -32,6 +32,7 @@ from qsrsim.sample.dataset import read_meta, read_verified, rows_to_table, write
 from qsrsim.core.errors import InputError
 from qsrsim.core.util import write_text_atomic
 from qsrsim.sample.limits import Limits, sample
+from qsrsim.sample.uncertainty import draw_factors, factor_column, factor_names
 from qsrsim.world.measure import SceneModel, measure_batch
 from qsrsim.world.scene import Scene
 
@@ -54,11 +55,12 @@ _WORKER: dict = {}
 
 
 def _init_worker(scene: Scene, model: SceneModel, base: str = "",
-                 states: np.ndarray | None = None) -> None:
-    """Build this process's world once; ``base`` = scene + goal facts."""
+                 states: np.ndarray | None = None, factors: np.ndarray | None = None) -> None:
+    """Build this process's world once; ``base`` = scene + goal facts;
+    ``factors`` = each instance's physical factors (domain randomisation)."""
     from qsrsim.world.sim import Simulator
     _WORKER["sim"] = Simulator(scene, updated=True)
-    _WORKER.update(model=model, scene=scene, base=base, states=states)
+    _WORKER.update(model=model, scene=scene, base=base, states=states, factors=factors)
 
 
 def simulate_chunk(task) -> list[tuple]:
@@ -67,7 +69,16 @@ def simulate_chunk(task) -> list[tuple]:
     if isinstance(states, int):     # (start, count): states sent once, at start-up
         states = _WORKER["states"][start:start + states]
     sim, model = _WORKER["sim"], _WORKER["model"]
-    rollouts = [sim.release(params) for params in states]
+    factors = _WORKER.get("factors")
+    if factors is None:
+        rollouts = [sim.release(params) for params in states]
+    else:                           # each instance in its own drawn physics
+        names = factor_names(_WORKER["scene"].uncertainty)
+        rollouts = []
+        for k, params in enumerate(states):
+            sim.set_physics(dict(zip(names, factors[start + k].tolist())))
+            rollouts.append(sim.release(params))
+        sim.set_physics(None)
     measured = iter(measure_batch(model, [r.final for r in rollouts if r.ok]))
     out = []
     for k, r in enumerate(rollouts):
@@ -86,7 +97,8 @@ def process_chunk(task) -> list[dict]:
     """
     results = simulate_chunk(task)
     labels = label_batch(_WORKER["scene"], _WORKER["base"], results)
-    return batch_rows(_WORKER["states"], results, labels)
+    return batch_rows(_WORKER["states"], results, labels, _WORKER.get("factors"),
+                      factor_names(_WORKER["scene"].uncertainty))
 
 
 # ----------------------------------------------------------------------
@@ -186,11 +198,14 @@ def _decode_row(row) -> dict:
     return {"label": label_.number, **{a: str(p) for a, p in zip(ASPECTS, preds)}}
 
 
-def batch_rows(states: np.ndarray, results: list[tuple], labels: dict[int, dict]) -> list[dict]:
+def batch_rows(states: np.ndarray, results: list[tuple], labels: dict[int, dict],
+               factors: np.ndarray | None = None, names=()) -> list[dict]:
     rows = []
     for i, reason, steps, settled, _ in results:
         row = {"instance": i, **dict(zip(PARAMETERS, states[i].tolist())),
                "reason": reason, "steps": steps, "settled": settled, "label": None}
+        if factors is not None:
+            row.update(zip(map(factor_column, names), factors[i].tolist()))
         if not reason:
             got = labels.get(i, {})
             if "label" not in got:
@@ -240,7 +255,8 @@ def run_meta(scene: Scene, n: int, seed: int, limits: Limits) -> dict:
             "version": __version__, "action": scene.action,
             "object1": scene.object1.name, "object2": scene.object2.name,
             "label_aspects": list(scene.label_aspects), "limits": limits.as_dict(),
-            "consts": scene.consts}
+            "consts": scene.consts,
+            **({"uncertainty": scene.uncertainty.as_dict()} if scene.uncertainty else {})}
 
 
 _IDENTITY = ("scene_hash", "seed", "vocabulary_hash", "label_aspects", "consts")
@@ -362,6 +378,8 @@ def _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
                          f"nothing is cut away (use -n {len(done)} or more, another "
                          f"output, or --fresh)")
     states = sample(limits.si, n, seed)
+    factors = (draw_factors(scene.uncertainty, seed, range(n))
+               if factor_names(scene.uncertainty) else None)
     todo = [i for i in range(n) if i not in done]
     resumed = len(done & set(range(n)))
 
@@ -375,7 +393,7 @@ def _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
     tasks = [(start, states[start:start + size]) for start, size in runs]
     try:
         pending: list[dict] = []
-        for rows in _map(scene, model, base, states, tasks, jobs):
+        for rows in _map(scene, model, base, states, tasks, jobs, factors):
             pending.extend(rows)
             bar.update(len(rows))
             if len(pending) >= BATCH:
@@ -417,12 +435,12 @@ def _contiguous_chunks(indices: list[int], size: int) -> list[tuple[int, int]]:
 
 
 def _map(scene: Scene, model: SceneModel, base: str, states: np.ndarray,
-         tasks: list, jobs: int):
+         tasks: list, jobs: int, factors: np.ndarray | None = None):
     """Rows of ``process_chunk`` over ``tasks``, in task order."""
     if not tasks:
         return
     if jobs == 1:
-        _init_worker(scene, model, base, states)
+        _init_worker(scene, model, base, states, factors)
         try:
             for t in tasks:
                 yield process_chunk(t)
@@ -431,7 +449,7 @@ def _map(scene: Scene, model: SceneModel, base: str, states: np.ndarray,
         return
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
     ctx = mp.get_context(method)
-    pool = ctx.Pool(jobs, initializer=_init_worker, initargs=(scene, model, base, states))
+    pool = ctx.Pool(jobs, initializer=_init_worker, initargs=(scene, model, base, states, factors))
     try:
         yield from pool.imap(process_chunk, [(start, len(chunk)) for start, chunk in tasks],
                              chunksize=1)

@@ -116,6 +116,31 @@ class Physics:
     gravity: float = -9.81
 
 
+#: physical factors ``[uncertainty]`` may range over: object1's mass,
+#: friction and restitution, and object2's friction (``support_friction``)
+FACTORS = ("mass", "friction", "restitution", "support_friction")
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """How the real world may differ from the scene file (``[uncertainty]``).
+
+    factors : {name: (lo, hi)}
+        Ranges of multiplicative factors on the scene's values, names from
+        :data:`FACTORS` (only those the file gives; each drawn uniformly).
+    noise : {parameter: sigma}
+        Standard deviation (SI units) of the execution noise added to a
+        release parameter (``[uncertainty.noise]``; only those given).
+    """
+
+    factors: dict = field(default_factory=dict)
+    noise: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {"factors": {k: list(v) for k, v in self.factors.items()},
+                "noise": dict(self.noise)}
+
+
 @dataclass(frozen=True)
 class Scene:
     """A loaded, validated scene file."""
@@ -134,6 +159,7 @@ class Scene:
     consts: dict = field(default_factory=dict)
     logic: tuple[Path, ...] = ()
     digest: str = ""
+    uncertainty: Uncertainty | None = None
 
     @property
     def input_files(self) -> list[tuple[str, Path]]:
@@ -334,6 +360,39 @@ def _body(path: Path, r: _Reader, dynamic: bool, default_color) -> Body:
     return body
 
 
+def _uncertainty(r: _Reader) -> Uncertainty:
+    """``[uncertainty]``: factor ranges ``name = [lo, hi]`` (0 <= lo <= hi),
+    and ``[uncertainty.noise]``: ``parameter = sigma`` (>= 0, SI units)."""
+    factors = {}
+    for name in FACTORS:
+        if name in r.table:
+            lo, hi = r.vector(name, 2)
+            if lo < 0 or hi < 0:
+                r.fail(name, f"expected factors >= 0, got [{lo:g}, {hi:g}]")
+            if lo > hi:
+                r.fail(name, f"expected [lo, hi] with lo <= hi, got [{lo:g}, {hi:g}]")
+            if name == "mass" and lo <= 0:
+                r.fail(name, f"expected a mass factor > 0, got [{lo:g}, {hi:g}]")
+            factors[name] = (lo, hi)
+    noise = {}
+    nr = r.table_of("noise")
+    if nr is not None:
+        for key in nr.table:
+            if key not in PARAMETERS:
+                nr.fail(key, f"unknown release parameter; expected one of "
+                             f"{', '.join(PARAMETERS)}")
+        for p in PARAMETERS:
+            if p in nr.table:
+                noise[p] = nr.number(p, nonnegative=True)
+        nr.finish()
+    for key in r.table:
+        if key not in FACTORS and key != "noise":
+            r.fail(key, f"unknown key (misspelt?); expected {', '.join(FACTORS)} "
+                        "or the table noise")
+    r.finish()
+    return Uncertainty(factors=factors, noise=noise)
+
+
 def load_scene(path: str | Path) -> Scene:
     """Load and validate a scene file.
 
@@ -428,6 +487,9 @@ def load_scene(path: str | Path) -> Scene:
     except ValueError as exc:
         ex.fail("duration", str(exc))
 
+    ur = top.table_of("uncertainty")
+    uncertainty = _uncertainty(ur) if ur is not None else None
+
     logic_raw = top.get("logic", [])
     if not isinstance(logic_raw, list) or any(not isinstance(f, str) for f in logic_raw):
         top.fail("logic", "expected a list of .lp file names")
@@ -462,4 +524,4 @@ def load_scene(path: str | Path) -> Scene:
                  clutter=tuple(clutter), example=Example(state, duration),
                  physics=physics, operator=op_path, problem=pr_path,
                  label_aspects=tuple(aspects), consts=dict(consts_raw),
-                 logic=tuple(logic), digest=digest)
+                 logic=tuple(logic), digest=digest, uncertainty=uncertainty)

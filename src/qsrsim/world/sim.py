@@ -19,7 +19,7 @@ from qsrsim.world._pybullet import Client, pb
 
 from qsrsim.world.geometry import euler_to_quat, shape_mesh
 from qsrsim.world.measure import BodyState
-from qsrsim.world.scene import Body, Scene, Shape
+from qsrsim.world.scene import FACTORS, Body, Scene, Shape
 
 #: an object farther than this from the origin (m) has been shot away
 ESCAPE_DISTANCE = 20.0
@@ -83,6 +83,12 @@ class Simulator(Client):
             for body in scene.clutter:
                 self.clutter_ids += self._static_body(body)
         self.object1 = self._dynamic_body(scene.object1)
+        self._physics_now: dict = {}
+        inertia = pb.getDynamicsInfo(self.object1, -1, physicsClientId=c)[2]
+        self._physics_base = {"mass": scene.object1.mass, "inertia": tuple(inertia),
+                              "friction": scene.object1.friction,
+                              "restitution": scene.object1.restitution,
+                              "support_friction": scene.object2.friction}
 
     # -- building ------------------------------------------------------
     def _mesh_file(self, shape: Shape) -> str:
@@ -154,6 +160,44 @@ class Simulator(Client):
                           spinningFriction=body.spinning_friction,
                           linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
         return bid
+
+    # -- uncertain physics ---------------------------------------------
+    def set_physics(self, factors: dict | None = None) -> None:
+        """Scale the scene's physical values for the next releases.
+
+        ``factors`` maps names of :data:`qsrsim.world.scene.FACTORS` to
+        multipliers: ``mass`` scales object1's mass and its inertia (the same
+        shape of uniform density), ``friction`` and ``restitution`` object1's
+        lateral friction and restitution (restitution capped at 1),
+        ``support_friction`` the lateral friction of object2's shapes.  A
+        name left out means 1; ``None`` or ``{}`` restores the scene's values.
+        Only values that change are sent to pybullet.
+        """
+        want = {k: float(v) for k, v in (factors or {}).items() if float(v) != 1.0}
+        unknown = sorted(set(want) - set(FACTORS))
+        if unknown:
+            raise ValueError(f"unknown physical factor(s) {unknown}")
+        if want == self._physics_now:
+            return
+        base, c = self._physics_base, self.client
+        f = {k: want.get(k, 1.0) for k in FACTORS}
+        old = {k: self._physics_now.get(k, 1.0) for k in f}
+        args = {}
+        if f["mass"] != old["mass"]:
+            args["mass"] = base["mass"] * f["mass"]
+            args["localInertiaDiagonal"] = [v * f["mass"] for v in base["inertia"]]
+        if f["friction"] != old["friction"]:
+            args["lateralFriction"] = base["friction"] * f["friction"]
+        if f["restitution"] != old["restitution"]:
+            args["restitution"] = min(1.0, base["restitution"] * f["restitution"])
+        if args:
+            pb.changeDynamics(self.object1, -1, physicsClientId=c, **args)
+        if f["support_friction"] != old["support_friction"]:
+            for bid in self.object2_ids:
+                pb.changeDynamics(bid, -1, physicsClientId=c,
+                                  lateralFriction=base["support_friction"]
+                                  * f["support_friction"])
+        self._physics_now = want
 
     # -- running -------------------------------------------------------
     def state(self) -> BodyState:
