@@ -6,7 +6,7 @@ Each module defines ``HELP`` (one line), ``add_arguments(parser)`` and
 """
 
 VERBS = ("describe", "vocabulary", "limits", "label", "fit", "allowed",
-         "operator", "record", "run", "evaluate")
+         "operator", "record", "run", "evaluate", "robustness")
 
 
 def add_sampling_arguments(p, n_default: int = 3000) -> None:

@@ -72,6 +72,8 @@ class RunResult:
     operator: dict = field(default_factory=dict)
     """The edited PDDL: ``domain``, ``literal`` and (with a problem) ``plan``."""
     seconds: float = 0.0
+    robust: dict | None = None
+    """With ``[uncertainty]``: the robust sVal (:func:`qsrsim.allow.robust.robust_json`)."""
 
 
 def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
@@ -153,6 +155,8 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
         f"{validation.worst_label}, Condition-2 states desired "
         f"{validation.cond2_desired}/{validation.cond2_states}")
 
+    robust = _robust(scene, d, result, out / "nbins.lp", seed, jobs, log)
+
     # recordings and renders
     record_file(out / "rollouts.rrd", _recorded(scene, d, data, special, record),
                 recording_name=f"qsrsim {scene.name}")
@@ -165,12 +169,28 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
 
     run = RunResult(out, d, lab, result, validation, files, scene=scene, seed=seed,
                     answers={"sval": ans_sval, "worst": ans_worst}, operator=operator,
-                    seconds=time.perf_counter() - t0)
+                    seconds=time.perf_counter() - t0, robust=robust)
     write_run_report(out / "report.md", run)
     files.append("report.md")
     log(f"wrote {', '.join(files)} to {out}/ in {time.perf_counter() - t0:.1f} s")
     log(f"open {out / 'report.md'} first: it explains every figure and links the other files")
     return run
+
+
+def _robust(scene, d, result, results_path, seed, jobs, log) -> dict | None:
+    """With ``[uncertainty]``: pick the robust sVal and add it to the results."""
+    unc = scene.uncertainty
+    if unc is None or not (unc.factors or any(unc.noise.values())):
+        return None
+    from qsrsim.allow.robust import add_robust, robust_json
+    from qsrsim.pipeline.robustness import pick_robust
+    robust = robust_json(pick_robust(scene, d, result, seed=seed, jobs=jobs))
+    add_robust(results_path, robust)
+    for name, which in (("sVal", "sval"), ("robust sVal", "robust_sval")):
+        s = robust["success"][which]
+        log(f"    {name} under uncertainty: {s['successes']}/{s['trials']} desired, Wilson "
+            f"95 % [{s['lower']:.3f}, {s['upper']:.3f}]")
+    return robust
 
 
 def _recorded(scene, d, data, special, k: int) -> list[RolloutItem]:

@@ -123,8 +123,11 @@ def run_report_md(run) -> str:
           f"(final `{v.worst_final.get('p1', '?')}`, `{v.worst_final.get('p3', '?')}`)",
           f"- {v.cond2_states} random states inside SValLim (Condition 2): "
           f"**{v.cond2_desired} desired**, {v.cond2_unusable} unusable "
-          "(the paper: all desired)", "",
-          "## Artefacts", ""]
+          "(the paper: all desired)", ""]
+    if run.robust:
+        from qsrsim.present.robustness import robust_md
+        L += robust_md(run.robust).strip("\n").splitlines() + [""]
+    L += ["## Artefacts", ""]
     L += [f"- [{f}]({f})" for f in run.files + ["report.md"]]
     L += ["", "## Terms", "", *TERMS, "", f"Total time {run.seconds:.1f} s."]
     return "\n".join(L) + "\n"

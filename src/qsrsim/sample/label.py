@@ -428,6 +428,26 @@ def _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
                        seconds=time.perf_counter() - t0, limits=limits)
 
 
+def label_states(scene: Scene, description, states: np.ndarray, jobs: int,
+                 factors: np.ndarray | None = None) -> list[dict]:
+    """Simulate and label given states (outside a dataset), in parallel.
+
+    Row ``i`` (a dataset row, see :mod:`qsrsim.sample.dataset`) is state
+    ``i`` released with the physical factors ``factors[i]`` (columns in
+    :func:`~qsrsim.sample.uncertainty.factor_names` order of the scene), or
+    with the scene's own physics when ``factors`` is None.
+    """
+    states = np.asarray(states, dtype=float)
+    if not len(states):
+        return []
+    size = max(25, min(CHUNK, -(-len(states) // (4 * jobs))))
+    tasks = [(start, states[start:start + length])
+             for start, length in _contiguous_chunks(list(range(len(states))), size)]
+    rows = [r for chunk in _map(scene, description.model, description.label_base(), states,
+                                tasks, jobs, factors) for r in chunk]
+    return sorted(rows, key=lambda r: r["instance"])
+
+
 def _contiguous_chunks(indices: list[int], size: int) -> list[tuple[int, int]]:
     """Runs of consecutive indices cut into pieces of at most ``size``: (start, length)."""
     return [(start, min(size, last + 1 - start))

@@ -15,8 +15,9 @@ from qsrsim import PARAMETERS
 from qsrsim.world.scene import FACTORS, Uncertainty
 
 #: stream tags (arbitrary constants, fixed forever: changing one changes datasets)
-_FACTOR_TAG = 0x0F4C
-_NOISE_TAG = 0x0A15
+_FACTOR_TAG = 0x0F4C          # factors of sampled instances
+TRIAL_FACTOR_TAG = 0x7F4C     # factors of robustness trials
+_NOISE_TAG = 0x0A15           # execution noise of robustness trials
 
 
 def factor_names(unc: Uncertainty | None) -> tuple[str, ...]:
@@ -36,11 +37,13 @@ def _stream(seed: int, tag: int, index: int) -> np.random.Generator:
         np.random.SeedSequence(int(seed), spawn_key=(tag, int(index)))))
 
 
-def draw_factors(unc: Uncertainty | None, seed: int, indices) -> np.ndarray:
+def draw_factors(unc: Uncertainty | None, seed: int, indices,
+                 tag: int = _FACTOR_TAG) -> np.ndarray:
     """Factors of the instances ``indices``: (len(indices), len(factor_names)).
 
     Each factor is uniform in its range; row ``k`` depends only on
-    ``seed`` and ``indices[k]``.
+    ``seed``, ``tag`` (sampled instances by default; robustness trials use
+    :data:`TRIAL_FACTOR_TAG`) and ``indices[k]``.
     """
     names = factor_names(unc)
     indices = list(indices)
@@ -50,7 +53,7 @@ def draw_factors(unc: Uncertainty | None, seed: int, indices) -> np.ndarray:
     lo = np.array([unc.factors[f][0] for f in names])
     hi = np.array([unc.factors[f][1] for f in names])
     for k, i in enumerate(indices):
-        out[k] = lo + _stream(seed, _FACTOR_TAG, i).random(len(names)) * (hi - lo)
+        out[k] = lo + _stream(seed, tag, i).random(len(names)) * (hi - lo)
     return out
 
 
