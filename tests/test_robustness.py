@@ -182,3 +182,20 @@ def test_robustness_bad_input_exits_2(fitted_uncertain, cli, tmp_path):
         {k: v for k, v in json.loads((d / "die.json").read_text()).items() if k != "robust"}))
     r = cli("robustness", fresh, scene, "--state", "robust_sval")
     assert r.returncode == 2 and "--pick" in r.stderr
+
+
+@pytest.mark.slow
+def test_run_on_an_uncertain_scene_picks_and_reports(tmp_path, cli):
+    out = tmp_path / "run"
+    r = cli("run", SCENES / "die_table_uncertain.toml", "-n", "300", "--record", "0",
+            "--robust-trials", "8", "--out", out, "--no-progress", "--jobs", "2")
+    assert r.returncode == 0, r.stderr
+    assert "robust sVal under uncertainty: " in r.stdout
+    report = (out / "report.md").read_text()
+    assert "## Robustness under the scene's uncertainty" in report
+    assert "| sVal (the paper's) | " in report and "| robust sVal | " in report
+    assert "robust_sval(release,die,table,x," in (out / "nbins.lp").read_text()
+    doc = json.loads((out / "nbins.json").read_text())
+    assert doc["robust"]["trials"] == 8
+    import pyarrow.parquet as pq
+    assert "friction_factor" in pq.read_schema(out / "dataset.parquet").names

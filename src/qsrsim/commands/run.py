@@ -13,6 +13,9 @@ def add_arguments(p):
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/<scene>)")
     p.add_argument("--record", type=int, default=20, metavar="K",
                    help="training rollouts to record in rollouts.rrd (default 20)")
+    p.add_argument("--robust-trials", type=int, default=200, metavar="K",
+                   help="scenes with [uncertainty]: noisy releases per candidate of the "
+                        "robust sVal (default 200)")
 
 
 def run(args) -> int:
@@ -21,5 +24,6 @@ def run(args) -> int:
 
     scene = load_scene(args.scene)
     run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
-              record=args.record, progress=args.progress, fresh=args.fresh)
+              record=args.record, progress=args.progress, fresh=args.fresh,
+              robust_trials=args.robust_trials)
     return 0

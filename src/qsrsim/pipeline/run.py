@@ -78,19 +78,25 @@ class RunResult:
 
 def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
-              log=print, fresh: bool = False) -> RunResult:
+              log=print, fresh: bool = False, robust_trials: int = 200) -> RunResult:
     """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>).
+
+    With ``[uncertainty]`` the robust sVal is picked too (``robust_trials``
+    noisy releases per candidate) and added to ``nbins.lp`` / ``nbins.json``.
 
     ``out`` is locked for the run; a file of ``out`` that is one of the
     scene's inputs is refused before anything is written."""
     check_sampling(n, seed, jobs)
     if record < 0:
         raise InputError(f"--record {record}: must be >= 0")
+    if robust_trials <= 0:
+        raise InputError(f"--robust-trials {robust_trials}: must be positive")
     out = Path(out) if out is not None else Path("runs") / scene.name
     refuse_overwriting_inputs([("--out", out / f) for f in RUN_FILES], scene.input_files)
     prepare_folder(out)
     with output_lock(out, "--out"):
-        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh)
+        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
+                           robust_trials)
 
 
 #: every file ``run_scene`` writes in its folder
@@ -99,7 +105,8 @@ RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.
              "states.png", "report.md")
 
 
-def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunResult:
+def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
+                robust_trials) -> RunResult:
     t0 = time.perf_counter()
     files = []
 
@@ -155,7 +162,7 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
         f"{validation.worst_label}, Condition-2 states desired "
         f"{validation.cond2_desired}/{validation.cond2_states}")
 
-    robust = _robust(scene, d, result, out / "nbins.lp", seed, jobs, log)
+    robust = _robust(scene, d, result, out / "nbins.lp", seed, jobs, log, robust_trials)
 
     # recordings and renders
     record_file(out / "rollouts.rrd", _recorded(scene, d, data, special, record),
@@ -177,14 +184,14 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
     return run
 
 
-def _robust(scene, d, result, results_path, seed, jobs, log) -> dict | None:
+def _robust(scene, d, result, results_path, seed, jobs, log, k) -> dict | None:
     """With ``[uncertainty]``: pick the robust sVal and add it to the results."""
     unc = scene.uncertainty
     if unc is None or not (unc.factors or any(unc.noise.values())):
         return None
     from qsrsim.allow.robust import add_robust, robust_json
     from qsrsim.pipeline.robustness import pick_robust
-    robust = robust_json(pick_robust(scene, d, result, seed=seed, jobs=jobs))
+    robust = robust_json(pick_robust(scene, d, result, k=k, seed=seed, jobs=jobs))
     add_robust(results_path, robust)
     for name, which in (("sVal", "sval"), ("robust sVal", "robust_sval")):
         s = robust["success"][which]
