@@ -191,7 +191,11 @@ def _robust(scene, d, result, results_path, seed, jobs, log, k) -> dict | None:
         return None
     from qsrsim.allow.robust import add_robust, robust_json
     from qsrsim.pipeline.robustness import pick_robust
-    robust = robust_json(pick_robust(scene, d, result, k=k, seed=seed, jobs=jobs))
+    try:
+        robust = robust_json(pick_robust(scene, d, result, k=k, seed=seed, jobs=jobs))
+    except InputError as exc:     # no candidate qualifies: the run still finishes
+        log(f"    no robust sVal: {exc}")
+        return None
     add_robust(results_path, robust)
     for name, which in (("sVal", "sval"), ("robust sVal", "robust_sval")):
         s = robust["success"][which]
