@@ -166,6 +166,7 @@ def test_robustness_bad_input_exits_2(fitted_uncertain, cli, tmp_path):
     d, scene = fitted_uncertain
     cases = [
         (["-k", "0"], "-k 0"),
+        (["--seed", "-3"], "--seed -3"),
         (["--state", "x=0.1,height=2"], "height"),
         ([], "no [uncertainty]"),                 # the plain die scene
     ]

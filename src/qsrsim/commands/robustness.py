@@ -72,6 +72,8 @@ def run(args) -> int:
 
     if args.trials <= 0:
         raise InputError(f"-k {args.trials}: the number of trials must be positive")
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: must be >= 0")
     if args.jobs <= 0:
         raise InputError(f"--jobs {args.jobs}: must be positive")
     result = read_results(args.results)
