@@ -169,7 +169,10 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
                 recording_name=f"qsrsim {scene.name}")
     files.append("rollouts.rrd")
     try:
-        render_states(scene, [("sVal (suggested)", sval), ("worst", worst)], out / "states.png")
+        shown = [("sVal (suggested)", sval), ("worst", worst)]
+        if robust is not None:
+            shown.append(("robust sVal", np.array(robust["robust_sval"])))
+        render_states(scene, shown, out / "states.png")
         files.append("states.png")
     except Exception as exc:  # a renderer failure must not lose the run
         log(f"    no render: {exc}")

@@ -25,5 +25,6 @@ def robust_md(robust: dict) -> str:
              f"inside the limits and matching S_init, each tried {k} times with seed "
              f"{seed}): the highest Wilson lower bound, and among the candidates level "
              f"with it the largest margin to a limit or a refused state "
-             f"({robust['margin']:.3f} of a parameter's range).", ""]
+             f"({robust['margin']:.3f} of a parameter's range). `states.png` shows it "
+             "on the right.", ""]
     return "\n".join(L) + "\n"
