@@ -22,7 +22,7 @@ import json
 import math
 from pathlib import Path
 
-from qsrsim import PARAMETERS
+from qsrsim.core.params import PARAMETERS
 from qsrsim.core.errors import InputError
 from qsrsim.learn.results import _write_atomic, asp_term, read_results, twin_paths
 

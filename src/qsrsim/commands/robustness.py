@@ -17,7 +17,7 @@ import json
 import os
 from pathlib import Path
 
-from qsrsim import PARAMETERS
+from qsrsim.core.params import PARAMETERS
 
 HELP = "success rate of a release under the scene's uncertainty; --pick: the robust sVal"
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from qsrsim import PARAMETERS
+from qsrsim.core.params import PARAMETERS
 from qsrsim.core.errors import InputError
 from qsrsim.core.stats import wilson_interval
 from qsrsim.sample.uncertainty import TRIAL_FACTOR_TAG, add_noise, draw_factors, factor_names

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from qsrsim import PARAMETERS
+from qsrsim.core.params import PARAMETERS
 
 
 def robust_md(robust: dict) -> str:

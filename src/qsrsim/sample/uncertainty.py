@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from qsrsim import PARAMETERS
+from qsrsim.core.params import PARAMETERS
 from qsrsim.world.scene import FACTORS, Uncertainty
 
 #: stream tags (arbitrary constants, fixed forever: changing one changes datasets)
