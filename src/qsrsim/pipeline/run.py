@@ -72,23 +72,31 @@ class RunResult:
     operator: dict = field(default_factory=dict)
     """The edited PDDL: ``domain``, ``literal`` and (with a problem) ``plan``."""
     seconds: float = 0.0
+    robust: dict | None = None
+    """With ``[uncertainty]``: the robust sVal (:func:`qsrsim.allow.robust.robust_json`)."""
 
 
 def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
-              log=print, fresh: bool = False) -> RunResult:
+              log=print, fresh: bool = False, robust_trials: int = 200) -> RunResult:
     """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>).
+
+    With ``[uncertainty]`` the robust sVal is picked too (``robust_trials``
+    noisy releases per candidate) and added to ``nbins.lp`` / ``nbins.json``.
 
     ``out`` is locked for the run; a file of ``out`` that is one of the
     scene's inputs is refused before anything is written."""
     check_sampling(n, seed, jobs)
     if record < 0:
         raise InputError(f"--record {record}: must be >= 0")
+    if robust_trials <= 0:
+        raise InputError(f"--robust-trials {robust_trials}: must be positive")
     out = Path(out) if out is not None else Path("runs") / scene.name
     refuse_overwriting_inputs([("--out", out / f) for f in RUN_FILES], scene.input_files)
     prepare_folder(out)
     with output_lock(out, "--out"):
-        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh)
+        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
+                           robust_trials)
 
 
 #: every file ``run_scene`` writes in its folder
@@ -97,7 +105,8 @@ RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.
              "states.png", "report.md")
 
 
-def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunResult:
+def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
+                robust_trials) -> RunResult:
     t0 = time.perf_counter()
     files = []
 
@@ -153,24 +162,49 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
         f"{validation.worst_label}, Condition-2 states desired "
         f"{validation.cond2_desired}/{validation.cond2_states}")
 
+    robust = _robust(scene, d, result, out / "nbins.lp", seed, jobs, log, robust_trials)
+
     # recordings and renders
     record_file(out / "rollouts.rrd", _recorded(scene, d, data, special, record),
                 recording_name=f"qsrsim {scene.name}")
     files.append("rollouts.rrd")
     try:
-        render_states(scene, [("sVal (suggested)", sval), ("worst", worst)], out / "states.png")
+        shown = [("sVal (suggested)", sval), ("worst", worst)]
+        if robust is not None:
+            shown.append(("robust sVal", np.array(robust["robust_sval"])))
+        render_states(scene, shown, out / "states.png")
         files.append("states.png")
     except Exception as exc:  # a renderer failure must not lose the run
         log(f"    no render: {exc}")
 
     run = RunResult(out, d, lab, result, validation, files, scene=scene, seed=seed,
                     answers={"sval": ans_sval, "worst": ans_worst}, operator=operator,
-                    seconds=time.perf_counter() - t0)
+                    seconds=time.perf_counter() - t0, robust=robust)
     write_run_report(out / "report.md", run)
     files.append("report.md")
     log(f"wrote {', '.join(files)} to {out}/ in {time.perf_counter() - t0:.1f} s")
     log(f"open {out / 'report.md'} first: it explains every figure and links the other files")
     return run
+
+
+def _robust(scene, d, result, results_path, seed, jobs, log, k) -> dict | None:
+    """With ``[uncertainty]``: pick the robust sVal and add it to the results."""
+    unc = scene.uncertainty
+    if unc is None or not (unc.factors or any(unc.noise.values())):
+        return None
+    from qsrsim.allow.robust import add_robust, robust_json
+    from qsrsim.pipeline.robustness import pick_robust
+    try:
+        robust = robust_json(pick_robust(scene, d, result, k=k, seed=seed, jobs=jobs))
+    except InputError as exc:     # no candidate qualifies: the run still finishes
+        log(f"    no robust sVal: {exc}")
+        return None
+    add_robust(results_path, robust)
+    for name, which in (("sVal", "sval"), ("robust sVal", "robust_sval")):
+        s = robust["success"][which]
+        log(f"    {name} under uncertainty: {s['successes']}/{s['trials']} desired, Wilson "
+            f"95 % [{s['lower']:.3f}, {s['upper']:.3f}]")
+    return robust
 
 
 def _recorded(scene, d, data, special, k: int) -> list[RolloutItem]:
