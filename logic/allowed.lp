@@ -1,25 +1,40 @@
 % =====================================================================
-% allowed.lp -- the Allowed/3 precondition of the paper (section IV-D).
+% allowed.lp -- the Allowed/3 precondition (the paper's section IV-D, and
+% a safe default).
 %
-% Input:  the N-Bins facts of a RESULTS.lp written by `qsrsim fit`
-%         (nbins/5, bin/8, sval/5, svallim/6, ...; integer units) and
-%         candidate release states, either one per (action, objects):
+% Input:  the facts of a RESULTS.lp written by `qsrsim fit` (N-Bins:
+%         nbins/5, bin/8, sval/5, svallim/6, ...; the box model of
+%         safe_boxes.lp: safe_model/3, box/7, box_score/7, ...; integer
+%         units) and candidate release states, either one per (action,
+%         objects):
 %             release_state(A,O1,O2,P,V).
 %         or many at once, each under its own key K:
 %             candidate_state(K,A,O1,O2,P,V).
 % Usage:  python -m clingo logic/allowed.lp RESULTS.lp candidate.lp
+%         python -m clingo logic/allowed.lp RESULTS.lp candidate.lp -c allowed_mode=paper
 %
 % A parameter of the model missing from a candidate counts as 0.
 % Values are integers in the units of params.lp (mm, mrad, mm/s, mrad/s).
-% Conditions, strict to relaxed:
-%   1  every parameter equals sVal within the tolerance of its unit;
-%   2  every parameter lies inside SValLim (Lo <= V <= Hi);
-%   3  the cumulative strength sum_P NB_P * StrengthScaled_P of the bins
-%      the values fall in is > 0 (a value out of the range falls in the
-%      first or last bin), i.e. N-Bins predicts the state desired.
+%
+% Two modes (#const allowed_mode):
+%   safe (default)  allowed iff the state lies in a safe box
+%                   (safe_boxes.lp): inside the step-2 limits and in a box
+%                   of the state space whose success was measured, with the
+%                   target precision met on held-out calibration data.
+%                   allowed_by(A,O1,O2,safe_box).
+%   paper           the paper's Conditions, strict to relaxed:
+%     cond1  every parameter equals sVal within the tolerance of its unit;
+%     cond2  every parameter lies inside SValLim (Lo <= V <= Hi);
+%     cond3  the cumulative strength sum_P NB_P * StrengthScaled_P of the
+%            bins the values fall in is > 0 (a value out of the range falls
+%            in the first or last bin), i.e. N-Bins predicts desired.
+%   allowed_by(A,O1,O2,C) names every condition that holds.
+% The conditions are computed in both modes (condition/5); only the mode's
+% rule decides allowed/3.
 % =====================================================================
 
 #include "params.lp".
+#include "safe_boxes.lp".
 
 % Inputs that a given run may lack (no warning when absent).
 #defined release_state/5.
@@ -50,6 +65,11 @@ Condition 1 tolerance (mrad/s) of the angular velocities wx, wy, wz.
 Condition 1 tolerance of a model parameter that params.lp does not know.
 *%
 #const sval_tol_other = 0.
+%*! #const allowed_mode=safe.
+Which rule decides allowed/3: safe (the box model of safe_boxes.lp) or
+paper (the paper's Conditions 1-3).
+*%
+#const allowed_mode = safe.
 
 % --------------------------- tolerances -------------------------------
 
@@ -122,9 +142,10 @@ off_sval(K,A,O1,O2,P) :- value(K,A,O1,O2,P,V), sval(A,O1,O2,P,S),
                          sval_tolerance(P,T), |V-S| > T.
 
 %*! condition(K,A,O1,O2,C)
-Candidate K (well formed) satisfies Condition C of Allowed/3.
+Candidate K (well formed) satisfies the paper's Condition C (cond1, cond2
+or cond3).
 *%
-condition(K,A,O1,O2,1) :- candidate(K,A,O1,O2), nbins_model(A,O1,O2),
+condition(K,A,O1,O2,cond1) :- candidate(K,A,O1,O2), nbins_model(A,O1,O2),
                           not malformed(K,A,O1,O2), not off_sval(K,A,O1,O2,_).
 
 % --------------------------- Condition 2 ------------------------------
@@ -137,7 +158,7 @@ candidate_outside_svallim(K,A,O1,O2,P) :- value(K,A,O1,O2,P,V),
 candidate_outside_svallim(K,A,O1,O2,P) :- value(K,A,O1,O2,P,V),
                                           svallim(A,O1,O2,P,_,Hi), V > Hi.
 
-condition(K,A,O1,O2,2) :- candidate(K,A,O1,O2), nbins_model(A,O1,O2),
+condition(K,A,O1,O2,cond2) :- candidate(K,A,O1,O2), nbins_model(A,O1,O2),
                           not malformed(K,A,O1,O2),
                           not candidate_outside_svallim(K,A,O1,O2,_).
 
@@ -195,31 +216,65 @@ candidate_cumulative_strength(K,A,O1,O2,Sum) :-
     Sum = #sum{ NB*S,P : in_bin(K,A,O1,O2,P,B), nbins(A,O1,O2,P,NB),
                          bin(A,O1,O2,P,B,_,_,S) }.
 
-condition(K,A,O1,O2,3) :- candidate_cumulative_strength(K,A,O1,O2,Sum), Sum > 0,
+condition(K,A,O1,O2,cond3) :- candidate_cumulative_strength(K,A,O1,O2,Sum), Sum > 0,
                           not malformed(K,A,O1,O2).
+
+%*! bin_contribution(K,A,O1,O2,P,B,C)
+Why (paper mode): the value of P in candidate K falls in bin B, adding
+C = NB_P * StrengthScaled to the cumulative strength.
+*%
+bin_contribution(K,A,O1,O2,P,B,NB*S) :- in_bin(K,A,O1,O2,P,B), nbins(A,O1,O2,P,NB),
+                                        bin(A,O1,O2,P,B,_,_,S).
 
 % --------------------------- Allowed ----------------------------------
 
-%*! candidate_allowed(K,A,O1,O2)
-Candidate K satisfies at least one condition of Allowed/3.
+%*! condition_rank(C,R)
+Strictness of the paper's conditions: cond1 (1) to cond3 (3).
 *%
-candidate_allowed(K,A,O1,O2) :- condition(K,A,O1,O2,_).
+condition_rank(cond1,1). condition_rank(cond2,2). condition_rank(cond3,3).
 
-%*! candidate_allowed_by(K,A,O1,O2,C)
-Candidate K is allowed by Condition C (every condition that holds).
+%*! mode_rule(K,A,O1,O2,R)
+Rule R of the chosen mode holds for candidate K: safe_box in mode safe,
+the paper's conditions in mode paper.
 *%
-candidate_allowed_by(K,A,O1,O2,C) :- condition(K,A,O1,O2,C).
+mode_rule(K,A,O1,O2,safe_box) :- safe_rule(K,A,O1,O2), allowed_mode = safe.
+mode_rule(K,A,O1,O2,C) :- condition(K,A,O1,O2,C), allowed_mode = paper.
+
+%*! unknown_mode(M)
+allowed_mode is neither safe nor paper: nothing is allowed.
+*%
+unknown_mode(allowed_mode) :- allowed_mode != safe, allowed_mode != paper.
+
+%*! candidate_allowed(K,A,O1,O2)
+Candidate K is allowed by the rule of the chosen mode.
+*%
+candidate_allowed(K,A,O1,O2) :- mode_rule(K,A,O1,O2,_).
+
+%*! candidate_allowed_by(K,A,O1,O2,R)
+Candidate K is allowed by R (safe_box, or every condition cond1..cond3 that
+holds in mode paper).
+*%
+candidate_allowed_by(K,A,O1,O2,R) :- mode_rule(K,A,O1,O2,R).
 
 %*! candidate_preferred_condition(K,A,O1,O2,C)
-C is the strictest (smallest) condition that candidate K satisfies.
+Mode paper: C is the strictest condition that candidate K satisfies.
 *%
 candidate_preferred_condition(K,A,O1,O2,C) :-
-    candidate_allowed(K,A,O1,O2), C = #min{ D : condition(K,A,O1,O2,D) }.
+    candidate_allowed(K,A,O1,O2), allowed_mode = paper,
+    R = #min{ D : condition(K,A,O1,O2,D2), condition_rank(D2,D) },
+    condition_rank(C,R).
 
 %*! candidate_refused(K,A,O1,O2)
-Candidate K satisfies no condition.
+Candidate K is not allowed in the chosen mode.
 *%
 candidate_refused(K,A,O1,O2) :- candidate(K,A,O1,O2), not candidate_allowed(K,A,O1,O2).
+
+%*! candidate_refusing_bin(K,A,O1,O2,P,B,C)
+Why not (mode paper): refused candidate K has P in bin B of negative
+contribution C.
+*%
+candidate_refusing_bin(K,A,O1,O2,P,B,C) :- candidate_refused(K,A,O1,O2),
+    allowed_mode = paper, bin_contribution(K,A,O1,O2,P,B,C), C < 0.
 
 % ---------------- the single candidate release_state/5 ----------------
 
@@ -228,20 +283,26 @@ The release state given by release_state/5 is allowed for action A on O1, O2.
 *%
 allowed(A,O1,O2) :- candidate_allowed(given,A,O1,O2).
 
-%*! allowed_by(A,O1,O2,C)
-The given release state satisfies Condition C (1, 2 or 3).
+%*! allowed_by(A,O1,O2,R)
+The given release state is allowed by R: safe_box (mode safe) or cond1,
+cond2, cond3 (mode paper; every one that holds).
 *%
-allowed_by(A,O1,O2,C) :- candidate_allowed_by(given,A,O1,O2,C).
+allowed_by(A,O1,O2,R) :- candidate_allowed_by(given,A,O1,O2,R).
 
 %*! preferred_condition(A,O1,O2,C)
-The strictest condition that the given release state satisfies.
+Mode paper: the strictest condition that the given release state satisfies.
 *%
 preferred_condition(A,O1,O2,C) :- candidate_preferred_condition(given,A,O1,O2,C).
 
 %*! refused(A,O1,O2)
-The given release state satisfies none of the three conditions.
+The given release state is not allowed in the chosen mode.
 *%
 refused(A,O1,O2) :- candidate_refused(given,A,O1,O2).
+
+%*! condition_holds(A,O1,O2,C)
+The paper's condition C holds for the given state (shown in both modes).
+*%
+condition_holds(A,O1,O2,C) :- condition(given,A,O1,O2,C).
 
 %*! outside_svallim(A,O1,O2,P)
 Parameter P of the given release state lies outside its SValLim.
@@ -253,17 +314,59 @@ The scaled cumulative strength of the given release state (> 0: Condition 3).
 *%
 cumulative_strength(A,O1,O2,Sum) :- candidate_cumulative_strength(given,A,O1,O2,Sum).
 
+%*! refusing_bin(A,O1,O2,P,B,C)
+Why not (mode paper): P of the refused given state falls in bin B, which
+contributes C < 0 to the cumulative strength.
+*%
+refusing_bin(A,O1,O2,P,B,C) :- candidate_refusing_bin(given,A,O1,O2,P,B,C).
+
+%*! refused_outside_limits(A,O1,O2,P)
+Why not (mode safe): P of the refused given state is outside the step-2 limits.
+*%
+refused_outside_limits(A,O1,O2,P) :- refused(A,O1,O2), allowed_mode = safe,
+                                     outside_limits(given,A,O1,O2,P).
+
+%*! refused_in_box(A,O1,O2,B,S,K,N)
+Why not (mode safe): the refused given state lies in box B of score S
+(permille), below the threshold; K of its N training instances were desired.
+*%
+refused_in_box(A,O1,O2,B,S,K,N) :- refused(A,O1,O2), allowed_mode = safe,
+    in_unsafe_box(given,A,O1,O2,B,S), box_score(A,O1,O2,B,S,K,N).
+
+%*! refused_box_bound(A,O1,O2,P,Lo,Hi)
+Why not (mode safe): the unsafe box of the given state bounds P to Lo..Hi,
+narrower than the limits.
+*%
+refused_box_bound(A,O1,O2,P,Lo,Hi) :- refused_in_box(A,O1,O2,B,_,_,_),
+    box(A,O1,O2,B,P,Lo,Hi), safe_limit(A,O1,O2,P,L,H), (Lo,Hi) != (L,H).
+
+%*! candidate_condition(K,A,O1,O2,C)
+Shown for batch candidates K: the paper's condition C holds (both modes).
+*%
+%*! no_safe_model(A,O1,O2)
+Shown in mode safe: the results hold no safe box, so nothing is allowed
+(see safe_boxes.lp).
+*%
+
 #show allowed/3.
 #show allowed_by/4.
 #show preferred_condition/4.
 #show refused/3.
+#show condition_holds/4.
 #show outside_svallim/4.
 #show cumulative_strength/4.
+#show refusing_bin/6.
+#show refused_outside_limits/4.
+#show refused_in_box/7.
+#show refused_box_bound/6.
+#show no_safe_model(A,O1,O2) : no_safe_model(A,O1,O2), allowed_mode = safe.
+#show unknown_mode/1.
 #show unknown_parameter(A,O1,O2,P) : unknown_parameter(given,A,O1,O2,P).
 #show conflicting_value(A,O1,O2,P) : conflicting_value(given,A,O1,O2,P).
 #show no_model(A,O1,O2) : no_model(given,A,O1,O2).
 #show candidate_allowed(K,A,O1,O2) : candidate_allowed(K,A,O1,O2), K != given.
 #show candidate_allowed_by(K,A,O1,O2,C) : candidate_allowed_by(K,A,O1,O2,C), K != given.
+#show candidate_condition(K,A,O1,O2,C) : condition(K,A,O1,O2,C), K != given.
 #show candidate_preferred_condition(K,A,O1,O2,C) :
       candidate_preferred_condition(K,A,O1,O2,C), K != given.
 #show candidate_refused(K,A,O1,O2) : candidate_refused(K,A,O1,O2), K != given.

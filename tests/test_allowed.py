@@ -73,12 +73,14 @@ def facts_of(state: dict) -> str:
 
 
 def ask(result, state: dict, **consts):
+    consts.setdefault("allowed_mode", "paper")
     shown = solve([logic_file("allowed.lp")], facts=result.to_asp() + facts_of(state),
                   consts=consts)
     return {
         "allowed": bool(atoms(shown, "allowed", 3)),
-        "by": sorted(s.arguments[3].number for s in atoms(shown, "allowed_by", 4)),
-        "preferred": [s.arguments[3].number for s in atoms(shown, "preferred_condition", 4)],
+        "by": sorted(int(s.arguments[3].name[-1]) for s in atoms(shown, "allowed_by", 4)),
+        "preferred": [int(s.arguments[3].name[-1])
+                      for s in atoms(shown, "preferred_condition", 4)],
         "sum": [s.arguments[3].number for s in atoms(shown, "cumulative_strength", 4)],
         "outside": sorted(s.arguments[3].name for s in atoms(shown, "outside_svallim", 4)),
         "refused": bool(atoms(shown, "refused", 3)),
@@ -160,8 +162,8 @@ def test_condition3_agrees_with_predict_in_one_grounding(fitted):
     shown = solve([logic_file("allowed.lp")], facts=result.to_asp() + "\n".join(lines))
     X = np.where(omit, 0, S).astype(float)
     expected = model.predict(X)
-    cond3 = {s.arguments[0].number for s in atoms(shown, "candidate_allowed_by", 5)
-             if s.arguments[4].number == 3}
+    cond3 = {s.arguments[0].number for s in atoms(shown, "candidate_condition", 5)
+             if s.arguments[4].name == "cond3"}
     got = np.array([1 if k in cond3 else 0 for k in range(len(S))])
     assert 0 < expected.sum() < len(S)          # both answers occur
     assert got.tolist() == expected.tolist()
@@ -187,7 +189,7 @@ def test_conditions_batch_agrees_with_single_queries(fitted):
                for _ in range(30)]                         # inside SValLim: Condition 2
     states.append(dict(zip(PARAMETERS, result.int_sval())))  # Condition 1
     batch = conditions_batch(result, states)
-    assert batch == [query(result, s)["conditions"] for s in states]
+    assert batch == [[int(c[-1]) for c in query(result, s)["conditions"]] for s in states]
     assert {(1, 2, 3), ()} <= {tuple(c) for c in batch} and any(2 in c for c in batch)
 
 
@@ -261,7 +263,7 @@ def test_clingo_command_line(fitted, tmp_path):
         cand = tmp_path / "candidate.lp"
         cand.write_text("\n".join(f"release_state({KEY},{p},{v})." for p, v in state.items()))
         proc = subprocess.run([sys.executable, "-m", "clingo", "logic/allowed.lp",
-                               str(lp), str(cand)], cwd=ROOT, capture_output=True,
+                               str(lp), str(cand), "-c", "allowed_mode=paper"], cwd=ROOT, capture_output=True,
                               text=True, timeout=60)
         assert proc.returncode in (0, 10, 30), proc.stderr
         assert "info" not in proc.stderr and "error" not in proc.stderr, proc.stderr
@@ -269,7 +271,8 @@ def test_clingo_command_line(fitted, tmp_path):
 
     good = run(dict(zip(PARAMETERS, result.int_sval())))
     assert re.search(r"(^|\s)allowed\(release,die,table\)(\s|$)", good)
-    assert "preferred_condition(release,die,table,1)" in good
+    assert "preferred_condition(release,die,table,cond1)" in good
+    assert "allowed_by(release,die,table,cond2)" in good
     bad = run(dict(zip(PARAMETERS, result.int_worst())))
     assert not re.search(r"(^|\s)allowed\(release,die,table\)(\s|$)", bad)
     assert "refused(release,die,table)" in bad
@@ -314,17 +317,18 @@ def test_allowed_cli_sval_and_worst(fitted_cli, capsys):
     doc = json.loads(out.with_suffix(".json").read_text())
     res = NBinsResult.from_json(out.with_suffix(".json").read_text())
     sval = ",".join(f"{p}={v / 1000}" for p, v in zip(PARAMETERS, res.int_sval()))
-    proc = cli("allowed", out, "--state", sval)
+    proc = cli("allowed", out, "--state", sval, "--mode", "paper")
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.startswith("ALLOWED") and "preferred Condition 1" in proc.stdout
+    assert proc.stdout.startswith("ALLOWED") and "allowed_by cond1, cond2, cond3" in proc.stdout
+    assert "preferred (strictest) condition: cond1" in proc.stdout
     worst = ",".join(f"{p}={v}" for p, v in zip(PARAMETERS, doc["worst"]))
     from qsrsim.cli import main
-    assert main(["allowed", str(out), "--state", worst]) == 0
+    assert main(["allowed", str(out), "--state", worst, "-c", "allowed_mode=paper"]) == 0
     text = capsys.readouterr().out
     assert text.startswith("REFUSED")
     assert "outside SValLim" in text and re.search(r"^\s+x = ", text, re.M)
     assert main(["allowed", str(out.with_suffix(".json")), "--state", worst,
-                 "--check", "--json"]) == 3
+                 "--check", "--json", "--mode", "paper"]) == 3
     ans = json.loads(capsys.readouterr().out)
     assert ans["allowed"] is False and ans["conditions"] == []
     assert ans["cumulative_strength"] < 0 and "x" in ans["outside_svallim"]

@@ -9,6 +9,7 @@ model gives.
 from __future__ import annotations
 
 import random
+import re
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -216,6 +217,12 @@ def test_label_batch_reports_what_the_reference_model_says(seed):
 
 # ---------------------------------------------------------------- allowed
 
+NEW_ALLOWED_ATOMS = {"condition_holds", "candidate_condition", "refusing_bin",
+                     "refused_outside_limits", "refused_in_box", "refused_box_bound",
+                     "no_safe_model", "unknown_mode"}
+"""Atoms of allowed.lp added with the safe mode (issue 12)."""
+
+
 def test_allowed_decides_as_the_reference():
     """allowed.lp (bins joined by range) == the reference (atoms per bin
     edge), on random, edge, omitted, conflicting and unknown values."""
@@ -251,6 +258,11 @@ def test_allowed_decides_as_the_reference():
     facts = result.to_asp() + "\n".join(lines)
     for consts in ({}, {"sval_tol_mm": 3, "sval_tol_mrad": 0}):
         old = {str(s) for s in asp.solve([OLD / "allowed.lp"], facts, consts)}
-        new = {str(s) for s in asp.solve(asp.encoding_paths(["allowed.lp"]), facts, consts)}
+        # the paper's mode, with the condition names (cond1..cond3) as the
+        # reference's numbers; atoms the reference did not have are left out
+        shown = asp.solve(asp.encoding_paths(["allowed.lp"]), facts,
+                          {**consts, "allowed_mode": "paper"})
+        new = {re.sub(r"\bcond([123])\b", r"\1", str(s)) for s in shown
+               if s.name not in NEW_ALLOWED_ATOMS}
         assert old == new, sorted(old ^ new)[:8]
         assert any(s.startswith("conflicting_value(") for s in new)

@@ -9,17 +9,54 @@ import pytest
 from conftest import ROOT
 
 ARTEFACTS = ["description.lp", "limits.lp", "dataset.parquet", "nbins.lp", "nbins.json",
-             "domain.pddl", "problem.pddl", "rollouts.rrd", "states.png", "report.md"]
+             "domain.pddl", "problem.pddl", "rollouts.rrd", "states.png", "report.md",
+             "calibration.parquet", "fresh.parquet"]
+RUN_ARGS = ["-n", "600", "--calibration", "1200", "--fresh-test", "600", "--jobs", "2",
+            "--record", "4", "--precision", "0.97"]
 
 
 @pytest.fixture(scope="module")
 def die_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "die"
     r = subprocess.run([sys.executable, "-m", "qsrsim", "run", str(ROOT / "scenes" / "die_table.toml"),
-                        "-n", "600", "--jobs", "2", "--out", str(out), "--record", "4"],
-                       capture_output=True, text=True, cwd=ROOT, timeout=600)
-    assert r.returncode == 0, r.stderr
+                        "--out", str(out), *RUN_ARGS],
+                       capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert r.returncode == 0, r.stderr + r.stdout
     return out, r.stdout
+
+
+def test_fresh_releases_measured_and_reported(die_run):
+    out, stdout = die_run
+    js = json.loads((out / "nbins.json").read_text())
+    safety = js["safety"]
+    assert safety["fresh"] >= 600
+    assert pq.read_table(out / "fresh.parquet").num_rows >= 600
+    for rule in ("safe_box", "cond1", "cond2", "cond3", "paper"):
+        f = safety["rules"][rule]
+        assert f["desired"] == safety["fresh_desired"]
+        if f["allowed"]:
+            assert f["precision_lower"] <= f["precision"] <= f["precision_upper"]
+    safe = safety["rules"]["safe_box"]
+    assert safe["precision"] >= 0.97 and safe["coverage"] > 0
+    report = (out / "report.md").read_text()
+    assert "## Allowed/3 on fresh releases" in report and "CHECK FAILED" not in report
+    assert "| default (safe boxes) |" in report and "| paper mode (any of 1-3) |" in report
+    assert stdout.strip().splitlines()[-1].startswith("check passed")
+
+
+def test_failed_check_exits_3_and_says_so(die_run, tmp_path):
+    import shutil
+    out, _ = die_run
+    again = tmp_path / "again"
+    shutil.copytree(out, again)          # the labelled data are reused, not resimulated
+    args = [a if a != "0.97" else "0.9999" for a in RUN_ARGS]
+    r = subprocess.run([sys.executable, "-m", "qsrsim", "run",
+                        str(ROOT / "scenes" / "die_table.toml"), "--out", str(again), *args],
+                       capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert r.returncode == 3, r.stderr + r.stdout
+    last = r.stdout.strip().splitlines()[-1]
+    assert last.startswith("CHECK FAILED (exit 3)") and "allows none" in last
+    assert (again / "report.md").read_text().startswith("> **CHECK FAILED**")
 
 
 def test_every_artefact(die_run):
@@ -58,7 +95,7 @@ def test_plain_clingo_allowed_for_sval_not_worst(die_run, tmp_path):
     for which, expect in (("sval", True), ("worst", False)):
         cand = _candidate(tmp_path / f"{which}.lp", js[which])
         r = subprocess.run([sys.executable, "-m", "clingo", "logic/allowed.lp",
-                            str(out / "nbins.lp"), str(cand)],
+                            str(out / "nbins.lp"), str(cand), "-c", "allowed_mode=paper"],
                            capture_output=True, text=True, cwd=ROOT)
         assert ("allowed(release,die,table)" in r.stdout) is expect, r.stdout
 

@@ -561,10 +561,12 @@ VOCABULARY_LP = ["schema.lp", "state_input.lp", "params.lp", "rcc8.lp", "connect
 # the output interfaces of the vocabulary (show.lp) and of the Python calls
 SHOW_LP = ["show.lp", "show/batch_rows.lp", "show/bounds.lp", "show/vocabulary.lp"]
 # loaded directly by users (`python -m clingo logic/allowed.lp RESULTS.lp ...`)
-TOP_LEVEL_LP = ["allowed.lp"]
+TOP_LEVEL_LP = ["allowed.lp", "repair.lp"]
+# included by a top-level file, no #show of their own
+PART_LP = ["safe_boxes.lp"]
 
 
-@pytest.mark.parametrize("name", VOCABULARY_LP)
+@pytest.mark.parametrize("name", VOCABULARY_LP + PART_LP)
 def test_style_of_logic_files(name):
     text, _ = _check_documented(name)
     assert "#show" not in text, name
@@ -604,7 +606,7 @@ def test_show_lives_only_in_show_and_top_level_files():
                        if "#show" in p.read_text())
     assert with_show == sorted(SHOW_LP + TOP_LEVEL_LP)
     everything = sorted(p.relative_to(root).as_posix() for p in root.rglob("*.lp"))
-    assert everything == sorted(VOCABULARY_LP + SHOW_LP + TOP_LEVEL_LP), \
+    assert everything == sorted(VOCABULARY_LP + SHOW_LP + TOP_LEVEL_LP + PART_LP), \
         "a new .lp file needs a place in the style tests"
 
 

@@ -50,6 +50,24 @@ def add_arguments(parser) -> None:
                         help=f"binMul of the paper (default {BIN_MUL})")
     parser.add_argument("--aug-bin", type=_positive_int, default=AUG_BIN,
                         help=f"augBin of the paper (default {AUG_BIN})")
+    parser.add_argument("--calibration", metavar="DATA", type=Path, default=None,
+                        help="labelled releases of another seed (Parquet, same scene) on "
+                             "which the default allowed/3 is calibrated; without it every "
+                             "third training row (instance %% 3 == 0) is split off for it")
+    parser.add_argument("--precision", type=_share, default=0.99, metavar="P",
+                        help="target precision of the default allowed/3, met as a one-sided "
+                             "95 %% lower bound on the calibration data (default 0.99)")
+
+
+def _share(text: str) -> float:
+    import argparse
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0 < value < 1:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1 (exclusive): {text!r}")
+    return value
 
 
 def _fmt(v: float) -> str:
@@ -81,19 +99,35 @@ def run(args) -> int:
     import numpy as np
 
     from qsrsim.sample.dataset import load_training
-    from qsrsim.learn.results import UNIT_SCALE, fit_training, twin_paths, write_results
+    from qsrsim.learn.results import (UNIT_SCALE, fit_safe, fit_training, twin_paths,
+                                      write_results)
 
     from qsrsim.core.util import output_lock, refuse_overwriting_inputs
 
     lp, js = twin_paths(args.output)
     refuse_overwriting_inputs([("-o", lp), ("-o (JSON twin)", js)], [("DATA", args.data)])
     data = load_training(args.data)
+    cal = None
+    if args.calibration is not None:
+        refuse_overwriting_inputs([("-o", lp), ("-o (JSON twin)", js)],
+                                  [("--calibration", args.calibration)])
+        cal = load_training(args.calibration)
+        if (cal.action, cal.object1, cal.object2) != (data.action, data.object1, data.object2):
+            raise InputError(f"{args.calibration}: calibration data of "
+                             f"{cal.action}({cal.object1}, {cal.object2}), training data of "
+                             f"{data.action}({data.object1}, {data.object2})")
+        if cal.meta.get("seed") == data.meta.get("seed") and \
+                cal.meta.get("scene_hash", 1) == data.meta.get("scene_hash", 2):
+            raise InputError(f"{args.calibration}: same seed as the training data; "
+                             "calibration needs releases the model was not fitted on")
     if not lp.parent.is_dir():
         raise InputError(f"{lp}: output folder {lp.parent} does not exist")
     model = fit_training(data, args.bin_mul, args.aug_bin, source=args.data)
+    safe = fit_safe(data, cal, args.precision, source=args.data,
+                    calibration_source=args.calibration)
     with output_lock(lp, "-o"):
         result = write_results(model, PARAMETERS, data.action, data.object1,
-                               data.object2, lp)
+                               data.object2, lp, safe=safe)
     n0, n1 = (int(c) for c in model.class_counts_)
     print(f"N-Bins for {data.action}({data.object1}, {data.object2}): "
           f"{n0 + n1} instances, {n1} desired, {n0} undesired; "
@@ -101,5 +135,12 @@ def run(args) -> int:
     print(format_table(result))
     acc = float(np.mean(model.predict(data.X * UNIT_SCALE) == data.y))
     print(f"training accuracy {acc:.3f}")
+    c = safe.calibration
+    print(f"default allowed/3: {int(safe.safe.sum())} of {len(safe.boxes)} boxes safe at "
+          f"target precision {args.precision:g}; calibration ({c['source']}): "
+          f"{c['allowed']} of {c['n']} in safe boxes, {c['desired']} desired, one-sided "
+          f"95 % lower bound {c['lower']:.4f}"
+          + ("" if safe.threshold_permille is not None else
+             " -- no box reached the target: the default allowed/3 allows nothing"))
     print(f"wrote {lp} and {js}")
     return 0

@@ -1,4 +1,11 @@
-"""``qsrsim run SCENE``: all four steps, artefacts under ``runs/<scene>/``."""
+"""``qsrsim run SCENE``: all four steps, artefacts under ``runs/<scene>/``.
+
+Exit status 0 when the run passes its own check, 3 when it fails it (sVal
+lands undesired, fewer than 100 of 100 Condition-2 states land desired, or
+the default allowed/3 has a precision below ``--precision`` on the fresh
+releases, or allows none of them); the last line and the top of
+``report.md`` say why.  2 on bad input.
+"""
 
 from __future__ import annotations
 
@@ -7,19 +14,46 @@ from qsrsim.commands import add_sampling_arguments
 HELP = "run steps 1-4 on a scene and write every artefact (runs/<scene>/)"
 
 
+def _share(text: str) -> float:
+    import argparse
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1 (exclusive): {text!r}")
+    return v
+
+
 def add_arguments(p):
     p.add_argument("scene", help="scene file (scenes/*.toml)")
     add_sampling_arguments(p)
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/<scene>)")
     p.add_argument("--record", type=int, default=20, metavar="K",
                    help="training rollouts to record in rollouts.rrd (default 20)")
+    p.add_argument("--precision", type=_share, default=0.99, metavar="P",
+                   help="target precision of the default allowed/3, met as a one-sided "
+                        "95 %% lower bound on the calibration releases (default 0.99)")
+    p.add_argument("--calibration", type=int, default=None, metavar="N",
+                   help="calibration releases to label (another seed; default -n)")
+    p.add_argument("--fresh-test", type=int, default=1000, metavar="N",
+                   help="fresh releases labelled to measure precision and coverage "
+                        "(another seed; at least 600 usable; default 1000)")
 
 
 def run(args) -> int:
+    from qsrsim.core.errors import InputError
     from qsrsim.pipeline.run import run_scene
+    from qsrsim.pipeline.safety import EXIT_CHECK_FAILED, MIN_FRESH
     from qsrsim.world.scene import load_scene
 
+    if args.fresh_test < MIN_FRESH:
+        raise InputError(f"--fresh-test {args.fresh_test}: at least {MIN_FRESH}")
+    if args.calibration is not None and args.calibration < 1:
+        raise InputError(f"--calibration {args.calibration}: must be >= 1")
     scene = load_scene(args.scene)
-    run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
-              record=args.record, progress=args.progress, fresh=args.fresh)
-    return 0
+    res = run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
+                    record=args.record, progress=args.progress, fresh=args.fresh,
+                    precision=args.precision, n_calibration=args.calibration,
+                    n_fresh=args.fresh_test)
+    return EXIT_CHECK_FAILED if res.problems else 0

@@ -64,6 +64,15 @@ from qsrsim.core.params import AUG_BIN, BIN_MUL, PARAMETERS, UNIT_SCALE, UNITS_A
 WEIGHT_SCALE = 1_000_000
 """``weight/5`` facts carry W_f in millionths."""
 
+ASP_VALUE_BOUND = 10 ** 6
+"""Largest magnitude of a state value, limit, bin bound or constant that
+becomes an ASP integer (integer units: 1000 m, rad, m/s or rad/s).  clingo
+computes with 32-bit integers (|n| < 2**31 ~ 2.1e9); with every input at most
+1e6 in magnitude, a difference of two of them (Condition 1, repair
+distances) stays below 2e6 and each weighted repair cost below
+``REPAIR_SCALE`` + range, so no term of allowed.lp or repair.lp, nor the
+#minimize sum over the twelve parameters, can leave the 32-bit range."""
+
 STRENGTH_BUDGET = 2 ** 28
 """Bound on |scale * sum_f NB_f * max strength|: 8x margin below 2**31."""
 
@@ -158,11 +167,15 @@ class NBinsResult:
     bin_mul: float | None = None
     aug_bin: int | None = None
     unit_scale: int = UNIT_SCALE
+    safe: dict | None = None
+    """The box model of the default Allowed/3 (:meth:`SafeBoxes.to_dict`), or None."""
+    safety: dict | None = None
+    """Measured precision and coverage on fresh releases (``qsrsim run``), or None."""
 
     # ----------------------------------------------------------- building
     @classmethod
     def from_model(cls, model, names, action: str, object1: str,
-                   object2: str, bin_mul=None, aug_bin=None) -> "NBinsResult":
+                   object2: str, bin_mul=None, aug_bin=None, safe=None) -> "NBinsResult":
         """Collect the data of a fitted :class:`~qsrsim.learn.nbins.NBinsClassifier`.
 
         The model must have been fitted in integer units (values x 1000).
@@ -188,6 +201,7 @@ class NBinsResult:
             class_counts=[int(c) for c in getattr(model, "class_counts_", [])],
             bin_mul=float(model.bin_mul) if bin_mul is None else float(bin_mul),
             aug_bin=int(model.aug_bin) if aug_bin is None else int(aug_bin),
+            safe=None if safe is None else safe.to_dict(),
         )
 
     # ---------------------------------------------------- derived numbers
@@ -231,14 +245,67 @@ class NBinsResult:
         pick = np.argmax if which == "sval" else np.argmin
         return [int(pick(np.asarray(s))) for s in self.strengths]
 
+    def classifier(self):
+        """The fitted :class:`~qsrsim.learn.nbins.NBinsClassifier` these results hold.
+
+        Rebuilt from the stored weights, bins and strengths (no refit), so
+        that Python's ``predict`` / ``decision_function`` / ``suggest`` of
+        loaded results are the classifier's own (one implementation).
+        """
+        from qsrsim.learn.nbins import NBinsClassifier
+        clf = NBinsClassifier(bin_mul=self.bin_mul if self.bin_mul is not None else BIN_MUL,
+                              aug_bin=self.aug_bin if self.aug_bin is not None else AUG_BIN)
+        n = len(self.parameters)
+        clf.n_features_in_ = n
+        clf.classes_ = np.array([0, 1])
+        clf.class_counts_ = np.asarray(self.class_counts or [0, 0], dtype=np.int64)
+        clf.weights_ = np.asarray(self.weights, dtype=np.float64)
+        clf.importances_ = clf.weights_.copy()
+        clf.ranks_ = np.asarray(self.ranks, dtype=np.int64)
+        clf.n_bins_ = np.asarray(self.n_bins, dtype=np.int64)
+        clf.bin_edges_ = [np.asarray(e, dtype=np.float64) for e in self.edges]
+        clf.bin_strengths_ = [np.asarray(st, dtype=np.float64) for st in self.strengths]
+        clf.limits_ = np.array([[e[0], e[-1]] for e in clf.bin_edges_])
+        return clf
+
+    def safe_model(self):
+        """The :class:`~qsrsim.learn.safe.SafeBoxes` of the default rule, or None."""
+        from qsrsim.learn.safe import SafeBoxes
+        if self.safe is None:
+            return None
+        return SafeBoxes.from_dict(self.safe, len(self.parameters))
+
     def cumulative_strength(self, X) -> np.ndarray:
         """CumulativeStrength of states ``X`` (n, n_features) in integer units."""
+        return self.classifier().decision_function(np.atleast_2d(np.asarray(X, dtype=float)))
+
+    def predict_paper(self, X) -> np.ndarray:
+        """1 where the paper's Conditions 1-3 allow integer states ``X`` (as allowed.lp)."""
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
-        total = np.zeros(X.shape[0])
-        for f, (e, s) in enumerate(zip(self.edges, self.strengths)):
-            idx = np.searchsorted(np.asarray(e)[1:-1], X[:, f], side="right")
-            total += np.asarray(s)[idx] * self.n_bins[f]
-        return total / float(sum(self.n_bins))
+        tol = np.array([1.0] * len(self.parameters))
+        c1 = np.all(np.abs(X - np.asarray(self.int_sval(), dtype=float)) <= tol, axis=1)
+        lim = np.asarray(self.int_svallim(), dtype=float)
+        c2 = np.all((X >= lim[:, 0]) & (X <= lim[:, 1]), axis=1)
+        c3 = self.scaled_sum(X) > 0
+        return (c1 | c2 | c3).astype(int)
+
+    def scaled_sum(self, X) -> np.ndarray:
+        """The integer Condition-3 sum of ``allowed.lp`` (bins of the classifier)."""
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        bins = self.classifier().apply(X)
+        strengths = self.scaled_strengths()
+        total = np.zeros(X.shape[0], dtype=np.int64)
+        for f in range(X.shape[1]):
+            total += np.asarray(strengths[f], dtype=np.int64)[bins[:, f]] * self.n_bins[f]
+        return total
+
+    def predict_safe(self, X) -> np.ndarray:
+        """1 where the default (safe) rule allows integer states ``X``."""
+        sb = self.safe_model()
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        if sb is None:
+            return np.zeros(X.shape[0], dtype=int)
+        return sb.predict(X)
 
     # ---------------------------------------------------------------- ASP
     def to_asp(self) -> str:
@@ -271,7 +338,11 @@ class NBinsResult:
             for k, ((lo, hi), s) in enumerate(zip(bin_int_bounds(self.edges[f]),
                                                   strengths[f]), start=1):
                 lines.append(f"bin({key},{p},{k},{lo},{hi},{s}).")
-        return "\n".join(lines) + "\n"
+        text = "\n".join(lines) + "\n"
+        sb = self.safe_model()
+        if sb is not None:
+            text += sb.to_asp(key, [asp_term(n) for n in self.parameters])
+        return text
 
     # --------------------------------------------------------------- JSON
     def to_json(self) -> str:
@@ -297,6 +368,7 @@ class NBinsResult:
             "edges": [[si(e) for e in row] for row in self.edges],
             "strengths": [list(row) for row in self.strengths],
             "strength_scale": self.strength_scale,
+            "safety": self.safety,
             "model": asdict(self),
         }
         return json.dumps(doc, indent=1) + "\n"
@@ -323,7 +395,56 @@ class NBinsResult:
             if (len(res.edges[f]) != res.n_bins[f] + 1
                     or len(res.strengths[f]) != res.n_bins[f]):
                 raise ValueError(f"bins of {res.parameters[f]!r} inconsistent with n_bins")
+        res._check_numbers()
         return res
+
+    def _check_numbers(self) -> None:
+        """Every number finite, of the right type and inside :data:`ASP_VALUE_BOUND`."""
+        def real(v):
+            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+        if (not isinstance(self.unit_scale, int) or isinstance(self.unit_scale, bool)
+                or self.unit_scale < 1):
+            raise ValueError(f"'model.unit_scale' must be a positive integer, "
+                             f"got {self.unit_scale!r}")
+        if not all(isinstance(p, str) and p for p in self.parameters):
+            raise ValueError("'model.parameters' must be names")
+        for name in ("n_bins", "ranks"):
+            if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1
+                       for v in getattr(self, name)):
+                raise ValueError(f"'model.{name}' must hold positive integers")
+        if not all(real(w) for w in self.weights):
+            raise ValueError("'model.weights' must hold finite numbers")
+        for f, p in enumerate(self.parameters):
+            edges = self.edges[f]
+            if not all(real(e) for e in edges):
+                raise ValueError(f"'model.edges' of {p!r}: every edge must be a finite number")
+            if any(b <= a for a, b in zip(edges, edges[1:])):
+                raise ValueError(f"'model.edges' of {p!r} must increase")
+            if max(abs(edges[0]), abs(edges[-1])) > ASP_VALUE_BOUND:
+                raise ValueError(f"'model.edges' of {p!r} beyond +-{ASP_VALUE_BOUND} "
+                                 "(clingo's 32-bit integers, see ASP_VALUE_BOUND)")
+            if not all(real(v) for v in self.strengths[f]):
+                raise ValueError(f"'model.strengths' of {p!r}: every strength must be a "
+                                 "finite number")
+            for name in ("sval", "worst"):
+                v = getattr(self, name)[f]
+                if not real(v):
+                    raise ValueError(f"'model.{name}' of {p!r} must be a finite number")
+            for name in ("sval_limits", "worst_limits"):
+                pair = getattr(self, name)[f]
+                if not (isinstance(pair, list) and len(pair) == 2 and all(map(real, pair))):
+                    raise ValueError(f"'model.{name}' of {p!r} must be two finite numbers")
+        for name in ("sval_bins", "worst_bins"):
+            bins = getattr(self, name)
+            if bins and (len(bins) != len(self.parameters) or not all(
+                    isinstance(k, int) and not isinstance(k, bool) and 0 <= k < nb
+                    for k, nb in zip(bins, self.n_bins))):
+                raise ValueError(f"'model.{name}' must hold one bin index per parameter")
+        if self.safe is not None:
+            sb = self.safe_model()
+            if np.max(np.abs(np.asarray(sb.limits))) > ASP_VALUE_BOUND:
+                raise ValueError(f"'model.safe.limits' beyond +-{ASP_VALUE_BOUND}")
 
 
 # ------------------------------------------------------------------ files
@@ -360,6 +481,35 @@ def nbins_model(limits_si, bin_mul: float = BIN_MUL, aug_bin: int = AUG_BIN):
                            moment_scale=1.0 / UNIT_SCALE)
 
 
+def fit_safe(data, calibration=None, target: float = 0.99, source=None,
+             calibration_source=None):
+    """The box model of the default Allowed/3 for a TrainingData.
+
+    The tree grows on ``data`` and is calibrated on ``calibration`` (a
+    TrainingData of other releases); without one, every third row (by
+    instance number, ``instance % 3 == 0``: the share 1/3) is split off for
+    calibration and the tree grows on the rest.
+    """
+    from qsrsim.learn.safe import fit_safe_boxes, int_limits
+    X = np.rint(data.X * UNIT_SCALE)
+    lim = int_limits(data.limits * UNIT_SCALE)
+    if calibration is None:
+        ids = data.instances if data.instances is not None else np.arange(len(data.y))
+        cal = (np.asarray(ids) % 3) == 0
+        where = f"{source or 'training data'}: 1/3 split off (instance % 3 == 0)"
+        Xt, yt, Xc, yc = X[~cal], data.y[~cal], X[cal], data.y[cal]
+    else:
+        where = str(calibration_source or "calibration data")
+        Xt, yt = X, data.y
+        Xc, yc = np.rint(calibration.X * UNIT_SCALE), calibration.y
+    if len(yc) == 0:
+        raise InputError(f"{where}: no labelled calibration instances")
+    if len(set(yt.tolist())) < 2:
+        raise InputError(f"{source or 'dataset'}: the box model needs both outcomes "
+                         "in its training rows")
+    return fit_safe_boxes(Xt, yt, lim, Xc, yc, target=target, source=where)
+
+
 def fit_training(data, bin_mul: float = BIN_MUL, aug_bin: int = AUG_BIN, source=None):
     """Fit N-Bins on a :class:`qsrsim.sample.dataset.TrainingData` in integer units.
 
@@ -382,7 +532,7 @@ def fit_training(data, bin_mul: float = BIN_MUL, aug_bin: int = AUG_BIN, source=
 
 
 def write_results(model, names, action, object1, object2, path_lp,
-                  bin_mul=None, aug_bin=None) -> NBinsResult:
+                  bin_mul=None, aug_bin=None, safe=None, safety=None) -> NBinsResult:
     """Write ``RESULTS.lp`` and its JSON twin for a model fitted in integer units.
 
     Parameters
@@ -406,7 +556,13 @@ def write_results(model, names, action, object1, object2, path_lp,
         When a file cannot be written (nothing existing is replaced then).
     """
     result = NBinsResult.from_model(model, names, action, object1, object2,
-                                    bin_mul=bin_mul, aug_bin=aug_bin)
+                                    bin_mul=bin_mul, aug_bin=aug_bin, safe=safe)
+    result.safety = safety
+    return write_result(result, path_lp)
+
+
+def write_result(result: NBinsResult, path_lp) -> NBinsResult:
+    """Write ``RESULTS.lp`` and its JSON twin of ``result`` (atomically)."""
     lp, js = twin_paths(path_lp)
     _write_atomic([(lp, result.to_asp()), (js, result.to_json())])
     return result

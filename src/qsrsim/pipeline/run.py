@@ -28,7 +28,9 @@ from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
 from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inputs
 from qsrsim.describe.example import Description, conjunction, describe
-from qsrsim.learn.results import fit_training, write_results
+from qsrsim.learn.results import NBinsResult, fit_safe, fit_training, write_result
+from qsrsim.pipeline import safety as safety_mod
+from qsrsim.pipeline.datasets import derived_seed
 from qsrsim.pipeline.validation import Validation, simulate_states, validate
 from qsrsim.present.record import RolloutItem, record_file
 from qsrsim.present.render import render_states
@@ -36,6 +38,27 @@ from qsrsim.present.report import write_description, write_limits, write_run_rep
 from qsrsim.sample.dataset import load_training
 from qsrsim.sample.label import check_sampling, describe_rollouts, label_dataset
 from qsrsim.world.scene import Scene
+
+
+CALIBRATION_SALT = "qsrsim-run-calibration"
+FRESH_SALT = "qsrsim-run-fresh"
+DEFAULT_FRESH = 1000
+"""Fresh releases labelled by ``qsrsim run`` to measure ``allowed`` (>= 600 usable)."""
+
+
+def label_fresh(scene, d, n: int, seed: int, jobs: int, path: Path, progress=None,
+                fresh: bool = False, least: int = 0):
+    """Label ``n`` releases of ``seed`` into ``path`` (more while fewer than
+    ``least`` are usable, up to 3 n); their TrainingData."""
+    total = n
+    while True:
+        label_dataset(scene, total, seed, jobs, path, progress=progress, description=d,
+                      fresh=fresh, keep_extra=True)
+        fresh = False
+        data = load_training(path)
+        if len(data.y) >= least or total >= 3 * max(n, least):
+            return data
+        total += max(least - len(data.y), 0) + 20
 
 
 def _allowed(result, params_si) -> dict:
@@ -72,32 +95,52 @@ class RunResult:
     operator: dict = field(default_factory=dict)
     """The edited PDDL: ``domain``, ``literal`` and (with a problem) ``plan``."""
     seconds: float = 0.0
+    safety: dict = field(default_factory=dict)
+    """Precision and coverage of every rule on the fresh releases (:mod:`qsrsim.pipeline.safety`)."""
+    problems: list = field(default_factory=list)
+    """Why the run failed its own check (empty: passed; ``qsrsim run`` exits 3 otherwise)."""
 
 
 def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
-              log=print, fresh: bool = False) -> RunResult:
+              log=print, fresh: bool = False, precision: float = 0.99,
+              n_calibration: int | None = None, n_fresh: int = DEFAULT_FRESH) -> RunResult:
     """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>).
+
+    Besides the ``n`` training releases (``seed``) it labels ``n_calibration``
+    (default ``n``) calibration releases for the default allowed/3 and
+    ``n_fresh`` fresh releases (at least 600 usable) on which the precision
+    and coverage of every rule are measured; both have seeds derived from
+    the scene name, never a training seed.
 
     ``out`` is locked for the run; a file of ``out`` that is one of the
     scene's inputs is refused before anything is written."""
     check_sampling(n, seed, jobs)
     if record < 0:
         raise InputError(f"--record {record}: must be >= 0")
+    if not 0 < precision < 1:
+        raise InputError(f"--precision {precision}: must be between 0 and 1")
+    n_calibration = n if n_calibration is None else n_calibration
+    if n_calibration < 1 or n_fresh < safety_mod.MIN_FRESH:
+        raise InputError(f"calibration size must be >= 1 and fresh releases >= "
+                         f"{safety_mod.MIN_FRESH}")
     out = Path(out) if out is not None else Path("runs") / scene.name
     refuse_overwriting_inputs([("--out", out / f) for f in RUN_FILES], scene.input_files)
     prepare_folder(out)
     with output_lock(out, "--out"):
-        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh)
+        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
+                           precision, n_calibration, n_fresh)
 
 
 #: every file ``run_scene`` writes in its folder
 RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.parts",
              "nbins.lp", "nbins.json", "domain.pddl", "problem.pddl", "rollouts.rrd",
-             "states.png", "report.md")
+             "states.png", "report.md", "calibration.parquet",
+             "calibration.parquet.parts", "fresh.parquet", "fresh.parquet.parts")
 
 
-def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunResult:
+def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
+                precision, n_calibration, n_fresh) -> RunResult:
     t0 = time.perf_counter()
     files = []
 
@@ -118,12 +161,24 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
     log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
         f"{lab.unusable} unusable ({lab.seconds:.1f} s)")
 
+    cal_seed = derived_seed(scene.name, CALIBRATION_SALT)
+    cal = label_fresh(scene, d, n_calibration, cal_seed, jobs, out / "calibration.parquet",
+                      progress, fresh)
+    files.append("calibration.parquet")
+    log(f"    calibration: {len(cal.y)} usable releases (seed {cal_seed})")
+
     # step 3
     data = load_training(out / "dataset.parquet")
     model = fit_training(data, source=out / "dataset.parquet")
-    result = write_results(model, PARAMETERS, scene.action, scene.object1.name,
-                           scene.object2.name, out / "nbins.lp")
+    safe = fit_safe(data, cal, precision, source=out / "dataset.parquet",
+                    calibration_source=f"calibration.parquet, seed {cal_seed}")
+    result = NBinsResult.from_model(model, PARAMETERS, scene.action, scene.object1.name,
+                                    scene.object2.name, safe=safe)
+    write_result(result, out / "nbins.lp")
     files += ["nbins.lp", "nbins.json"]
+    log(f"    default allowed/3: {int(safe.safe.sum())} of {len(safe.boxes)} boxes safe "
+        f"at target {precision:g} (calibration lower bound "
+        f"{safe.calibration['lower']:.4f})")
     u = result.unit_scale
     sval = np.array(result.int_sval(), dtype=float) / u
     worst = np.array(result.int_worst(), dtype=float) / u
@@ -144,7 +199,8 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
             write_atomic(out / "problem.pddl", problem)
             files.append("problem.pddl")
             operator["plan"] = _plan(out / "domain.pddl", out / "problem.pddl")
-    log(f"[4] sVal allowed: {ans_sval['allowed']} (Condition {ans_sval['preferred_condition']}); "
+    log(f"[4] sVal allowed: {ans_sval['allowed']} (paper conditions: "
+        f"{', '.join(ans_sval['conditions']) or 'none'}); "
         f"worst allowed: {ans_worst['allowed']}")
 
     # validation in simulation
@@ -152,6 +208,17 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
     log(f"    simulated: sVal label {validation.sval_label}, worst label "
         f"{validation.worst_label}, Condition-2 states desired "
         f"{validation.cond2_desired}/{validation.cond2_states}")
+
+    # precision and coverage of allowed on fresh releases
+    fresh_seed = derived_seed(scene.name, FRESH_SALT)
+    test = label_fresh(scene, d, n_fresh, fresh_seed, jobs, out / "fresh.parquet",
+                       progress, fresh, least=safety_mod.MIN_FRESH)
+    files.append("fresh.parquet")
+    safety = safety_mod.measure(result, np.rint(test.X * u), test.y, seed=fresh_seed)
+    result.safety = safety
+    write_result(result, out / "nbins.lp")
+    problems = safety_mod.run_check(safety, validation, precision)
+    log(f"    fresh releases: {safety_mod.summary_line(safety)}")
 
     # recordings and renders
     record_file(out / "rollouts.rrd", _recorded(scene, d, data, special, record),
@@ -165,11 +232,16 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
 
     run = RunResult(out, d, lab, result, validation, files, scene=scene, seed=seed,
                     answers={"sval": ans_sval, "worst": ans_worst}, operator=operator,
-                    seconds=time.perf_counter() - t0)
+                    seconds=time.perf_counter() - t0, safety=safety, problems=problems)
     write_run_report(out / "report.md", run)
     files.append("report.md")
     log(f"wrote {', '.join(files)} to {out}/ in {time.perf_counter() - t0:.1f} s")
-    log(f"open {out / 'report.md'} first: it explains every figure and links the other files")
+    if problems:
+        log(f"CHECK FAILED (exit {safety_mod.EXIT_CHECK_FAILED}): " + "; ".join(problems))
+    else:
+        log("check passed: sVal desired, every Condition-2 state desired, precision of "
+            f"the default allowed/3 >= {precision:g}; open {out / 'report.md'} first: "
+            "it explains every figure and links the other files")
     return run
 
 

@@ -67,6 +67,11 @@ TERMS = [
     "- **Condition 2**: every parameter of the state lies inside SValLim.",
     "- **Condition 3**: the N-Bins cumulative strength of the state is > 0 (N-Bins "
     "predicts desired).",
+    "- **safe_box**: the default rule of allowed/3: the state lies inside the step-2 "
+    "limits and in a box (a decision-tree leaf) whose success, calibrated on releases "
+    "the model was not fitted on, reaches the target precision.",
+    "- **precision / coverage**: on fresh releases, the share of allowed ones that landed "
+    "desired (with its Wilson 95 % interval) / the share of desired ones that are allowed.",
 ]
 
 
@@ -100,8 +105,9 @@ def run_report_md(run) -> str:
     L += ["", "![suggested and worst initial states](states.png)", "",
           "## Step 4: Allowed/3", ""]
     for name, ans in (("sVal", run.answers["sval"]), ("worst state", run.answers["worst"])):
-        verdict = (f"allowed (conditions {ans['conditions']}, preferred "
-                   f"{ans['preferred_condition']})" if ans["allowed"] else "refused")
+        verdict = (f"allowed by {', '.join(ans['allowed_by'])}" if ans["allowed"]
+                   else "refused by the default rule")
+        verdict += f"; paper conditions holding: {', '.join(ans['conditions']) or 'none'}"
         L.append(f"- {name}: {verdict}; cumulative strength "
                  f"{ans['cumulative_strength']:.4g}")
     if operator:
@@ -116,6 +122,12 @@ def run_report_md(run) -> str:
                 L.append("pyperplan on problem.pddl: no plan (release is not allowed).")
             else:
                 L.append(f"No plan computed: {plan}.")
+    L += ["", "The default rule (`safe_box`) allows a state only inside the step-2 limits "
+              "and in a box of the state space whose measured success reaches the target; "
+              "the paper's Conditions 1-3 stay available with `-c allowed_mode=paper`."]
+    if getattr(run, "safety", None):
+        from qsrsim.pipeline.safety import safety_md
+        L += ["", "## Allowed/3 on fresh releases", ""] + safety_md(run.safety)
     L += ["", "## Validation in simulation (updated model)", ""]
     L += [f"- sVal released: **{LABEL_TEXT[v.sval_label]}** "
           f"(final `{v.sval_final.get('p1', '?')}`, `{v.sval_final.get('p3', '?')}`)",
@@ -127,7 +139,12 @@ def run_report_md(run) -> str:
           "## Artefacts", ""]
     L += [f"- [{f}]({f})" for f in run.files + ["report.md"]]
     L += ["", "## Terms", "", *TERMS, "", f"Total time {run.seconds:.1f} s."]
-    return "\n".join(L) + "\n"
+    text = "\n".join(L) + "\n"
+    problems = getattr(run, "problems", None)
+    if problems:
+        text = ("> **CHECK FAILED**: " + "; ".join(problems)
+                + ". `qsrsim run` exited with status 3: do not ship this model.\n\n" + text)
+    return text
 
 
 def write_run_report(path: Path, run) -> None:

@@ -1,0 +1,69 @@
+% =====================================================================
+% safe_boxes.lp -- the safe default rule of Allowed/3 (included by
+% allowed.lp; it reads allowed.lp's value/6, candidate/4, malformed/4).
+%
+% Input facts written by `qsrsim fit` (integer units, see params.lp):
+%   safe_model(A,O1,O2).                 a box model exists
+%   safe_target_permille(A,O1,O2,T).     target precision, permille
+%   safe_threshold_permille(A,O1,O2,T).  boxes scoring >= T are safe
+%                                        (absent: no box reached the target)
+%   safe_limit(A,O1,O2,P,Lo,Hi).         the step-2 limits, integers
+%   box(A,O1,O2,B,P,Lo,Hi).              box B holds Lo <= V <= Hi for P
+%   box_score(A,O1,O2,B,S,K,N).          K of N training instances in box B
+%                                        were desired; S = floor(1000 x
+%                                        Wilson 95 % lower bound of K/N)
+% The boxes are the leaves of a decision tree clipped to the limits: they
+% tile the limits, so a state inside the limits lies in exactly one box.
+% =====================================================================
+
+#defined safe_model/3.
+#defined safe_target_permille/4.
+#defined safe_threshold_permille/4.
+#defined safe_limit/6.
+#defined box/7.
+#defined box_score/7.
+
+%*! safe_box(A,O1,O2,B)
+Box B scores at least the calibrated threshold: releases in it are safe.
+*%
+safe_box(A,O1,O2,B) :- box_score(A,O1,O2,B,S,_,_),
+                       safe_threshold_permille(A,O1,O2,T), S >= T.
+
+%*! outside_limits(K,A,O1,O2,P)
+The value of P in candidate K lies outside the step-2 limits.
+*%
+outside_limits(K,A,O1,O2,P) :- value(K,A,O1,O2,P,V), safe_limit(A,O1,O2,P,Lo,_), V < Lo.
+outside_limits(K,A,O1,O2,P) :- value(K,A,O1,O2,P,V), safe_limit(A,O1,O2,P,_,Hi), V > Hi.
+
+%*! outside_box(K,A,O1,O2,B)
+Candidate K lies outside box B (some parameter is outside its interval).
+*%
+outside_box(K,A,O1,O2,B) :- value(K,A,O1,O2,P,V), box(A,O1,O2,B,P,Lo,_), V < Lo.
+outside_box(K,A,O1,O2,B) :- value(K,A,O1,O2,P,V), box(A,O1,O2,B,P,_,Hi), V > Hi.
+
+%*! in_box(K,A,O1,O2,B)
+Candidate K lies in box B.
+*%
+in_box(K,A,O1,O2,B) :- candidate(K,A,O1,O2), box_score(A,O1,O2,B,_,_,_),
+                       not outside_box(K,A,O1,O2,B).
+
+%*! safe_rule(K,A,O1,O2)
+The default rule holds: candidate K is well formed and lies in a safe box
+(so inside the limits).
+*%
+safe_rule(K,A,O1,O2) :- in_box(K,A,O1,O2,B), safe_box(A,O1,O2,B),
+                        not malformed(K,A,O1,O2).
+
+%*! in_unsafe_box(K,A,O1,O2,B,S)
+Why not: candidate K lies in box B, whose score S (permille) is below the
+threshold.
+*%
+in_unsafe_box(K,A,O1,O2,B,S) :- in_box(K,A,O1,O2,B), box_score(A,O1,O2,B,S,_,_),
+                                not safe_box(A,O1,O2,B).
+
+%*! no_safe_model(A,O1,O2)
+Results for A, O1, O2 without a box model or without any safe box (no
+threshold reached the target): the default rule allows nothing.
+*%
+no_safe_model(A,O1,O2) :- nbins_model(A,O1,O2), not safe_model(A,O1,O2).
+no_safe_model(A,O1,O2) :- safe_model(A,O1,O2), not safe_threshold_permille(A,O1,O2,_).

@@ -1,0 +1,295 @@
+"""The safe default of Allowed/3: boxes of release states with measured success.
+
+A :class:`sklearn.tree.DecisionTreeClassifier` is grown on the training
+instances (integer units, see :mod:`qsrsim.learn.results`).  Each leaf is a
+*box*: per parameter an integer interval ``Lo .. Hi``, clipped to the step-2
+limits, so the boxes tile the limits exactly and a state outside the limits
+lies in no box.  Each box carries the Wilson 95 % lower bound of the share of
+desired training instances in it (its *score*).  The boxes whose score is at
+least a threshold are *safe*; the threshold is calibrated on labelled
+instances the tree was not grown on: the lowest score such that the Wilson
+95 % lower bound of the share of desired calibration instances among those
+in a safe box reaches the target precision (default 0.99).  No threshold
+reaching it means no safe box: nothing is allowed.
+
+The default ``allowed/3`` of ``logic/allowed.lp`` holds exactly when a state
+lies in a safe box (``logic/safe_boxes.lp``).  :meth:`SafeBoxes.predict`
+is the same rule in Python, on the same integers; the ASP facts and the
+JSON data are written from one :class:`SafeBoxes`.
+
+Integer boxes from the tree: a split ``v <= t`` (``t`` a float between two
+training values) sends an integer ``v`` left iff ``v <= floor(t)``, so the
+left child gets ``Hi = floor(t)`` and the right child ``Lo = floor(t) + 1``.
+Inputs are integers (the states of ``allowed``); the Python rule compares
+``Lo <= v <= Hi`` like ASP.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["SafeBoxes", "wilson_interval", "fit_safe_boxes", "calibrate_threshold",
+           "DEFAULT_PRECISION", "DEFAULT_MIN_LEAF", "DEFAULT_CALIBRATION_SHARE"]
+
+DEFAULT_PRECISION = 0.99
+"""Target precision of the default ``allowed/3`` (a Wilson lower bound)."""
+
+DEFAULT_MIN_LEAF = 25
+"""``min_samples_leaf`` of the tree (see docs/decisions.md for the comparison)."""
+
+DEFAULT_CALIBRATION_SHARE = 1 / 3
+"""Share of the training data split off for calibration when no separate
+calibration data are given (``qsrsim fit`` without ``--calibration``)."""
+
+Z95 = 1.959963984540054
+"""Two-sided 95 % normal quantile: the Wilson intervals reported."""
+
+Z_LOWER = 1.6448536269514722
+"""One-sided 95 % normal quantile: the lower confidence bound that the
+calibration compares with the target precision."""
+
+
+def wilson_interval(k, n, z: float = Z95):
+    """Wilson score interval of ``k`` successes in ``n`` trials (arrays allowed).
+
+    Returns ``(lower, upper)``; ``(0, 1)`` where ``n`` is 0.  The same as
+    ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``.
+    """
+    k = np.asarray(k, dtype=float)
+    n = np.asarray(n, dtype=float)
+    safe_n = np.where(n > 0, n, 1.0)
+    p = k / safe_n
+    denom = 1.0 + z * z / safe_n
+    centre = (p + z * z / (2 * safe_n)) / denom
+    half = z * np.sqrt(np.maximum(p * (1 - p) / safe_n + z * z / (4 * safe_n ** 2), 0)) / denom
+    lower = np.where(n > 0, np.clip(centre - half, 0.0, 1.0), 0.0)
+    upper = np.where(n > 0, np.clip(centre + half, 0.0, 1.0), 1.0)
+    if lower.ndim == 0:
+        return float(lower), float(upper)
+    return lower, upper
+
+
+def int_limits(limits) -> np.ndarray:
+    """Integer ``(lo, hi)`` inside float limits: ``ceil(lo)``, ``floor(hi)``."""
+    lim = np.asarray(limits, dtype=float)
+    return np.column_stack([np.ceil(lim[:, 0]), np.floor(lim[:, 1])]).astype(np.int64)
+
+
+def tree_boxes(tree, limits_int: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Integer boxes of the leaves of a fitted tree, clipped to ``limits_int``.
+
+    Returns ``(leaf_ids, boxes)``: the tree's node ids of its leaves and an
+    array of shape (n_leaves, n_features, 2).
+    """
+    t = tree.tree_
+    out_ids, out_boxes = [], []
+    stack = [(0, limits_int.astype(np.int64).copy())]
+    while stack:
+        node, box = stack.pop()
+        left, right = t.children_left[node], t.children_right[node]
+        if left == -1:
+            out_ids.append(node)
+            out_boxes.append(box)
+            continue
+        f, cut = int(t.feature[node]), math.floor(float(t.threshold[node]))
+        lbox, rbox = box.copy(), box.copy()
+        lbox[f, 1] = min(box[f, 1], cut)
+        rbox[f, 0] = max(box[f, 0], cut + 1)
+        stack.append((right, rbox))
+        stack.append((left, lbox))
+    order = np.argsort(out_ids)
+    return np.asarray(out_ids)[order], np.asarray(out_boxes)[order]
+
+
+def calibrate_threshold(scores: np.ndarray, y: np.ndarray, target: float):
+    """The lowest score ``t`` with one-sided 95 % Wilson lower bound of the
+    precision of ``{scores >= t}`` at least ``target``; ``None`` when none
+    reaches it.
+
+    ``scores`` may hold ``-inf`` for instances no rule can allow.  Returns
+    ``(t, allowed, desired, lower)``.
+    """
+    scores = np.asarray(scores, dtype=float)
+    y = np.asarray(y)
+    order = np.argsort(-scores, kind="stable")
+    s, yy = scores[order], (y[order] == 1)
+    k = np.cumsum(yy)
+    n = np.arange(1, len(s) + 1)
+    lower, _ = wilson_interval(k, n, Z_LOWER)
+    # a threshold can only cut between two different scores
+    last_of_level = np.r_[s[1:] != s[:-1], True] & np.isfinite(s)
+    ok = np.flatnonzero(last_of_level & (lower >= target))
+    if ok.size == 0:
+        return None, 0, 0, 0.0
+    i = ok[-1]
+    return float(s[i]), int(n[i]), int(k[i]), float(lower[i])
+
+
+@dataclass
+class SafeBoxes:
+    """The box model of the default ``allowed/3`` (integer units).
+
+    Attributes
+    ----------
+    limits : list of [int, int]
+        Integer step-2 limits per parameter (``ceil(lo)``, ``floor(hi)``).
+    boxes : list of list of [int, int]
+        Per box, per parameter, ``Lo .. Hi`` (inside ``limits``).
+    train_n, train_desired : list of int
+        Training instances in each box, and how many were desired.
+    score_permille : list of int
+        ``floor(1000 * Wilson lower bound)`` of each box's training share.
+    threshold_permille : int or None
+        Boxes with ``score >= threshold`` are safe; ``None``: none is.
+    target : float
+        Target precision (a Wilson lower bound on the calibration data).
+    calibration : dict
+        ``n`` (calibration instances), ``allowed``, ``desired``, ``lower``
+        (Wilson lower bound of their precision), ``source``.
+    min_samples_leaf : int
+    """
+
+    limits: list
+    boxes: list
+    train_n: list
+    train_desired: list
+    score_permille: list
+    threshold_permille: int | None
+    target: float
+    calibration: dict = field(default_factory=dict)
+    min_samples_leaf: int = DEFAULT_MIN_LEAF
+
+    # ------------------------------------------------------------ derived
+    @property
+    def safe(self) -> np.ndarray:
+        """Boolean mask of the safe boxes."""
+        s = np.asarray(self.score_permille, dtype=np.int64)
+        if self.threshold_permille is None:
+            return np.zeros(s.shape, dtype=bool)
+        return s >= self.threshold_permille
+
+    def box_of(self, X) -> np.ndarray:
+        """Index of the box holding each integer state (``-1``: none)."""
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        B = np.asarray(self.boxes, dtype=np.float64)          # (L, F, 2)
+        if B.size == 0:
+            return np.full(X.shape[0], -1)
+        inside = np.all((X[:, None, :] >= B[None, :, :, 0])
+                        & (X[:, None, :] <= B[None, :, :, 1]), axis=2)
+        hit = inside.any(axis=1)
+        return np.where(hit, inside.argmax(axis=1), -1)
+
+    def inside_limits(self, X) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        lim = np.asarray(self.limits, dtype=np.float64)
+        return np.all((X >= lim[:, 0]) & (X <= lim[:, 1]), axis=1)
+
+    def predict(self, X) -> np.ndarray:
+        """1 where the integer state lies in a safe box, else 0."""
+        box = self.box_of(X)
+        safe = self.safe
+        return np.where(box >= 0, safe[np.maximum(box, 0)] & (box >= 0), False).astype(int)
+
+    # ----------------------------------------------------------- storage
+    def to_dict(self) -> dict:
+        return {"limits": [list(map(int, r)) for r in self.limits],
+                "boxes": [[list(map(int, r)) for r in b] for b in self.boxes],
+                "train_n": list(map(int, self.train_n)),
+                "train_desired": list(map(int, self.train_desired)),
+                "score_permille": list(map(int, self.score_permille)),
+                "threshold_permille": (None if self.threshold_permille is None
+                                       else int(self.threshold_permille)),
+                "target": float(self.target), "calibration": dict(self.calibration),
+                "min_samples_leaf": int(self.min_samples_leaf)}
+
+    @classmethod
+    def from_dict(cls, data: dict, n_features: int) -> "SafeBoxes":
+        """Rebuild and check (raises ``ValueError`` naming the bad entry)."""
+        if not isinstance(data, dict):
+            raise ValueError("'safe' is not an object")
+        try:
+            sb = cls(**data)
+        except TypeError as exc:
+            raise ValueError(f"bad 'safe' section ({exc})") from None
+        lim = np.asarray(sb.limits)
+        if lim.shape != (n_features, 2) or lim.dtype.kind not in "iu":
+            raise ValueError(f"'safe.limits' must be {n_features} integer pairs")
+        boxes = np.asarray(sb.boxes)
+        if boxes.size and (boxes.ndim != 3 or boxes.shape[1:] != (n_features, 2)
+                           or boxes.dtype.kind not in "iu"):
+            raise ValueError(f"'safe.boxes' must be boxes of {n_features} integer pairs")
+        L = len(sb.boxes)
+        for name in ("train_n", "train_desired", "score_permille"):
+            vals = getattr(sb, name)
+            if len(vals) != L or not all(isinstance(v, int) and not isinstance(v, bool)
+                                         for v in vals):
+                raise ValueError(f"'safe.{name}' must hold {L} integers")
+        if sb.threshold_permille is not None and (
+                not isinstance(sb.threshold_permille, int)
+                or isinstance(sb.threshold_permille, bool)):
+            raise ValueError("'safe.threshold_permille' must be an integer or null")
+        if (isinstance(sb.target, bool) or not isinstance(sb.target, (int, float))
+                or not 0 < sb.target < 1):
+            raise ValueError(f"'safe.target' must be a number in (0, 1), got {sb.target!r}")
+        return sb
+
+    def to_asp(self, key: str, names) -> str:
+        """Facts of ``logic/safe_boxes.lp`` (see there)."""
+        lines = [f"% safe boxes: tree leaves (min_samples_leaf {self.min_samples_leaf}), "
+                 f"target precision {self.target:g}",
+                 f"safe_model({key}).",
+                 f"safe_target_permille({key},{int(round(self.target * 1000))})."]
+        if self.threshold_permille is not None:
+            lines.append(f"safe_threshold_permille({key},{self.threshold_permille}).")
+        for p, (lo, hi) in zip(names, self.limits):
+            lines.append(f"safe_limit({key},{p},{lo},{hi}).")
+        for b, box in enumerate(self.boxes, start=1):
+            lines.append(f"box_score({key},{b},{self.score_permille[b - 1]},"
+                         f"{self.train_desired[b - 1]},{self.train_n[b - 1]}).")
+            lines.append(" ".join(f"box({key},{b},{p},{lo},{hi})."
+                                  for p, (lo, hi) in zip(names, box)))
+        return "\n".join(lines) + "\n"
+
+
+def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECISION,
+                   min_samples_leaf: int = DEFAULT_MIN_LEAF, source: str = "",
+                   random_state: int = 0) -> SafeBoxes:
+    """Grow the tree on ``X, y`` and calibrate the threshold on ``X_cal, y_cal``.
+
+    All states in integer units; ``limits_int`` from :func:`int_limits`.
+    """
+    from sklearn.tree import DecisionTreeClassifier
+
+    if not 0 < target < 1:
+        raise ValueError(f"target precision must be in (0, 1), got {target!r}")
+    X = np.asarray(X, dtype=np.float64)
+    y = np.asarray(y)
+    limits_int = np.asarray(limits_int, dtype=np.int64)
+    tree = DecisionTreeClassifier(min_samples_leaf=int(min_samples_leaf),
+                                  random_state=random_state).fit(X, y)
+    _, boxes = tree_boxes(tree, limits_int)
+    model = SafeBoxes(limits=limits_int.tolist(), boxes=boxes.tolist(),
+                      train_n=[], train_desired=[], score_permille=[],
+                      threshold_permille=None, target=float(target),
+                      min_samples_leaf=int(min_samples_leaf))
+    # counts from the integer boxes themselves (the rule that ASP applies)
+    box = model.box_of(X)
+    L = len(boxes)
+    n = np.bincount(box[box >= 0], minlength=L)
+    k = np.bincount(box[box >= 0], weights=(y[box >= 0] == 1), minlength=L)
+    lower, _ = wilson_interval(k, n)
+    model.train_n = n.astype(int).tolist()
+    model.train_desired = k.astype(int).tolist()
+    model.score_permille = np.floor(np.asarray(lower) * 1000 + 1e-9).astype(int).tolist()
+    cal_box = model.box_of(X_cal)
+    scores = np.where(cal_box >= 0,
+                      np.asarray(model.score_permille, dtype=float)[np.maximum(cal_box, 0)],
+                      -np.inf)
+    t, allowed, desired, lb = calibrate_threshold(scores, np.asarray(y_cal), target)
+    model.threshold_permille = None if t is None else int(t)
+    model.calibration = {"n": int(len(y_cal)), "allowed": allowed, "desired": desired,
+                         "lower": lb, "source": str(source)}
+    return model

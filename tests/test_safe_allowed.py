@@ -1,0 +1,320 @@
+"""The safe default of allowed/3: boxes, calibration, ASP == Python, repair, bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from qsrsim import PARAMETERS
+from qsrsim.allow.query import allowed_batch, query
+from qsrsim.core.asp import atoms, solve
+from qsrsim.core.paths import logic_file
+from qsrsim.learn.nbins import NBinsClassifier
+from qsrsim.learn.results import (ASP_VALUE_BOUND, UNIT_SCALE, NBinsResult, read_results,
+                                  write_results)
+from qsrsim.learn.safe import (SafeBoxes, calibrate_threshold, fit_safe_boxes, int_limits,
+                               wilson_interval)
+
+from test_allowed import KEY, LIM, ROOT, cli
+
+LIM_INT = int_limits(LIM * UNIT_SCALE)
+
+
+def world(n, seed):
+    """Releases of a die-like scene: failures near the edges, or high and tilted
+    (deterministic outcomes, so boxes of pure success exist)."""
+    rng = np.random.default_rng(seed)
+    X = np.rint(rng.uniform(LIM[:, 0], LIM[:, 1], size=(n, 12)) * UNIT_SCALE)
+    fail = (np.abs(X[:, 0]) > 380) | (np.abs(X[:, 1]) > 200) \
+        | ((X[:, 2] > 880) & (np.abs(X[:, 3]) > 120))
+    return X, np.where(fail, 0, 1)
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    X, y = world(3000, 1)
+    Xc, yc = world(3000, 2)
+    model = NBinsClassifier(limits=LIM * UNIT_SCALE, moment_scale=1e-3).fit(X, y)
+    safe = fit_safe_boxes(X, y, LIM_INT, Xc, yc, target=0.99)
+    lp = tmp_path_factory.mktemp("safe") / "nbins.lp"
+    result = write_results(model, PARAMETERS, "release", "die", "table", lp, safe=safe)
+    return model, result, lp
+
+
+# ------------------------------------------------------------ statistics
+@pytest.mark.parametrize("k, n", [(0, 1), (1, 1), (7, 10), (599, 600), (300, 600), (0, 50)])
+def test_wilson_matches_scipy(k, n):
+    from scipy.stats import binomtest
+    ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+    assert wilson_interval(k, n) == pytest.approx((ci.low, ci.high), abs=1e-9)
+
+
+def test_calibration_picks_the_lowest_threshold_meeting_the_bound():
+    # 400 perfect at score 9, then 100 at score 5 with 10 failures, then junk at 1
+    scores = np.r_[np.full(400, 9.0), np.full(100, 5.0), np.full(100, 1.0)]
+    y = np.r_[np.ones(400), np.r_[np.zeros(10), np.ones(90)], np.zeros(100)]
+    t, n, k, lower = calibrate_threshold(scores, y, 0.99)
+    assert (t, n, k) == (9.0, 400, 400) and lower >= 0.99
+    t, n, k, _ = calibrate_threshold(scores, y, 0.9)
+    assert (t, n, k) == (5.0, 500, 490)
+    assert calibrate_threshold(scores, y, 0.999)[0] is None     # 400/400 is not enough
+
+
+# ------------------------------------------------------------------ boxes
+def test_boxes_tile_the_limits(results):
+    _, result, _ = results
+    sb = result.safe_model()
+    rng = np.random.default_rng(3)
+    inside = rng.integers(LIM_INT[:, 0], LIM_INT[:, 1] + 1, size=(3000, 12))
+    counts = np.zeros(len(inside), dtype=int)
+    B = np.asarray(sb.boxes)
+    for box in B:
+        counts += np.all((inside >= box[:, 0]) & (inside <= box[:, 1]), axis=1)
+    assert (counts == 1).all()                          # exactly one box each
+    outside = inside.copy()
+    outside[:, 2] = LIM_INT[2, 1] + 1
+    assert (sb.box_of(outside) == -1).all() and not sb.predict(outside).any()
+    assert 0 < sb.safe.sum() < len(B)
+    assert sb.calibration["lower"] >= 0.99 and sb.calibration["n"] == 3000
+
+
+def test_precision_on_fresh_releases_meets_the_target(results):
+    _, result, _ = results
+    X, y = world(4000, 99)
+    allowed = result.predict_safe(X).astype(bool)
+    assert allowed.sum() > 0.5 * y.sum()
+    assert y[allowed].mean() >= 0.99
+
+
+# ------------------------------------------- ASP == Python, both modes
+def edge_states(result, rng, n):
+    """Integer states at bin edges, box edges, the limits and far outside."""
+    sb = result.safe_model()
+    edges = [sorted({v for e in result.edges[f] for v in (math.floor(e), math.ceil(e),
+                                                          math.ceil(e) - 1)}
+                    | {int(b[f][0]) - 1 for b in sb.boxes} | {int(b[f][0]) for b in sb.boxes}
+                    | {int(b[f][1]) for b in sb.boxes} | {int(b[f][1]) + 1 for b in sb.boxes})
+             for f in range(12)]
+    out = np.rint(rng.uniform(LIM_INT[:, 0], LIM_INT[:, 1], size=(n, 12)))
+    for row in out:
+        for f in rng.choice(12, size=rng.integers(1, 13), replace=False):
+            row[f] = rng.choice(edges[f])
+        if rng.random() < 0.15:                       # far out of range
+            f = rng.integers(12)
+            row[f] = rng.choice([-1, 1]) * rng.integers(1, ASP_VALUE_BOUND)
+    return out.astype(np.int64)
+
+
+def python_allowed(result, X, mode):
+    return (result.predict_safe(X) if mode == "safe" else result.predict_paper(X)).astype(bool)
+
+
+@pytest.mark.parametrize("mode", ["safe", "paper"])
+def test_plain_clingo_agrees_with_python_on_1200_states(results, tmp_path, mode):
+    _, result, lp = results
+    X = edge_states(result, np.random.default_rng(5), 1200)
+    cand = tmp_path / "candidates.lp"
+    cand.write_text("".join(f"candidate_state({k},{KEY},{p},{int(v)}).\n"
+                            for k, row in enumerate(X) for p, v in zip(PARAMETERS, row)))
+    proc = subprocess.run([sys.executable, "-m", "clingo", "logic/allowed.lp", str(lp),
+                           str(cand), "-c", f"allowed_mode={mode}", "--outf=0", "-V0"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode in (0, 10, 30) and "SATISFIABLE" in proc.stdout, proc.stderr
+    got = {int(m) for m in re.findall(r"candidate_allowed\((\d+),", proc.stdout)}
+    expected = python_allowed(result, X, mode)
+    assert 50 < expected.sum() < len(X) - 50          # both answers occur
+    assert got == set(np.flatnonzero(expected).tolist())
+
+
+states_strategy = st.lists(st.tuples(*[st.one_of(
+    st.integers(int(lo) - 200, int(hi) + 200),
+    st.integers(-ASP_VALUE_BOUND, ASP_VALUE_BOUND),
+    st.sampled_from([int(lo), int(hi), int(lo) - 1, int(hi) + 1, 0]))
+    for lo, hi in LIM_INT]), min_size=20, max_size=40)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                 HealthCheck.function_scoped_fixture])
+@given(states=states_strategy, mode=st.sampled_from(["safe", "paper"]))
+def test_asp_agrees_with_python_property(results, states, mode):
+    _, result, _ = results
+    X = np.array(states, dtype=np.int64)
+    batch = allowed_batch(result, [dict(zip(PARAMETERS, map(int, r))) for r in X],
+                          {"allowed_mode": mode})
+    assert [bool(b) for b in batch] == python_allowed(result, X, mode).tolist()
+    if mode == "safe":
+        assert all(b in ([], ["safe_box"]) for b in batch)
+
+
+def test_out_of_limits_states_refused_by_default(results):
+    _, result, _ = results
+    sb = result.safe_model()
+    safe_box = np.asarray(sb.boxes)[int(np.flatnonzero(sb.safe)[0])]
+    centre = {p: int((lo + hi) // 2) for p, (lo, hi) in zip(PARAMETERS, safe_box)}
+    assert query(result, centre)["allowed_by"] == ["safe_box"]
+    for change in ({"z": centre["z"] + 5000}, {"roll": 3142}, {"vx": 3000}, {"wz": 50000}):
+        ans = query(result, {**centre, **change})
+        assert not ans["allowed"], change
+        (p,) = change
+        assert p in ans["why_not"]["outside_limits"]
+
+
+def test_unsafe_box_explained(results):
+    _, result, _ = results
+    ans = query(result, {"x": 440, "z": 820})         # off the safe x range
+    assert not ans["allowed"]
+    box = ans["why_not"]["unsafe_box"]
+    assert "x" in box["bounds"] and box["score"] < result.safe["threshold_permille"] / 1000
+    paper = query(result, {"x": 440, "z": 820}, {"allowed_mode": "paper"})
+    if not paper["allowed"]:
+        assert paper["why_not"]["bad_bins"][0]["contribution"] < 0
+
+
+# ------------------------------------------------------------------ repair
+def brute_force_repair(result, state, margin):
+    """Nearest point of a safe box shrunk by the margin: range-scaled L1, as repair.lp."""
+    sb = result.safe_model()
+    lim = np.asarray(sb.limits)
+    v = np.clip(np.array([state.get(p, 0) for p in PARAMETERS]), lim[:, 0], lim[:, 1])
+    w = np.maximum(1, 10000 // (lim[:, 1] - lim[:, 0]))
+    best = None
+    for b in np.flatnonzero(sb.safe):
+        box = np.asarray(sb.boxes[b])
+        m = (box[:, 1] - box[:, 0]) * int(round(margin * 1000)) // 1000
+        t = np.clip(v, box[:, 0] + m, box[:, 1] - m)
+        cost = int(np.sum(np.abs(t - v) * w))
+        best = cost if best is None else min(best, cost)
+    return best
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.1, 0.3])
+def test_repair_is_allowed_and_optimal(results, margin):
+    _, result, _ = results
+    rng = np.random.default_rng(int(margin * 10))
+    X = edge_states(result, rng, 12)
+    for row in X:
+        state = dict(zip(PARAMETERS, map(int, row)))
+        ans = query(result, state, repair=True, margin=margin)
+        if ans["allowed"]:
+            assert "repair" in ans and ans["repair"] == []
+            continue
+        fixed = {p: int(round(v * 1000)) for p, v in ans["repair_state"].items()}
+        assert query(result, fixed)["allowed_by"] == ["safe_box"]
+        sb_cost = brute_force_repair(result, state, margin)
+        v = np.array([state[p] for p in PARAMETERS])
+        lim = np.asarray(result.safe_model().limits)
+        w = np.maximum(1, 10000 // (lim[:, 1] - lim[:, 0]))
+        moved = np.array([fixed[p] for p in PARAMETERS])
+        assert int(np.sum(np.abs(moved - np.clip(v, lim[:, 0], lim[:, 1])) * w)) == sb_cost
+
+
+def test_allowed_cli_repair_prints_moves(results):
+    _, result, lp = results
+    proc = cli("allowed", lp, "--state", "x=0.44,z=0.82", "--repair", "--margin", "0.2")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("REFUSED release(die, table) (mode safe)")
+    assert re.search(r"^    move x from 0\.440 to 0\.\d{3}$", proc.stdout, re.M), proc.stdout
+    assert "why not:" in proc.stdout
+    proc = cli("allowed", lp, "--state", "x=0.44,z=0.82", "--repair", "--mode", "paper")
+    assert proc.returncode == 0 and "(mode paper)" in proc.stdout.splitlines()[0]
+
+
+def test_plain_clingo_repair_file(results, tmp_path):
+    _, result, lp = results
+    cand = tmp_path / "c.lp"
+    cand.write_text(f"release_state({KEY},x,440). release_state({KEY},z,820).")
+    proc = subprocess.run([sys.executable, "-m", "clingo", "logic/allowed.lp",
+                           "logic/repair.lp", str(lp), str(cand), "--quiet=1"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode in (0, 30), proc.stderr
+    assert re.search(rf"repair\({KEY},x,-?\d+\)", proc.stdout)
+    assert "OPTIMUM FOUND" in proc.stdout
+
+
+# ------------------------------------------------------- results JSON
+def test_loaded_results_give_back_the_fitted_classifier(results):
+    model, result, lp = results
+    again = read_results(lp)
+    clf = again.classifier()
+    X, _ = world(500, 7)
+    assert clf.predict(X).tolist() == model.predict(X).tolist()
+    assert clf.decision_function(X) == pytest.approx(model.decision_function(X))
+    a, b = clf.suggest(), model.suggest()
+    assert a.sval.tolist() == pytest.approx(b.sval.tolist())
+    assert a.worst_bins.tolist() == b.worst_bins.tolist()
+    assert again.safe_model().predict(X).tolist() == result.safe_model().predict(X).tolist()
+
+
+@pytest.mark.parametrize("edit, word", [
+    (lambda m: m["strengths"][0].__setitem__(0, float("nan")), "strength"),
+    (lambda m: m.__setitem__("unit_scale", 0), "unit_scale"),
+    (lambda m: m["edges"][2].__setitem__(1, "0.5"), "edge"),
+    (lambda m: m["edges"][0].__setitem__(0, -1e12), "32-bit"),
+    (lambda m: m["safe"].__setitem__("target", 2), "target"),
+    (lambda m: m["safe"]["boxes"][0][0].__setitem__(0, 0.5), "safe.boxes"),
+])
+def test_bad_results_json_exit_2(results, tmp_path, edit, word):
+    _, _, lp = results
+    doc = json.loads(lp.with_suffix(".json").read_text())
+    edit(doc["model"])
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    proc = cli("allowed", bad, "--state", "x=0")
+    assert proc.returncode == 2 and word in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("args, word", [
+    (["--state", "x=1e400"], "1E+400"),
+    (["--state", "x=4294967.396"], "4294967.396"),
+    (["--state", "x=2147483.647"], "2147483.647"),
+    (["--state", "speed=1"], "speed"),
+    (["--state", "x=0", "-c", "sval_tol_mmm=5"], "sval_tol_mmm"),
+    (["--state", "x=0", "-c", "allowed_mode=careful"], "careful"),
+    (["--state", "x=0", "-c", "sval_tol_mm=paper"], "integer"),
+    (["--state", "x=0", "-c", "sval_tol_mm=3000000000"], "32-bit"),
+    (["--state", "x=0", "--margin", "0.2"], "--repair"),
+    (["--state", "x=0", "--mode", "safe", "-c", "allowed_mode=paper"], "contradicts"),
+])
+def test_allowed_bad_input_exit_2(results, args, word):
+    _, _, lp = results
+    proc = cli("allowed", lp, *args)
+    assert proc.returncode == 2 and word in proc.stderr, proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_not_a_results_file_exit_2(tmp_path):
+    junk = tmp_path / "junk.json"
+    junk.write_text("[1, 2]")
+    proc = cli("allowed", junk, "--state", "x=0")
+    assert proc.returncode == 2 and "junk.json" in proc.stderr
+
+
+def test_symbolic_const_accepted(results):
+    _, _, lp = results
+    proc = cli("allowed", lp, "--state", "x=0,z=0.82", "-c", "allowed_mode=paper",
+               "-c", "sval_tol_mm=5")
+    assert proc.returncode == 0 and "(mode paper)" in proc.stdout, proc.stderr
+
+
+def test_results_without_box_model_allow_nothing_by_default(results):
+    model, result, _ = results
+    bare = NBinsResult.from_model(model, PARAMETERS, "release", "die", "table")
+    sval = dict(zip(PARAMETERS, bare.int_sval()))
+    ans = query(bare, sval)
+    assert not ans["allowed"] and ans["why_not"]["no_safe_model"]
+    assert query(bare, sval, {"allowed_mode": "paper"})["allowed_by"][:2] == ["cond1", "cond2"]
+
+
+def test_safe_boxes_round_trip(results):
+    _, result, _ = results
+    sb = result.safe_model()
+    assert SafeBoxes.from_dict(json.loads(json.dumps(sb.to_dict())), 12) == sb
