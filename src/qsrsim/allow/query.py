@@ -52,13 +52,11 @@ def parse_state(text: str, names, unit_scale: int) -> dict[str, int]:
 
 @lru_cache(maxsize=1)
 def known_consts() -> dict[str, str]:
-    """``#const`` names of the files an allowed query loads, with their defaults."""
-    found = {}
-    for name in ALLOWED_FILES + (REPAIR_FILE,):
-        text = logic_file(name).read_text(encoding="utf-8")
-        for m in re.finditer(r"^#const\s+(\w+)\s*=\s*([^.\s]+)\s*\.", text, re.M):
-            found[m.group(1)] = m.group(2)
-    return found
+    """``#const`` names of the files an allowed query loads, with their defaults
+    (read with clingo's parser, :func:`qsrsim.core.asp.defined_constants`)."""
+    from qsrsim.core.asp import defined_constants
+    found = defined_constants(logic_file(n) for n in ALLOWED_FILES + (REPAIR_FILE,))
+    return {name: (c.default if not c.numeric else "0") for name, c in found.items()}
 
 
 _SYMBOL = re.compile(r"^[a-z][A-Za-z0-9_']*$")
