@@ -42,6 +42,12 @@ Object1 carries markers labelled with local face F
 An object with no has_face/2 fact (a sphere) has no distinguished face.
 *%
 
+%*! radius_spread(O1,P)
+Spread of the distances of object1's convex hull vertices from the
+hull's centroid: (largest - smallest) / largest, in permille (0 for a
+sphere).
+*%
+
 %*! top_height(O2,H)
 Height (mm) of object2's concerned surface: the table top of a support,
 the rim of a container.
@@ -106,8 +112,10 @@ object1's local +z axis; 0 when that projection is shorter than 1e-9.
 *%
 
 %*! face_angle(S,O1,F,A)
-Angle (mrad, 0..3142) between the outward normal of face F (one fact per
-has_face/2) and world +z.
+Angle (mrad, 0..3142) between object1's local axis named by face F and
+world +z, for each of the six axes (top +z, bottom -z, front +x, back -x,
+left +y, right -y), whether or not a flat face lies there
+(orientation.lp decides which axes count).
 *%
 
 %*! lin_vel(S,O1,Vx,Vy,Vz)

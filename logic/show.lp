@@ -10,8 +10,10 @@
 #show label_mismatch/2.
 #show limit/3.
 #show limit_error/1.
+#show start_match/2.
 % a program without labels.lp or limits.lp defines none of these
 #defined label/2.
 #defined label_mismatch/2.
 #defined limit/3.
 #defined limit_error/1.
+#defined start_match/2.

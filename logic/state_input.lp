@@ -33,12 +33,12 @@ with the full-form fact each one stands for:
   U        highest marker z (mm)             highest(final(I),O1,U)
   T        tilt (mrad)                       tilt(final(I),O1,T)
   H        tilt heading (mrad)               tilt_heading(final(I),O1,H)
-  Ftop     angle (mrad) of face top to +z    face_angle(final(I),O1,top,Ftop)
-  Fbottom  angle of face bottom (#sup: no such face, has_face/2)
-  Ffront   angle of face front (#sup: no such face)
-  Fback    angle of face back (#sup: no such face)
-  Fleft    angle of face left (#sup: no such face)
-  Fright   angle of face right (#sup: no such face)
+  Ftop     angle (mrad) of axis top to +z    face_angle(final(I),O1,top,Ftop)
+  Fbottom  angle of axis bottom (-z)         (all six axes, as in the
+  Ffront   angle of axis front (+x)           full form; orientation.lp
+  Fback    angle of axis back (-x)            decides which count)
+  Fleft    angle of axis left (+y)
+  Fright   angle of axis right (-y)
   Vx       linear velocity x (mm/s)          lin_vel(final(I),O1,Vx,_,_)
   Vy       linear velocity y (mm/s)          lin_vel(final(I),O1,_,Vy,_)
   Vz       linear velocity z (mm/s)          lin_vel(final(I),O1,_,_,Vz)
@@ -75,8 +75,8 @@ tilt_pose(final(I),O1,T,H) :- object1(O1),
     final_measured(I,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! face_angles(S,O1,Ftop,Fbottom,Ffront,Fback,Fleft,Fright)
-The angles (mrad) of object1's six faces to +z in the compact state S =
-final(I), in this order (#sup for a face without has_face/2).  A
+The angles (mrad) of object1's six local axes to +z in the compact state
+S = final(I), in this order.  A
 full-form state gives face_angle/4 per face instead.
 *%
 face_angles(final(I),O1,Ft,Fb,Ff,Fk,Fl,Fr) :- object1(O1),

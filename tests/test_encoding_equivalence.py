@@ -56,9 +56,11 @@ def random_world(rng, kind, faces):
     ground = rng.choice([None, 0, 0, 10, top])
     xmin, ymin = rng.choice([-500, -200, 0]), rng.choice([-300, -150, 0])
     xmax, ymax = xmin + rng.choice([0, 1, 400, 1000, -1, -3]), ymin + rng.choice([0, 2, 300, -2])
+    # marker distances from their centroid: none given, round, free-form
+    radius = rng.choice([None, 0, 20, 21, 300])
     return dict(kind=kind, top=top, floor=floor, ground=ground,
                 extent=(xmin, xmax, ymin, ymax), area=rng.choice([0, 20, 1000, 600000]),
-                faces=faces)
+                faces=faces, radius=radius)
 
 
 def scene_text(w, o1="obj", o2="sup"):
@@ -72,6 +74,8 @@ def scene_text(w, o1="obj", o2="sup"):
     if w["floor"] is not None:
         out.append(f"floor_height({o2},{w['floor']}).")
     out += [f"has_face({o1},{f})." for f in w["faces"]]
+    if w.get("radius") is not None:
+        out.append(f"radius_spread({o1},{w['radius']}).")
     return "\n".join(out) + "\n"
 
 
@@ -89,7 +93,8 @@ def random_measurement(rng, w, tols):
                      rng.randint(0, 10 ** 6)])
     gap = rng.choice([0, 1, 2, 3, rng.randint(0, 5000)])
     bgap = rng.choice([0, 1, 2, 3, rng.randint(0, 5000)])
-    angles = [0, 261, 262, 263, 1571, 3142, 1000, rng.randint(0, 3142)]
+    angles = [0, 261, 262, 263, 279, 280, 281, 784, 785, 786, 1571, 3142, 1000,
+              rng.randint(0, 3142)]
     edges = [-1, 0, 1, 19, 20, 21, 199, 200, 201, -20, -21, -200, -201, 500, -500]
     comp = lambda: rng.choice(edges) if rng.random() < 0.8 else rng.randint(-4000, 4000)
     lin = [comp(), comp(), comp()]
@@ -102,7 +107,7 @@ def random_measurement(rng, w, tols):
                             rng.randint(0, 3142)]),
         "tilt_heading": rng.choice([0, 785, 786, 2356, 2357, -785, -786, -2356, -2357,
                                     3142, -3141, rng.randint(-3141, 3142)]),
-        "face_angle": {f: rng.choice(angles) for f in w["faces"]},
+        "face_angle": {f: rng.choice(angles) for f in FACES},  # every local axis
         "lin_vel": lin, "speed": sum(map(abs, lin)),
         "ang_vel": ang, "ang_speed": sum(map(abs, ang)),
         "xy": (a1, a2, ov, gap, bgap),

@@ -181,10 +181,24 @@ def test_die_over_table_limits():
     assert lim["x"] == (-500, 500) and lim["y"] == (-300, 300)
     # lowest point 10..60 mm above the top; origin 20 mm above the lowest point
     assert lim["z"] == (750 + 20 + 10, 750 + 20 + 60)
+    # at rest: inside the vocabulary's dead bands, so every start is at rest
     for p in ("vx", "vy", "vz"):
-        assert lim[p] == (-100, 100)
+        assert lim[p] == (-20, 20)
     for p in ("wx", "wy", "wz"):
-        assert lim[p] == (-500, 500)
+        assert lim[p] == (-200, 200)
+    # the paper's bands alone with match_init=0
+    lim0, _, _, _ = limits(DIE_INIT, consts={"match_init": 0})
+    assert lim0["vx"] == (-100, 100) and lim0["wz"] == (-500, 500)
+
+
+def test_moving_band_keeps_the_init_sign_beyond_the_dead_band():
+    text = scene_text("die", TABLE) + state_text(
+        "init", "die", TABLE, pos=(650, 400, 900), low=880, high=920, rel="dc",
+        lin=(22, 0, -1000), ang=(0, 0, -210), up=None, tilt=400, heading=2000)
+    lim, errors, init, _ = limits(text)
+    assert errors == set() and init["p4"] == "falling_east(die)"
+    assert lim["vx"] == (21, 24)             # 22 +- 10 %, cut at move_tol + 1
+    assert lim["wz"] == (-231, -201)         # -210 +- 10 %, cut at -spin_tol - 1
 
 
 def test_limits_are_centred_on_init_angles_and_overridable():
@@ -218,7 +232,7 @@ def test_thrown_ball_keeps_velocity_signs():
     assert init["p5"] == "not_rotating(ball)"
     assert errors == set()
     assert lim["vx"] == (1800, 2200) and lim["vz"] == (1350, 1650)
-    assert lim["vy"] == (-100, 100)
+    assert lim["vy"] == (-20, 20)
     assert lim["x"] == (-900, -700)                 # west of the basket, near init
     assert lim["y"] == (-100, 100) and lim["z"] == (900, 1100)
     for p in ("roll", "pitch", "yaw"):
@@ -236,7 +250,7 @@ def test_falling_southwest_spinning_keeps_all_signs():
     assert errors == set()
     assert lim["vx"] == (-550, -450) and lim["vy"] == (-330, -270)
     assert lim["vz"] == (-1100, -900) and lim["wz"] == (-2200, -1800)
-    assert lim["wx"] == (-500, 500)
+    assert lim["wx"] == (-200, 200)
     for p in ("roll", "pitch", "yaw"):
         assert lim[p] == (-196, 196)
     # northeast tile: from the extent's corner (or pos_band) up to init + pos_band

@@ -27,7 +27,10 @@ def test_own_rules_change_labels_and_limits(tmp_path, cli):
     r = cli("limits", scene, "--json")
     assert r.returncode == 0, r.stderr
     import json
-    assert json.loads(r.stdout)["limits"]["z"][1] == 0.77 + 0.04
+    # the lowest point at most 40 mm above the top (0.75 m); the origin is
+    # 20 mm (upright) up to half the die's diagonal above the lowest point
+    above = json.loads(r.stdout)["limits"]["z"][1] - 0.75 - 0.04
+    assert 0.02 <= above <= 0.02 * 3 ** 0.5 + 0.0011
     out = tmp_path / "d.parquet"
     r = cli("label", scene, "-n", 200, "-o", out)
     assert r.returncode == 0, r.stderr

@@ -38,6 +38,14 @@ EXPECTED = {
     "die_halfround": (
         {"p1": "over(die,table)", "p3": "straight_along_z(die)", "p4": "at_rest(die)"},
         {"p1": "on(die,table)", "p3": "straight_along_z(die)", "p4": "at_rest(die)"}),
+    "rock_table": (          # an irregular mesh: no flat face along an axis
+        {"p1": "over(rock,table)", "p2": "central_to(rock,table)",
+         "p3": "straight_along_z(rock)", "p4": "at_rest(rock)"},
+        {"p1": "on(rock,table)", "p3": "straight_along_z(rock)", "p4": "at_rest(rock)"}),
+    "toy_urdf_table": (      # a URDF: scaled mesh, fixed joint, inertial origin
+        {"p1": "over(toy,table)", "p2": "central_to(toy,table)",
+         "p3": "straight_along_z(toy)", "p4": "at_rest(toy)"},
+        {"p1": "on(toy,table)", "p3": "straight_along_z(toy)", "p4": "at_rest(toy)"}),
 }
 
 _HOLDS = re.compile(r"^holds\((init|goal),(p[1-5]),(.*)\)\.$")
@@ -88,6 +96,17 @@ def test_run_describes_labels_and_writes_everything(runs, name):
     assert len(labels) >= 390                      # hardly any unusable rollout
     assert labels.count(0) > 0 and labels.count(1) > 0, name
     assert "sVal released:" in report and "(Condition 2):" in report
+    # the start of each usable row is decided against S_init in ASP (P1, P2
+    # may differ near the edge), and sVal's start matches S_init
+    matches = [v for v in table.column("start_match").to_pylist() if v is not None]
+    assert len(matches) == len(labels) and sum(matches) > 0.5 * len(matches)
+    assert "matches S_init in all five aspects" in report
+    # the suggested sVal is a start that S_init describes, in all five aspects
+    assert "its start `" in report and "does not match" not in report
+
+
+def test_every_scene_file_is_run():
+    assert sorted(EXPECTED) == sorted(p.stem for p in SCENES.glob("*.toml"))
 
 
 # ----------------------------------------------------------------------

@@ -28,3 +28,5 @@ batch_rowed(I) :- batch_row(I,_).
 #show (I,R) : batch_row(I,R).
 #show (I,L,0) : label(I,L), not batch_rowed(I).
 #show (I,A,P) : holds(final(I),A,P), not batch_rowed(I).
+% whether instance I's start matches S_init (start.lp), 1 or 0
+#show (I,start,M) : start_match(I,M).

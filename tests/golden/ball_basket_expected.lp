@@ -24,11 +24,11 @@ label_mismatch(1,p1).
 limit(pitch,-3142,3142).
 limit(roll,-3142,3142).
 limit(vx,1800,2200).
-limit(vy,-100,100).
+limit(vy,-20,20).
 limit(vz,1350,1650).
-limit(wx,-500,500).
-limit(wy,-500,500).
-limit(wz,-500,500).
+limit(wx,-200,200).
+limit(wy,-200,200).
+limit(wz,-200,200).
 limit(x,-900,-700).
 limit(y,-100,100).
 limit(yaw,-3142,3142).

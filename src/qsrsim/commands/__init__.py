@@ -25,3 +25,19 @@ def add_sampling_arguments(p, n_default: int = 3000) -> None:
     p.add_argument("--fresh", action="store_true",
                    help="discard an existing dataset (or interrupted run) and start over; "
                         "by default a run resumes, and refuses a dataset of another run")
+
+
+def add_example_arguments(p) -> None:
+    """``--accept-unsettled`` (every verb that runs the example)."""
+    p.add_argument("--accept-unsettled", action="store_true",
+                   help="go on with an example release that did not go right (not at rest "
+                        "within its duration, ending inside a solid, moving or rotating); "
+                        "by default such an example is refused (exit 2)")
+
+
+def load_scene_arg(args):
+    """The scene of ``args.scene``, with ``--accept-unsettled`` applied."""
+    from dataclasses import replace
+    from qsrsim.world.scene import load_scene
+    scene = load_scene(args.scene)
+    return replace(scene, accept_unsettled=bool(getattr(args, "accept_unsettled", False)))

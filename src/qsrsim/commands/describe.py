@@ -7,12 +7,18 @@ from pathlib import Path
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import ASPECT_NAMES, ASPECTS
+from qsrsim.commands import add_example_arguments, load_scene_arg
 
 HELP = "run the example simulation and print S_init and S_goal (step 1)"
 
 
+_SOURCES = {"primitive": "the primitive's centre", "solid": "from the solid, uniform density",
+            "urdf": "the URDF's <inertial>", "scene": "the scene's center_of_mass / inertia"}
+
+
 def add_arguments(p):
     p.add_argument("scene", help="scene file (scenes/*.toml)")
+    add_example_arguments(p)
     p.add_argument("--facts", metavar="FILE",
                    help="write the measurement facts; `python -m clingo logic/*.lp FILE` "
                         "then prints the same holds/3 atoms")
@@ -21,12 +27,11 @@ def add_arguments(p):
 
 def run(args) -> int:
     from qsrsim.describe.example import describe
-    from qsrsim.world.scene import load_scene
     from qsrsim.core.util import write_text_atomic
 
     from qsrsim.core.util import output_lock, refuse_overwriting_inputs
 
-    scene = load_scene(args.scene)
+    scene = load_scene_arg(args)
     if args.facts and Path(args.facts).is_dir():
         raise InputError(f"--facts {args.facts}: is a directory")
     refuse_overwriting_inputs([("--facts", args.facts)], scene.input_files)
@@ -35,7 +40,10 @@ def run(args) -> int:
         with output_lock(args.facts, "--facts"):
             write_text_atomic(Path(args.facts), d.facts, what="--facts")
     if args.json:
+        inertial = scene.object1.inertial
         print(json.dumps({"scene": scene.name, "S_init": d.s_init, "S_goal": d.s_goal,
+                          "center_of_mass": list(inertial.center) if inertial else None,
+                          "center_of_mass_source": inertial.source if inertial else None,
                           "settled": d.rollout.settled,
                           "simulated_s": d.rollout.steps * scene.physics.time_step},
                          indent=2))
@@ -43,6 +51,11 @@ def run(args) -> int:
     print(f"scene {scene.name}: {scene.object1.name} released over {scene.object2.name} "
           f"({scene.object2.kind}); example settled={d.rollout.settled} after "
           f"{d.rollout.steps * scene.physics.time_step:.3f} s")
+    inertial = scene.object1.inertial
+    if inertial is not None:
+        com = ", ".join(f"{round(v, 5) + 0.0:g}" for v in inertial.center)
+        print(f"{scene.object1.name}: the release parameters place its frame origin; its "
+              f"centre of mass is at [{com}] m in that frame ({_SOURCES[inertial.source]})")
     width = max(len(v) for v in (*d.s_init.values(), *d.s_goal.values(), "S_init"))
     print(f"{'aspect':<22} {'S_init':<{width}}  S_goal")
     for a in ASPECTS:

@@ -12,12 +12,14 @@ import os
 from pathlib import Path
 
 from qsrsim.core.errors import InputError
+from qsrsim.commands import add_example_arguments, load_scene_arg
 
 HELP = "accuracy of N-Bins and other learners on an unseen balanced test set (Fig. 10)"
 
 
 def add_arguments(p):
     p.add_argument("scene", help="scene file (scenes/*.toml)")
+    add_example_arguments(p)
     p.add_argument("--sizes", default="100,250,500,1000,2000,3000", metavar="N,N,...",
                    help="training set sizes (default 100,250,500,1000,2000,3000)")
     p.add_argument("--seeds", type=int, default=3, metavar="K",
@@ -76,13 +78,12 @@ def run(args) -> int:
     from qsrsim.pipeline.evaluate import check_arguments, evaluate_scene
     from qsrsim.pipeline.methods import default_methods, pick_methods
     from qsrsim.present.report import summary_text
-    from qsrsim.world.scene import load_scene
 
     sizes = parse_sizes(args.sizes)
     check_arguments(sizes, args.seeds, args.test, args.jobs, args.test_budget,
                     args.cv_scoring)
     methods = pick_methods(default_methods(), args.methods)
-    scene = load_scene(args.scene)
+    scene = load_scene_arg(args)
     out = Path(args.out) if args.out else Path("runs") / scene.name / "evaluation"
     names = ["test.parquet", "test_set.csv", "accuracy.csv", "accuracy.md", "accuracy.png",
              "validation.md"] + [f"train-seed{k}.parquet" for k in range(1, args.seeds + 1)]

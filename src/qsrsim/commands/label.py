@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from qsrsim.commands import add_sampling_arguments
+from qsrsim.commands import add_sampling_arguments, add_example_arguments, load_scene_arg
 
 HELP = "sample releases inside the limits, simulate and label them (step 2)"
 
 
 def add_arguments(p):
     p.add_argument("scene", help="scene file (scenes/*.toml)")
+    add_example_arguments(p)
     add_sampling_arguments(p)
     p.add_argument("-o", "--output", required=True, metavar="DATA",
                    help="Parquet dataset to write (an interrupted run resumes)")
@@ -18,13 +19,14 @@ def run(args) -> int:
     from pathlib import Path
 
     from qsrsim.sample.label import label_dataset
-    from qsrsim.world.scene import load_scene
 
-    scene = load_scene(args.scene)
+    scene = load_scene_arg(args)
     res = label_dataset(scene, args.n, args.seed, args.jobs, Path(args.output),
                         progress=args.progress, fresh=args.fresh)
     rate = (res.n - res.resumed) / res.seconds if res.seconds > 0 else float("nan")
     print(f"{res.path}: {res.n} instances ({res.resumed} resumed), "
           f"{res.desired} desired, {res.undesired} undesired, {res.unusable} unusable; "
-          f"{res.seconds:.2f} s, {rate:.0f} instances/s")
+          f"{res.seconds:.2f} s, {rate:.0f} instances/s"
+          + ("" if res.start_match is None
+             else f"; starts matching S_init {res.start_match:.1%}"))
     return 0

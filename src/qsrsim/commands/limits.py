@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+from qsrsim.commands import add_example_arguments, load_scene_arg
 
 HELP = "print the limits of the release parameters derived from S_init (step 2)"
 
 
 def add_arguments(p):
     p.add_argument("scene", help="scene file (scenes/*.toml)")
+    add_example_arguments(p)
     p.add_argument("--json", action="store_true", help="print JSON (SI units)")
     p.add_argument("--asp", action="store_true",
                    help="print limit/3 facts in integer units (mm, mrad, mm/s, mrad/s)")
@@ -17,9 +19,8 @@ def add_arguments(p):
 def run(args) -> int:
     from qsrsim.core.params import PARAMETERS, UNITS_SI
     from qsrsim.describe.example import conjunction, describe
-    from qsrsim.world.scene import load_scene
 
-    scene = load_scene(args.scene)
+    scene = load_scene_arg(args)
     d = describe(scene)
     lim = d.limits
     if args.json:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
+from qsrsim.commands import add_example_arguments, load_scene_arg
 
 # Heavy modules (rerun, pybullet, trimesh, clingo) are imported in the
 # functions: the CLI imports every verb module to build its parser.
@@ -24,6 +25,7 @@ HELP = "simulate one release and write a rerun recording (.rrd) of it"
 
 def add_arguments(p):
     p.add_argument("scene", help="scene file (scenes/*.toml)")
+    add_example_arguments(p)
     p.add_argument("--state", metavar="x=..,y=..,...",
                    help="release state, SI units (m, rad, m/s, rad/s), omitted parameters 0; "
                         f"names: {', '.join(PARAMETERS)}.  Default: the scene's example")
@@ -64,7 +66,6 @@ def run(args) -> int:
     from qsrsim.core.util import output_lock, refuse_overwriting_inputs
     from qsrsim.describe.example import conjunction, describe
     from qsrsim.present.record import Recorder, rollout_path
-    from qsrsim.world.scene import load_scene
     from qsrsim.world.sim import Simulator
 
     state = parse_state(args.state) if args.state is not None else None
@@ -73,7 +74,7 @@ def run(args) -> int:
         raise InputError(f"-o {out}: is a directory")
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise InputError(f"--duration {args.duration:g}: expected a positive number of seconds")
-    scene = load_scene(args.scene)
+    scene = load_scene_arg(args)
     if args.duration is not None:
         from qsrsim.world.scene import check_steps
         try:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from qsrsim.commands import add_sampling_arguments
+from qsrsim.commands import add_sampling_arguments, add_example_arguments, load_scene_arg
 
 HELP = "run steps 1-4 on a scene and write every artefact (runs/<scene>/)"
 
 
 def add_arguments(p):
     p.add_argument("scene", help="scene file (scenes/*.toml)")
+    add_example_arguments(p)
     add_sampling_arguments(p)
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/<scene>)")
     p.add_argument("--record", type=int, default=20, metavar="K",
@@ -17,9 +18,8 @@ def add_arguments(p):
 
 def run(args) -> int:
     from qsrsim.pipeline.run import run_scene
-    from qsrsim.world.scene import load_scene
 
-    scene = load_scene(args.scene)
+    scene = load_scene_arg(args)
     run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
               record=args.record, progress=args.progress, fresh=args.fresh)
     return 0

@@ -51,8 +51,11 @@ class Description:
 
     def label_base(self) -> str:
         """What every labelling grounding starts from: the scene facts and
-        the measured ``goal`` state (S_goal is derived again with them)."""
+        the measured ``init`` and ``goal`` states (S_init and S_goal are
+        derived again with them: the labels compare with S_goal, the start
+        matches with S_init)."""
         return (schema.scene_facts(self.model)
+                + schema.state_facts("init", self.model, self.rollout.initial)
                 + schema.state_facts("goal", self.model, self.rollout.final))
 
 
@@ -65,11 +68,48 @@ def holds_by_state(symbols) -> dict[str, dict[str, str]]:
     return out
 
 
+#: an example ending deeper than this (m) inside something has gone wrong
+END_PENETRATION = 0.005
+
+
 def run_example(scene: Scene, record: bool = False) -> Rollout:
-    """Simulate the example release in the model as it was (no clutter)."""
+    """Simulate the example release in the model as it was (no clutter).
+
+    The rollout's ``end_penetration`` is object1's deepest interpenetration
+    (m) with anything at the end.
+    """
     with Simulator(scene, updated=False) as sim:
-        return sim.release(scene.example.vector, duration=scene.example.duration,
-                           record=record)
+        rollout = sim.release(scene.example.vector, duration=scene.example.duration,
+                              record=record)
+        rollout.end_penetration = sim.penetration() if rollout.ok else 0.0
+        return rollout
+
+
+_HINT = ("check the model's scale, friction and restitution and the release height "
+         "in [example], or pass --accept-unsettled to go on with it")
+
+
+def example_problems(scene: Scene, rollout: Rollout, holds: dict) -> list[str]:
+    """What went wrong in an example that ran: [] when it went right.
+
+    Wrong: not at rest within ``[example] duration``, ending inside
+    something (deeper than END_PENETRATION), or an S_goal that is not
+    at rest (P4) or rotating (P5).
+    """
+    goal = holds.get("goal", {})
+    problems = []
+    if not rollout.settled:
+        problems.append(f"did not come to rest within its duration "
+                        f"({scene.example.duration:g} s)")
+    depth = getattr(rollout, "end_penetration", 0.0)
+    if depth > END_PENETRATION:
+        problems.append(f"ends {depth * 1000:.0f} mm inside another solid")
+    p4, p5 = goal.get("p4", ""), goal.get("p5", "")
+    if not p4.startswith("at_rest("):
+        problems.append(f"ends moving ({p4 or 'undescribed'})")
+    if not p5.startswith("not_rotating("):
+        problems.append(f"ends rotating ({p5 or 'undescribed'})")
+    return problems
 
 
 def example_facts(scene: Scene, model: SceneModel, rollout: Rollout) -> str:
@@ -79,14 +119,17 @@ def example_facts(scene: Scene, model: SceneModel, rollout: Rollout) -> str:
             + schema.state_facts("goal", model, rollout.final))
 
 
-def describe(scene: Scene, record: bool = False) -> Description:
+def describe(scene: Scene, record: bool = False, accept_unsettled: bool = False) -> Description:
     """Run and describe the example simulation of ``scene``.
 
     Raises
     ------
     InputError
         When the example's simulation went wrong (starts inside object2,
-        NaN, shot away): there is nothing to describe.
+        NaN, shot away): there is nothing to describe.  Also, unless
+        ``accept_unsettled`` (or ``scene.accept_unsettled``), when the
+        example did not go right (:func:`example_problems`): its end would
+        become the goal.
     """
     from qsrsim.world.geometry import GeometryError
     try:
@@ -104,7 +147,13 @@ def describe(scene: Scene, record: bool = False) -> Description:
     except InputError as exc:      # a measurement beyond clingo's integers
         raise InputError(f"{scene.path}: {exc}") from None
     symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES, scene.logic), facts, scene.consts)
-    return Description(scene, model, rollout, facts, holds_by_state(symbols))
+    holds = holds_by_state(symbols)
+    if not (accept_unsettled or getattr(scene, "accept_unsettled", False)):
+        problems = example_problems(scene, rollout, holds)
+        if problems:
+            raise InputError(f"{scene.path}: the example release did not go right: it "
+                             f"{'; it '.join(problems)}; {_HINT}")
+    return Description(scene, model, rollout, facts, holds)
 
 
 def penetration_hint(scene: Scene, model: SceneModel, rollout: Rollout) -> str:

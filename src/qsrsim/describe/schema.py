@@ -68,6 +68,8 @@ def scene_facts(model: SceneModel) -> str:
                  + ([("floor_height", mm(s.floor))] if s.floor is not None else []),
                  [("surface_area", round(s.hull.area * AREA_SCALE))])
     lines += [f"has_face({o1},{f})." for f in model.faces]
+    rmin, rmax = model.radius_range
+    lines.append(f"radius_spread({o1},{int(round(1000 * (rmax - rmin) / rmax)) if rmax > 0 else 0}).")
     return "\n".join(lines) + "\n"
 
 

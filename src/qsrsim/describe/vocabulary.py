@@ -45,10 +45,10 @@ ASPECT_FILES = ("connectedness.lp", "direction.lp", "orientation.lp",
 #: holds/3 (no #show)
 _RULES = ["schema.lp", "state_input.lp", "params.lp", "rcc8.lp", *ASPECT_FILES]
 DESCRIPTION_FILES = _RULES + ["show.lp"]
-LABEL_FILES = DESCRIPTION_FILES + ["labels.lp"]
+LABEL_FILES = DESCRIPTION_FILES + ["labels.lp", "start.lp"]
 LIMIT_FILES = DESCRIPTION_FILES + ["limits.lp"]
 BOUND_FILES = LIMIT_FILES + ["show/bounds.lp"]
-BATCH_FILES = _RULES + ["labels.lp", "show/batch_rows.lp"]
+BATCH_FILES = _RULES + ["labels.lp", "start.lp", "show/batch_rows.lp"]
 VOCABULARY_FILES = DESCRIPTION_FILES + ["show/vocabulary.lp"]
 
 

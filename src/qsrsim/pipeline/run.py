@@ -115,8 +115,9 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
     lab = label_dataset(scene, n, seed, jobs, out / "dataset.parquet",
                         progress=progress, description=d, fresh=fresh)
     files.append("dataset.parquet")
+    share = "" if lab.start_match is None else f"; starts matching S_init {lab.start_match:.1%}"
     log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
-        f"{lab.unusable} unusable ({lab.seconds:.1f} s)")
+        f"{lab.unusable} unusable ({lab.seconds:.1f} s){share}")
 
     # step 3
     data = load_training(out / "dataset.parquet")
@@ -151,7 +152,8 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunR
     validation, special = validate(scene, d, result, seed + 1)
     log(f"    simulated: sVal label {validation.sval_label}, worst label "
         f"{validation.worst_label}, Condition-2 states desired "
-        f"{validation.cond2_desired}/{validation.cond2_states}")
+        f"{validation.cond2_desired}/{validation.cond2_states}; sVal's start matches "
+        f"S_init: {validation.sval_start_matches(d.s_init)}")
 
     # recordings and renders
     record_file(out / "rollouts.rrd", _recorded(scene, d, data, special, record),

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from qsrsim.core.params import ASPECTS
+
 from qsrsim.allow.query import conditions_batch
 from qsrsim.describe.example import Description
 from qsrsim.pipeline.datasets import derived_seed
@@ -39,6 +41,13 @@ class Validation:
     cond2_unusable: int
     sval_final: dict = field(default_factory=dict)
     worst_final: dict = field(default_factory=dict)
+    sval_start: dict = field(default_factory=dict)
+    cond2_start_matches: int = 0
+
+    def sval_start_matches(self, s_init: dict) -> bool:
+        """sVal's start holds S_init's predicate in all five aspects."""
+        return bool(self.sval_start) and all(self.sval_start.get(a) == s_init.get(a)
+                                             for a in ASPECTS)
 
 
 @dataclass
@@ -91,7 +100,10 @@ def validate(scene: Scene, d: Description, result, seed: int) -> tuple[Validatio
                    cond2_states=len(cond2),
                    cond2_desired=sum(1 for x in labels[2:] if x == 1),
                    cond2_unusable=sum(1 for x in labels[2:] if x is None),
-                   sval_final=described[0][1], worst_final=described[1][1])
+                   sval_final=described[0][1], worst_final=described[1][1],
+                   sval_start=described[0][0],
+                   cond2_start_matches=sum(1 for ih, _, _ in described[2:]
+                                           if all(ih.get(a) == d.s_init.get(a) for a in ASPECTS)))
     return v, list(zip(("sval", "worst"), states[:2], rollouts[:2], described[:2]))
 
 
@@ -100,7 +112,7 @@ def check_in_simulation(scene, d, result, limits_si: np.ndarray,
     """sVal, 100 Condition-2 states and Condition-3-only states released.
 
     ``result`` is an :class:`qsrsim.learn.results.NBinsResult`.  The random states
-    are drawn uniformly inside the limits, rounded to the integer units of
+    are drawn inside the limits as the training starts are, rounded to the integer units of
     the ASP facts (the simulated state is the queried state), classified by
     :func:`qsrsim.allow.query.conditions_batch` (one grounding) and all
     simulated.
@@ -109,9 +121,9 @@ def check_in_simulation(scene, d, result, limits_si: np.ndarray,
     s3 = derived_seed(scene.name, CONDITION3_SALT)
     v, _ = validate(scene, d, result, s2)
     u = result.unit_scale
-    rng = np.random.default_rng(s3)
-    lo, hi = limits_si[:, 0], limits_si[:, 1]
-    states_int = np.rint((lo + rng.random((n_random, len(lo))) * (hi - lo)) * u).astype(int)
+    # drawn as the training starts are (issue 11: inside the support's
+    # outline, the height at the lowest point of each orientation)
+    states_int = np.rint(d.limits.sample(n_random, s3) * u).astype(int)
     conditions = conditions_batch(result, [dict(zip(result.parameters, map(int, row)))
                                            for row in states_int])
     rollouts = simulate_states(scene, states_int / u)

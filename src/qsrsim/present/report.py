@@ -88,8 +88,12 @@ def run_report_md(run) -> str:
                  for p, (a, b), un in zip(PARAMETERS, limits.si, UNITS_SI)])
     L += ["", f"{lab.n} instances sampled (seed {run.seed}): "
               f"**{lab.desired} desired, {lab.undesired} undesired**, {lab.unusable} unusable "
-              "(simulation went wrong; kept with a reason, never labelled).", "",
-          "## Step 3: N-Bins", ""]
+              "(simulation went wrong; kept with a reason, never labelled).", ""]
+    if getattr(lab, "start_match", None) is not None:
+        L += [f"Starts whose description matches S_init in all five aspects "
+              f"(column `start_match`, decided in ASP): {lab.start_match:.1%}. The others "
+              "differ in P1 or P2 only: their position limits reach object2's edge.", ""]
+    L += ["## Step 3: N-Bins", ""]
     rows = []
     for f, p in enumerate(result.parameters):
         lo, hi = result.int_svallim()[f]
@@ -117,13 +121,16 @@ def run_report_md(run) -> str:
             else:
                 L.append(f"No plan computed: {plan}.")
     L += ["", "## Validation in simulation (updated model)", ""]
+    start = " & ".join(v.sval_start.get(a, "?") for a in ASPECTS) if v.sval_start else "?"
     L += [f"- sVal released: **{LABEL_TEXT[v.sval_label]}** "
-          f"(final `{v.sval_final.get('p1', '?')}`, `{v.sval_final.get('p3', '?')}`)",
+          f"(final `{v.sval_final.get('p1', '?')}`, `{v.sval_final.get('p3', '?')}`); "
+          f"its start `{start}` "
+          f"{'matches' if v.sval_start_matches(d.s_init) else '**does not match**'} S_init",
           f"- worst state released: {LABEL_TEXT[v.worst_label]} "
           f"(final `{v.worst_final.get('p1', '?')}`, `{v.worst_final.get('p3', '?')}`)",
           f"- {v.cond2_states} random states inside SValLim (Condition 2): "
           f"**{v.cond2_desired} desired**, {v.cond2_unusable} unusable "
-          "(the paper: all desired)", "",
+          f"(the paper: all desired); {v.cond2_start_matches} start as S_init says", "",
           "## Artefacts", ""]
     L += [f"- [{f}]({f})" for f in run.files + ["report.md"]]
     L += ["", "## Terms", "", *TERMS, "", f"Total time {run.seconds:.1f} s."]

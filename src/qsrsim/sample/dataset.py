@@ -6,7 +6,9 @@ SI units (columns named as :data:`qsrsim.PARAMETERS`), ``label`` (1 desired,
 why the instance is unusable: ``penetrating`` at the start, ``nan``,
 ``escaped``), ``steps`` (physics steps simulated), ``settled`` (came to
 rest within the time budget), and the final-state predicates ``p1`` ..
-``p5`` as ASP text.  The file's schema metadata key ``qsrsim`` holds a JSON
+``p5`` as ASP text, and ``start_match`` (the start state holds S_init's
+predicate in all five aspects, decided in ASP with the labels; null when
+unusable).  The file's schema metadata key ``qsrsim`` holds a JSON
 object: ``scene``, ``scene_hash``, ``vocabulary_hash``, ``seed``, ``n``,
 ``version``, ``action``, ``object1``, ``object2``, ``label_aspects`` and
 ``limits`` (parameter -> [lo, hi] in SI units).
@@ -27,6 +29,8 @@ from qsrsim.core.params import ASPECTS, PARAMETERS
 from qsrsim.core.util import atomic_output
 
 META_KEY = b"qsrsim"
+#: columns that datasets written before them lack
+OPTIONAL_COLUMNS = ("start_match",)
 
 
 def schema(meta: dict | None = None) -> pa.Schema:
@@ -36,6 +40,7 @@ def schema(meta: dict | None = None) -> pa.Schema:
     fields += [pa.field("label", pa.int8()), pa.field("reason", pa.string()),
                pa.field("steps", pa.int32()), pa.field("settled", pa.bool_())]
     fields += [pa.field(a, pa.string()) for a in ASPECTS]
+    fields += [pa.field("start_match", pa.bool_())]
     s = pa.schema(fields)
     if meta is not None:
         s = s.with_metadata({META_KEY: json.dumps(meta, sort_keys=True)})
@@ -135,7 +140,8 @@ def read_table(path: Path) -> tuple[pa.Table, dict]:
     """Read a dataset and its metadata, checking the columns."""
     meta = read_meta(path)
     table = read_verified(path)
-    missing = [f.name for f in schema() if f.name not in table.column_names]
+    missing = [f.name for f in schema() if f.name not in table.column_names
+               and f.name not in OPTIONAL_COLUMNS]
     if missing:
         raise InputError(f"{path}: missing column(s) {', '.join(missing)}")
     for f in schema():

@@ -31,7 +31,7 @@ from qsrsim.describe import schema
 from qsrsim.sample.dataset import read_meta, read_verified, rows_to_table, write_table
 from qsrsim.core.errors import InputError
 from qsrsim.core.util import write_text_atomic
-from qsrsim.sample.limits import Limits, sample
+from qsrsim.sample.limits import Limits
 from qsrsim.world.measure import SceneModel, measure_batch
 from qsrsim.world.scene import Scene
 
@@ -68,12 +68,16 @@ def simulate_chunk(task) -> list[tuple]:
         states = _WORKER["states"][start:start + states]
     sim, model = _WORKER["sim"], _WORKER["model"]
     rollouts = [sim.release(params) for params in states]
-    measured = iter(measure_batch(model, [r.final for r in rollouts if r.ok]))
+    ok = [r for r in rollouts if r.ok]
+    measured = iter(measure_batch(model, [r.final for r in ok]))
+    started = iter(measure_batch(model, [r.initial for r in ok]))
     out = []
     for k, r in enumerate(rollouts):
         i = start + k
-        facts = (schema.measurement_facts(schema.term_final(i), model, next(measured))
-                 if r.ok else None)
+        facts = None
+        if r.ok:   # the final state (compact) and the start (full form)
+            facts = (schema.measurement_facts(schema.term_final(i), model, next(measured))
+                     + schema.measurement_facts(schema.term_initial(i), model, next(started)))
         out.append((i, r.reason, r.steps, r.settled, facts))
     return out
 
@@ -144,11 +148,16 @@ def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int
     decoded: dict = {}              # row symbol -> {"label": L, "p1": ..., "p5": ...}
     rows: dict[int, object] = {}    # instance -> its (first) row symbol
     others: list[tuple[int, list]] = []
+    starts: dict[int, int] = {}     # instance -> start_match (1 | 0)
     for sym in symbols:
         if sym.name or not sym.arguments:  # shown by a scene's own logic file
             continue
         args = sym.arguments
         i = args[0].number
+        if len(args) == 3 and args[1].type == clingo.SymbolType.Function \
+                and args[1].name == "start":
+            starts[i] = min(starts.get(i, 1), args[2].number)
+            continue
         if len(args) == 2 and i not in rows:
             row = args[1]
             rows[i] = row
@@ -178,6 +187,9 @@ def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int
                 if old is None or old < pred:
                     best[i, aspect] = pred
                     entry[aspect] = str(pred)
+    for i, m in starts.items():
+        if i in out:
+            out[i]["start_match"] = bool(m)
     return out
 
 
@@ -198,6 +210,7 @@ def batch_rows(states: np.ndarray, results: list[tuple], labels: dict[int, dict]
             else:
                 row["label"] = got["label"]
                 row.update({a: got.get(a) for a in ASPECTS})
+                row["start_match"] = got.get("start_match")
         rows.append(row)
     return rows
 
@@ -215,6 +228,8 @@ class LabelResult:
     resumed: int
     seconds: float
     limits: Limits
+    #: share of usable rows whose start matches S_init (None: no such column)
+    start_match: float | None = None
 
 
 def _parts_dir(out: Path) -> Path:
@@ -361,7 +376,7 @@ def _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
         raise InputError(f"{out}: already holds {len(done)} instances, more than -n {n}; "
                          f"nothing is cut away (use -n {len(done)} or more, another "
                          f"output, or --fresh)")
-    states = sample(limits.si, n, seed)
+    states = limits.sample(n, seed)
     todo = [i for i in range(n) if i not in done]
     resumed = len(done & set(range(n)))
 
@@ -404,10 +419,12 @@ def _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
 
     labels = merged.column("label").to_numpy(zero_copy_only=False)
     labels = np.asarray([np.nan if v is None else v for v in labels], dtype=float)
+    matches = [m for m in merged.column("start_match").to_pylist() if m is not None]
     return LabelResult(path=out, n=len(merged), desired=int(np.sum(labels == 1)),
                        undesired=int(np.sum(labels == 0)),
                        unusable=int(np.sum(np.isnan(labels))), resumed=resumed,
-                       seconds=time.perf_counter() - t0, limits=limits)
+                       seconds=time.perf_counter() - t0, limits=limits,
+                       start_match=sum(matches) / len(matches) if matches else None)
 
 
 def _contiguous_chunks(indices: list[int], size: int) -> list[tuple[int, int]]:

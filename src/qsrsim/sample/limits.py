@@ -23,11 +23,24 @@ class Limits:
 
     lo, hi : (12,) int
     why : {parameter: sorted names of the S_init predicates that bound it}
+    lowest : (lo, hi) mm band of object1's lowest point (``lowest_limit/2``
+        of limits.lp), or None: z is then drawn in its limit directly
+    outline : shapely Polygon (m) the origin's x, y are kept inside
+        (object2's surface outline shrunk by ``xy_outline/2``'s margin), or None
+    points : (k, 3) object1's hull points (object frame, m), for the height
+        of its origin above its lowest point in a sampled orientation
     """
 
     lo: np.ndarray
     hi: np.ndarray
     why: dict
+    lowest: tuple | None = None
+    outline: object = None
+    points: np.ndarray | None = None
+
+    def sample(self, n: int, seed: int) -> np.ndarray:
+        """``n`` release states inside the limits: see :func:`sample_states`."""
+        return sample_states(self, n, seed)
 
     @property
     def si(self) -> np.ndarray:
@@ -59,9 +72,78 @@ def compute_limits(description) -> Limits:
     why: dict[str, set] = {p: set() for p in PARAMETERS}
     for s in asp.atoms(symbols, "bound", 4):
         why[str(s.arguments[0])].add(str(s.arguments[3]))
-    return Limits(lo=np.array([found[p][0] for p in PARAMETERS]),
-                  hi=np.array([found[p][1] for p in PARAMETERS]),
-                  why={p: sorted(v) for p, v in why.items()})
+    lo = np.array([found[p][0] for p in PARAMETERS])
+    hi = np.array([found[p][1] for p in PARAMETERS])
+    model = description.model
+    lowest = outline = None
+    for s in asp.atoms(symbols, "lowest_limit", 2):
+        lowest = (s.arguments[0].number, s.arguments[1].number)
+    for s in asp.atoms(symbols, "xy_outline", 2):
+        margin = s.arguments[1].number / 1000.0
+        outline = model.surface.outline.buffer(-margin) if margin else model.surface.outline
+        if outline.is_empty:
+            raise InputError(f"{description.scene.path}: edge_margin {margin * 1000:g} mm "
+                             "leaves nothing of object2's surface to release over")
+    points = np.asarray(model.hull_points, dtype=float)
+    if lowest is not None:
+        # z spans what the orientations in the limits need: the lowest
+        # point's band plus the origin's height above it (yaw does not
+        # change heights)
+        rp = _angle_grid(lo[3:5] / 1000.0, hi[3:5] / 1000.0)
+        d = _origin_heights(points, rp) * 1000.0
+        lo[2] = int(np.floor(lowest[0] + d.min())) - 1
+        hi[2] = int(np.ceil(lowest[1] + d.max())) + 1
+    return Limits(lo=lo, hi=hi, why={p: sorted(v) for p, v in why.items()},
+                  lowest=lowest, outline=outline, points=points)
+
+
+def _angle_grid(lo, hi, k: int = 101) -> np.ndarray:
+    """(k*k, 2) roll, pitch on a grid over [lo, hi] (rad)."""
+    r, p = np.meshgrid(np.linspace(lo[0], hi[0], k), np.linspace(lo[1], hi[1], k))
+    return np.column_stack([r.ravel(), p.ravel()])
+
+
+def _origin_heights(points: np.ndarray, roll_pitch: np.ndarray) -> np.ndarray:
+    """Height (m) of object1's origin above its lowest point, per roll, pitch.
+
+    The world z of a local point p is row 2 of Ry(pitch) Rx(roll) times p:
+    (-sin(pitch), cos(pitch) sin(roll), cos(pitch) cos(roll)) . p
+    """
+    r, p = roll_pitch[:, 0], roll_pitch[:, 1]
+    row = np.column_stack([-np.sin(p), np.cos(p) * np.sin(r), np.cos(p) * np.cos(r)])
+    return -(row @ points.T).min(axis=1)
+
+
+def sample_states(limits: Limits, n: int, seed: int) -> np.ndarray:
+    """``n`` release states inside the limits, row i the same for any n > i.
+
+    Every parameter is drawn uniformly inside its limit (:func:`sample`).
+    With ``limits.outline``, a row whose x, y fall outside object2's outline
+    draws them again (uniformly in the x, y limits, from a generator of its
+    own seeded by ``seed`` and the row) until they are inside: uniform over
+    the outline.  With ``limits.lowest``, z is the lowest point's height,
+    drawn uniformly in that band, plus the origin's height above the lowest
+    point in the row's orientation, so no start lies inside object2.
+    """
+    lim = limits.si
+    states = sample(lim, n, seed)
+    if limits.outline is not None and n:
+        import shapely
+        inside = shapely.contains_xy(limits.outline, states[:, 0], states[:, 1])
+        for i in np.flatnonzero(~inside):
+            rng = np.random.default_rng([seed, int(i), 1])
+            for _ in range(10000):
+                xy = lim[0:2, 0] + rng.random(2) * (lim[0:2, 1] - lim[0:2, 0])
+                if shapely.contains_xy(limits.outline, xy[0], xy[1]):
+                    states[i, 0:2] = xy
+                    break
+    if limits.lowest is not None and limits.points is not None and n:
+        span = lim[2, 1] - lim[2, 0]
+        u = (states[:, 2] - lim[2, 0]) / span if span > 0 else np.zeros(n)
+        lo, hi = limits.lowest[0] / 1000.0, limits.lowest[1] / 1000.0
+        z = lo + u * (hi - lo) + _origin_heights(limits.points, states[:, 3:5])
+        states[:, 2] = np.clip(z, lim[2, 0], lim[2, 1])
+    return states
 
 
 def sample(limits_si: np.ndarray, n: int, seed: int) -> np.ndarray:

@@ -318,50 +318,109 @@ class Surface:
     height : top surface height (support) or rim height (container), m
     floor : inner floor height of a container (None for a support), m
     hull : shapely Polygon, convex hull of the xy projection of the rim/top
+    outline : shapely Polygon, the real xy outline of a support's top (holes
+        filled), or of a container's rim hull
     """
 
     markers: Markers
     height: float
     floor: float | None
     hull: "shapely.Polygon"
+    outline: "shapely.Polygon | None" = None
+
+
+#: a triangle whose normal's z exceeds this faces up enough to be floor
+FLOOR_COS = 0.5
+#: height (m) above the lowest inner point still counted as a curved floor
+FLOOR_BAND = 0.005
+
+
+def _container_surfaces(body: Body, mesh: trimesh.Trimesh, surfaces: dict):
+    """Rim height and outline, floor height and outline of a container.
+
+    The rim is the highest upward-facing face set when it lies at the top
+    of the container (the tops of its walls); otherwise (walls with no
+    flat top, a bowl's edge) it is the top of the mesh, its outline the
+    hull of the vertices there.  The floor is the largest upward-facing
+    face set below the rim inside the rim's outline; a curved one (a bowl)
+    is the upward-facing surface within FLOOR_BAND of the lowest inner
+    point.  Raises GeometryError naming what is missing.
+    """
+    zmax = float(mesh.vertices[:, 2].max())
+    heights = sorted(surfaces, reverse=True)
+    if heights and zmax - heights[0] <= 2 * Tol.HEIGHT:
+        top_h, top = heights[0], surfaces[heights[0]]
+        below = heights[1:]
+    else:
+        near = mesh.vertices[mesh.vertices[:, 2] >= zmax - 2 * Tol.HEIGHT][:, :2]
+        top_h, top = zmax, MultiPoint(near).convex_hull
+        below = heights
+        if top.geom_type != "Polygon":
+            raise GeometryError(f"container {body.name!r}: its top edge has no area in xy, so "
+                             "no rim can be found")
+    rim_hull = MultiPoint(np.asarray(
+        top.exterior.coords if top.geom_type == "Polygon" else
+        [c for g in top.geoms for c in g.exterior.coords])).convex_hull
+    inside = [h for h in below if h < top_h - Tol.HEIGHT
+              and surfaces[h].intersection(rim_hull).area > 0.25 * surfaces[h].area]
+    if inside:
+        floor = max(inside, key=lambda h: surfaces[h].area)
+        return top_h, top, floor, surfaces[floor]
+    # a curved floor: the lowest upward-facing triangles inside the rim
+    up = mesh.face_normals[:, 2] > FLOOR_COS
+    tris = mesh.triangles[up]
+    if len(tris):
+        centre = tris.mean(axis=1)
+        import shapely
+        keep = shapely.contains_xy(rim_hull, centre[:, 0], centre[:, 1]) \
+            & (centre[:, 2] < top_h - 2 * FLOOR_BAND)
+        tris = tris[keep]
+    if len(tris) == 0:
+        raise GeometryError(f"container {body.name!r}: no floor found below its rim (expected "
+                         "upward-facing inner surface below the top of its walls)")
+    low = tris[:, :, 2].min()
+    band = tris[tris[:, :, 2].max(axis=1) <= low + FLOOR_BAND]
+    if len(band) == 0:
+        band = tris[np.argsort(tris[:, :, 2].mean(axis=1))[:1]]
+    geom = MultiPoint(band[:, :, :2].reshape(-1, 2)).convex_hull
+    if geom.geom_type != "Polygon":
+        geom = geom.buffer(1e-3)
+    return top_h, top, float(low), geom
 
 
 def object2_surface(body: Body) -> Surface:
     """Markers on the boundary of object2's concerned surface (world frame).
 
     A support's surface is its highest upward-facing face set (a table
-    top).  A container's rim is its highest upward-facing face set (the
-    tops of its walls) and its floor the largest upward-facing face set
-    below the rim.
+    top).  A container's rim and floor: see :func:`_container_surfaces`.
     """
     mesh = body_mesh(body)
     surfaces = _up_surfaces(mesh)
-    if not surfaces:
-        raise GeometryError(f"object2 {body.name!r} has no upward-facing surface "
-                            "(nothing to release over; check its shapes and their rpy)")
-    heights = sorted(surfaces, reverse=True)
-    top_h = heights[0]
-    top = surfaces[top_h]
     n = body.markers
-    if body.kind == "support":
-        pts = _boundary_points(top, n, top_h)
-        markers = Markers(points=pts, faces=np.zeros(n, dtype=int))
-        floor = None
-    else:
-        below = [h for h in heights[1:]]
-        if not below:
-            raise GeometryError(f"container {body.name!r} has no floor below its rim "
-                                "(a container needs an upward face below its top; "
-                                "or use kind = \"support\")")
-        floor = max(below, key=lambda h: surfaces[h].area)
+    if body.kind == "container":
+        top_h, top, floor, floor_geom = _container_surfaces(body, mesh, surfaces)
         n_rim = n // 2
         rim = _boundary_points(top, n_rim, top_h)
-        fl = _boundary_points(surfaces[floor], n - n_rim, floor)
+        fl = _boundary_points(floor_geom, n - n_rim, floor)
         markers = Markers(points=np.vstack([rim, fl]),
                           faces=np.concatenate([np.zeros(n_rim, int), np.ones(n - n_rim, int)]))
         pts = rim
+    else:
+        if not surfaces:
+            raise GeometryError(f"object2 {body.name!r} has no upward-facing surface "
+                                "(nothing to release over; check its shapes and their rpy)")
+        top_h = max(surfaces)
+        top = surfaces[top_h]
+        pts = _boundary_points(top, n, top_h)
+        markers = Markers(points=pts, faces=np.zeros(n, dtype=int))
+        floor = None
     hull = MultiPoint(pts[:, :2]).convex_hull
-    return Surface(markers=markers, height=float(top_h), floor=floor, hull=hull)
+    outline = hull
+    if body.kind == "support":
+        biggest = max(top.geoms, key=lambda g: g.area) if top.geom_type == "MultiPolygon" else top
+        outline = Polygon(biggest.exterior)
+    return Surface(markers=markers, height=float(top_h), floor=floor, hull=hull,
+                   outline=outline)
 
 
 # ----------------------------------------------------------------------

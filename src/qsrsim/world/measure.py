@@ -20,6 +20,9 @@ from qsrsim.world.geometry import (FACE_NORMALS, FACES, Markers, Surface, euler_
 from qsrsim.core.params import AREA_SCALE, UNIT_SCALE
 from qsrsim.world.scene import Scene
 
+#: the six local axes, named by their faces (the order of final_measured/23)
+AXIS_FACES = FACES[:6]
+
 
 @dataclass(frozen=True)
 class BodyState:
@@ -65,6 +68,7 @@ class SceneModel:
     faces: tuple[str, ...]      # faces present among object1's markers
     half_size: np.ndarray       # (3,) half extents of the markers, local axes
     surface: Surface            # object2
+    radius_range: tuple = (0.0, 0.0)   # min, max hull vertex distance from its centroid (m)
 
     @property
     def face_axes(self) -> np.ndarray:
@@ -74,6 +78,11 @@ class SceneModel:
     @classmethod
     def from_scene(cls, scene: Scene) -> "SceneModel":
         markers = object1_markers(scene.object1, scene.marker_seed)
+        try:
+            surface = object2_surface(scene.object2)
+        except ValueError as exc:
+            from qsrsim.core.errors import SceneError
+            raise SceneError(scene.path, "object2.shapes", str(exc)) from None
         present = sorted({int(f) for f in markers.faces if f != 6})
         return cls(
             object1=scene.object1.name, object2=scene.object2.name,
@@ -81,13 +90,23 @@ class SceneModel:
             hull_points=hull_vertices(markers.points),
             faces=tuple(FACES[i] for i in present),
             half_size=np.abs(markers.points).max(axis=0),
-            surface=object2_surface(scene.object2),
+            surface=surface,
+            radius_range=_radius_range(scene.object1),
         )
 
     def world_markers(self, state: BodyState) -> np.ndarray:
         """Object1's markers placed at ``state``: (n, 3) float."""
         R = quat_to_matrix(state.orientation)
         return self.markers.points @ R.T + state.position
+
+
+def _radius_range(body) -> tuple[float, float]:
+    """Smallest and largest distance (m) of the vertices of object1's convex
+    hull from the hull's centroid (equal for a sphere)."""
+    from qsrsim.world.geometry import body_mesh
+    hull = body_mesh(body).convex_hull
+    r = np.linalg.norm(hull.vertices - hull.center_mass, axis=1)
+    return float(r.min()), float(r.max())
 
 
 @lru_cache(maxsize=16)
@@ -101,7 +120,9 @@ def measure_batch(model: SceneModel, states) -> list[dict]:
     Vectorised over the states: numpy for the poses, shapely's array
     functions for the xy hulls.  Each dict has ``position`` (3,),
     ``euler`` (3,), ``lowest``, ``highest``, ``tilt``, ``tilt_heading``,
-    ``face_angle`` {face: mrad}, ``lin_vel`` (3,), ``speed``, ``ang_vel``
+    ``face_angle`` {face: mrad} (the angle of each of the six local axes,
+    named by its face, to world +z, whether or not a flat face lies
+    there), ``lin_vel`` (3,), ``speed``, ``ang_vel``
     (3,), ``ang_speed`` and ``xy`` (area1, area2, overlap, gap,
     boundary_gap) in mm^2 / mm.
     """
@@ -116,7 +137,7 @@ def measure_batch(model: SceneModel, states) -> list[dict]:
     axis = R[:, :, 2]                                     # local +z in the world
     heading = np.where(np.hypot(axis[:, 0], axis[:, 1]) > 1e-9,
                        np.arctan2(axis[:, 1], axis[:, 0]), 0.0)
-    face_cos = R[:, 2, :] @ model.face_axes.T             # (k, faces)
+    face_cos = R[:, 2, :] @ _face_axes(AXIS_FACES).T      # (k, 6): every local axis
     v = np.column_stack([
         pos, matrices_to_euler(R), z.min(axis=1), z.max(axis=1),
         np.arccos(np.clip(axis[:, 2], -1.0, 1.0)), heading,
@@ -127,7 +148,7 @@ def measure_batch(model: SceneModel, states) -> list[dict]:
     hull_xy = (np.einsum("nj,kij->kni", model.hull_points, R) + pos[:, None, :])[:, :, :2]
     xy = np.rint(xy_relations(hull_xy, model.surface.hull)
                  * np.array([AREA_SCALE, AREA_SCALE, AREA_SCALE, UNIT_SCALE, UNIT_SCALE])).astype(np.int64).tolist()
-    faces = model.faces
+    faces = AXIS_FACES
     f = 10 + len(faces)
     return [{
         "position": row[0:3], "euler": row[3:6], "lowest": row[6], "highest": row[7],

@@ -48,7 +48,9 @@ def check_steps(duration: float, time_step: float, what: str) -> None:
                          f"({MAX_STEPS * time_step:g} s at this time step)")
 
 
-SHAPE_TYPES = ("box", "cylinder", "sphere", "half_cylinder", "mesh")
+SHAPE_TYPES = ("box", "cylinder", "sphere", "half_cylinder", "mesh", "urdf")
+#: mesh files a shape (or a URDF's collision element) may name
+MESH_SUFFIXES = (".obj", ".stl", ".dae", ".ply", ".off", ".glb", ".gltf")
 KINDS = ("support", "container")
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 
@@ -59,8 +61,11 @@ class Shape:
 
     ``size`` is the full extent of a box; ``radius``/``length`` describe
     cylinders (axis z), half cylinders (the y >= 0 half) and spheres;
-    ``file`` is an OBJ/STL mesh, ``scale`` its scale, ``concave`` whether
-    collision uses the triangles rather than their convex hull.
+    ``file`` is an OBJ/STL mesh, ``scale`` its per-axis scale (applied in
+    the mesh's own frame before ``rpy`` and ``offset``), ``concave``
+    whether collision uses the triangles (static bodies) or a convex
+    decomposition (object1) rather than the convex hull; ``parts`` holds
+    that decomposition (convex vertex sets, the shape's own frame, scaled).
     """
 
     type: str
@@ -68,10 +73,11 @@ class Shape:
     radius: float | None = None
     length: float | None = None
     file: Path | None = None
-    scale: float = 1.0
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     concave: bool = False
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    parts: tuple = field(default=(), compare=False, hash=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -89,6 +95,8 @@ class Body:
     surface: str = "top"
     kind: str = "support"
     color: tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
+    #: object1 only: centre of mass and inertia (see :mod:`qsrsim.world.mass`)
+    inertial: object = field(default=None, compare=False, hash=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -134,6 +142,8 @@ class Scene:
     consts: dict = field(default_factory=dict)
     logic: tuple[Path, ...] = ()
     digest: str = ""
+    #: go on with an example that did not go right (``--accept-unsettled``)
+    accept_unsettled: bool = False
 
     @property
     def input_files(self) -> list[tuple[str, Path]]:
@@ -250,7 +260,17 @@ class _Reader:
             self.fail(extra[0], "unknown key (misspelt?)")
 
 
-def _shape(path: Path, raw, prefix: str) -> Shape:
+def _scale(r: "_Reader") -> tuple[float, float, float]:
+    """``scale = s`` or ``scale = [sx, sy, sz]`` (positive)."""
+    raw = r.table.get("scale", 1.0)
+    if isinstance(raw, list):
+        return r.vector("scale", 3, positive=True)
+    v = r.number("scale", 1.0, positive=True)
+    return (v, v, v)
+
+
+def _shape(path: Path, raw, prefix: str, dynamic: bool = False) -> list[Shape]:
+    """The shapes of one ``shapes`` entry (a URDF gives several)."""
     if not isinstance(raw, dict):
         raise SceneError(path, prefix, "expected a table such as { type = \"box\", size = [...] }")
     r = _Reader(path, raw, prefix)
@@ -265,30 +285,59 @@ def _shape(path: Path, raw, prefix: str) -> Shape:
         args["length"] = r.number("length", required=True, positive=True)
     elif kind == "sphere":
         args["radius"] = r.number("radius", required=True, positive=True)
+    elif kind == "urdf":
+        file = r.string("file", required=True)
+        urdf_path = (path.parent / file).resolve()
+        if not urdf_path.is_file():
+            r.fail("file", f"URDF file not found: {urdf_path}")
+        scale = _scale(r)
+        r.finish()
+        from qsrsim.world.urdf import read_urdf
+        model = read_urdf(urdf_path, scale, offset, rpy, where=(path, r.key("file")),
+                          rigid=dynamic)
+        return [model]
     else:  # mesh
         file = r.string("file", required=True)
         mesh_path = (path.parent / file).resolve()
         if not mesh_path.is_file():
             r.fail("file", f"mesh file not found: {mesh_path}")
-        if mesh_path.suffix.lower() not in (".obj", ".stl"):
-            r.fail("file", f"expected an .obj or .stl file, got {mesh_path.name}")
+        if mesh_path.suffix.lower() not in MESH_SUFFIXES:
+            r.fail("file", f"expected a mesh file ({', '.join(MESH_SUFFIXES)}), "
+                           f"got {mesh_path.name}")
         args["file"] = mesh_path
-        args["scale"] = r.number("scale", 1.0, positive=True)
+        args["scale"] = _scale(r)
         from qsrsim.world.geometry import read_mesh
         try:
             read_mesh(mesh_path)
         except ValueError as exc:
             r.fail("file", f"{mesh_path.name}: {exc}")
-        args["concave"] = r.boolean("concave", False)
+        args["concave"] = r.get("concave", None)
+        if args["concave"] is not None:
+            args["concave"] = r.boolean("concave", False)
     r.finish()
-    return Shape(**args)
+    return [args]
 
 
-def _shapes(path: Path, r: _Reader) -> tuple[Shape, ...]:
+def _shapes(path: Path, r: _Reader, dynamic: bool = False) -> tuple[tuple[Shape, ...], list]:
+    """The shapes of a body and the URDF models among them."""
     raw = r.get("shapes", required=True)
     if not isinstance(raw, list) or not raw:
         r.fail("shapes", "expected a non-empty list of shape tables")
-    return tuple(_shape(path, s, f"{r.key('shapes')}[{i}]") for i, s in enumerate(raw))
+    shapes, urdfs = [], []
+    for i, entry in enumerate(raw):
+        for item in _shape(path, entry, f"{r.key('shapes')}[{i}]", dynamic):
+            if isinstance(item, dict):
+                concave = item.pop("concave", None)
+                if item["type"] == "mesh":
+                    item["concave"] = bool(concave)
+                    if dynamic and concave is None:
+                        item["concave"] = None  # object1: decided from the solid
+                shapes.append(item)
+            else:
+                urdfs.append(item)
+                shapes += [dict(d, concave=None if dynamic else False) if d["type"] == "mesh"
+                           else dict(d) for d in item.shapes]
+    return shapes, urdfs
 
 
 def _color(r: _Reader, default):
@@ -305,7 +354,7 @@ def _color(r: _Reader, default):
 
 def _body(path: Path, r: _Reader, dynamic: bool, default_color) -> Body:
     name = r.string("name", required=True, ident=True)
-    shapes = _shapes(path, r)
+    raw_shapes, urdfs = _shapes(path, r, dynamic)
     # Bullet multiplies the coefficients of the two bodies in contact, so
     # static bodies default to 1 and object1's values are the effective ones.
     common = dict(
@@ -318,13 +367,28 @@ def _body(path: Path, r: _Reader, dynamic: bool, default_color) -> Body:
     if common["restitution"] > 1.0:
         r.fail("restitution", f"expected a number between 0 and 1, got {common['restitution']:g}")
     if dynamic:
-        mass = r.number("mass", required=True, positive=True)
+        from qsrsim.world import mass as massprops
+        urdf_mass = sum(u.mass for u in urdfs if u.mass is not None) if urdfs else None
+        mass = r.number("mass", None, positive=True)
+        if mass is None:
+            if not urdf_mass:
+                r.fail("mass", "missing (required unless a URDF shape gives an <inertial> mass)")
+            mass = urdf_mass
         markers = r.integer("markers", 200, minimum=20)
-        if any(s.concave for s in shapes):
-            r.fail("shapes", "a released object cannot have a concave mesh (pybullet "
-                             "simulates concave meshes only for static bodies)")
-        body = Body(name=name, shapes=shapes, mass=mass, markers=markers, **common)
+        com = r.vector("center_of_mass", 3, None)
+        inertia_raw = r.table.get("inertia")
+        inertia = None
+        if inertia_raw is not None:
+            n = 3 if isinstance(inertia_raw, list) and len(inertia_raw) == 3 else 6
+            inertia = r.vector("inertia", n, positive=(n == 3))
+        shapes = tuple(massprops.prepare_shape(Shape(**d), (path, r.key("shapes")))
+                       for d in raw_shapes)
+        inertial = massprops.body_inertial(shapes, mass, urdfs, com, inertia,
+                                           where=(path, r.key("shapes")))
+        body = Body(name=name, shapes=shapes, mass=mass, markers=markers,
+                    inertial=inertial, **common)
     else:
+        shapes = tuple(Shape(**d) for d in raw_shapes)
         surface = r.string("surface", "top", choices=("top",))
         kind = r.string("kind", "support", choices=KINDS)
         markers = r.integer("markers", 200, minimum=20)
@@ -332,6 +396,17 @@ def _body(path: Path, r: _Reader, dynamic: bool, default_color) -> Body:
                     markers=markers, **common)
     r.finish()
     return body
+
+
+def _urdf_files(raw: dict, path: Path) -> set:
+    """The URDF files a scene names (hashed with the scene, like meshes)."""
+    out = set()
+    tables = [raw.get("object1"), raw.get("object2"), *raw.get("clutter", [])]
+    for t in tables:
+        for s in (t or {}).get("shapes", []) if isinstance(t, dict) else []:
+            if isinstance(s, dict) and s.get("type") == "urdf":
+                out.add((path.parent / s["file"]).resolve())
+    return out
 
 
 def load_scene(path: str | Path) -> Scene:
@@ -390,7 +465,7 @@ def load_scene(path: str | Path) -> Scene:
             top.fail("clutter", "expected [[clutter]] tables")
         cr = _Reader(path, c, f"clutter[{i}]")
         cname = cr.string("name", f"clutter{i}", ident=True)
-        shapes = _shapes(path, cr)
+        shapes = tuple(Shape(**d) for d in _shapes(path, cr)[0])
         color = _color(cr, (0.3, 0.45, 0.8, 1.0))
         friction = cr.number("friction", 1.0, nonnegative=True)
         restitution = cr.number("restitution", 1.0, nonnegative=True)
@@ -453,8 +528,8 @@ def load_scene(path: str | Path) -> Scene:
     check_constants(consts_raw, logic, where=lambda k: f"{path}: consts.{k}")
 
     digest = hashlib.sha256(data).hexdigest()
-    referenced = [s.file for body in (o1, o2, *clutter) for s in body.shapes
-                  if s.file is not None] + logic
+    referenced = sorted({s.file for body in (o1, o2, *clutter) for s in body.shapes
+                         if s.file is not None} | _urdf_files(raw, path)) + logic
     for f in referenced:
         digest = hashlib.sha256((digest + hashlib.sha256(f.read_bytes())
                                  .hexdigest()).encode()).hexdigest()

@@ -17,7 +17,7 @@ import numpy as np
 
 from qsrsim.world._pybullet import Client, pb
 
-from qsrsim.world.geometry import euler_to_quat, shape_mesh
+from qsrsim.world.geometry import euler_to_matrix, euler_to_quat, quat_to_matrix, shape_mesh
 from qsrsim.world.measure import BodyState
 from qsrsim.world.scene import Body, Scene, Shape
 
@@ -25,6 +25,12 @@ from qsrsim.world.scene import Body, Scene, Shape
 ESCAPE_DISTANCE = 20.0
 #: interpenetration deeper than this (m) at the start makes a state unusable
 PENETRATION = 1e-3
+
+
+def _matrix_quat(R: np.ndarray) -> np.ndarray:
+    """Quaternion (x, y, z, w) of a rotation matrix."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_matrix(R).as_quat()
 
 
 @dataclass
@@ -43,6 +49,7 @@ class Rollout:
     settled: bool
     reason: str = ""
     trajectory: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    end_penetration: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -124,23 +131,26 @@ class Simulator(Client):
 
     def _dynamic_body(self, body: Body) -> int:
         c = self.client
-        if len(body.shapes) == 1:
+        entries = []        # (type, radius, half extents, length, file, pos, orn)
+        for s in body.shapes:
+            pos, orn = list(s.offset), list(euler_to_quat(s.rpy))
+            if s.type == "mesh" and s.parts:   # a concave mesh: its convex parts
+                import trimesh
+                for pv in s.parts:
+                    hull = trimesh.convex.convex_hull(pv)
+                    entries.append((pb.GEOM_MESH, 0.0, [0, 0, 0], 0.0,
+                                    self.mesh_file(hull), pos, orn))
+            elif s.type in ("box", "sphere", "cylinder"):
+                entries.append(({"box": pb.GEOM_BOX, "sphere": pb.GEOM_SPHERE,
+                                 "cylinder": pb.GEOM_CYLINDER}[s.type], s.radius or 0.0,
+                                [v / 2 for v in s.size] if s.size else [0.0, 0.0, 0.0],
+                                s.length or 0.0, "", pos, orn))
+            else:
+                entries.append((pb.GEOM_MESH, 0.0, [0, 0, 0], 0.0, self._mesh_file(s), pos, orn))
+        if len(body.shapes) == 1 and len(entries) == 1:
             col = self._collision(body.shapes[0], static=False)
         else:
-            types, radii, halves, lengths, files, poss, orns = [], [], [], [], [], [], []
-            for s in body.shapes:
-                poss.append(list(s.offset))
-                orns.append(list(euler_to_quat(s.rpy)))
-                radii.append(s.radius or 0.0)
-                lengths.append(s.length or 0.0)
-                halves.append([v / 2 for v in s.size] if s.size else [0.0, 0.0, 0.0])
-                if s.type in ("box", "sphere", "cylinder"):
-                    types.append({"box": pb.GEOM_BOX, "sphere": pb.GEOM_SPHERE,
-                                  "cylinder": pb.GEOM_CYLINDER}[s.type])
-                    files.append("")
-                else:
-                    types.append(pb.GEOM_MESH)
-                    files.append(self._mesh_file(s))
+            types, radii, halves, lengths, files, poss, orns = map(list, zip(*entries))
             col = pb.createCollisionShapeArray(
                 shapeTypes=types, radii=radii, halfExtents=halves, lengths=lengths,
                 fileNames=files, meshScales=[[1, 1, 1]] * len(types),
@@ -148,12 +158,47 @@ class Simulator(Client):
                 physicsClientId=c)
         if col < 0:
             raise RuntimeError(f"pybullet could not build object1 {body.name!r}")
-        bid = pb.createMultiBody(body.mass, col, basePosition=[0, 0, 10], physicsClientId=c)
+        inertial = body.inertial
+        kw = {}
+        self._com = np.zeros(3)          # centre of mass in object1's frame
+        self._com_R = np.eye(3)          # principal axes in object1's frame
+        diag = None
+        if inertial is not None and not inertial.default:
+            diag, self._com_R = inertial.principal()
+            self._com = np.asarray(inertial.center, dtype=float)
+            kw = dict(baseInertialFramePosition=self._com.tolist(),
+                      baseInertialFrameOrientation=_matrix_quat(self._com_R).tolist())
+        self._offset = bool(np.any(self._com) or not np.allclose(self._com_R, np.eye(3)))
+        bid = pb.createMultiBody(body.mass, col, basePosition=[0, 0, 10], physicsClientId=c,
+                                 **kw)
         pb.changeDynamics(bid, -1, lateralFriction=body.friction, restitution=body.restitution,
                           rollingFriction=body.rolling_friction,
                           spinningFriction=body.spinning_friction,
                           linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        if diag is not None:
+            pb.changeDynamics(bid, -1, localInertiaDiagonal=diag.tolist(), physicsClientId=c)
         return bid
+
+    # -- frames: pybullet's base pose is the inertial frame (the centre of
+    # mass on the principal axes); the release parameters place object1's
+    # own frame.  Velocities are those of object1's frame origin.
+    def _to_frame(self, pos, orn, lin, ang) -> BodyState:
+        pos, orn = np.asarray(pos, float), np.asarray(orn, float)
+        lin, ang = np.asarray(lin, float), np.asarray(ang, float)
+        if not self._offset:
+            return BodyState(pos, orn, lin, ang)
+        Rc = quat_to_matrix(orn)
+        R = Rc @ self._com_R.T
+        origin = pos - R @ self._com
+        return BodyState(origin, _matrix_quat(R), lin + np.cross(ang, origin - pos), ang)
+
+    def _frame_pose(self, pos, orn):
+        """Object1's frame pose from pybullet's base pose (for recordings)."""
+        if not self._offset:
+            return pos, orn
+        Rc = quat_to_matrix(orn)
+        R = Rc @ self._com_R.T
+        return tuple((np.asarray(pos) - R @ self._com).tolist()), tuple(_matrix_quat(R).tolist())
 
     # -- running -------------------------------------------------------
     def state(self) -> BodyState:
@@ -161,15 +206,21 @@ class Simulator(Client):
         c = self.client
         pos, orn = pb.getBasePositionAndOrientation(self.object1, physicsClientId=c)
         lin, ang = pb.getBaseVelocity(self.object1, physicsClientId=c)
-        return BodyState(np.array(pos), np.array(orn), np.array(lin), np.array(ang))
+        return self._to_frame(pos, orn, lin, ang)
 
     def reset(self, params) -> None:
         """Put object1 at a release state (12 parameters, SI)."""
         v = np.asarray(params, dtype=float)
         c = self.client
-        pb.resetBasePositionAndOrientation(self.object1, v[0:3].tolist(),
-                                           euler_to_quat(v[3:6]).tolist(), physicsClientId=c)
-        pb.resetBaseVelocity(self.object1, v[6:9].tolist(), v[9:12].tolist(),
+        pos, orn, lin = v[0:3], euler_to_quat(v[3:6]), v[6:9]
+        if self._offset:
+            R = euler_to_matrix(v[3:6])
+            com = pos + R @ self._com
+            lin = lin + np.cross(v[9:12], com - pos)
+            pos, orn = com, _matrix_quat(R @ self._com_R)
+        pb.resetBasePositionAndOrientation(self.object1, pos.tolist(), orn.tolist(),
+                                           physicsClientId=c)
+        pb.resetBaseVelocity(self.object1, lin.tolist(), v[9:12].tolist(),
                              physicsClientId=c)
 
     def penetration(self) -> float:
@@ -211,8 +262,9 @@ class Simulator(Client):
         rest2, spin2 = ph.rest_speed ** 2, ph.rest_spin ** 2
         calm = 0
         times, poses, orns = [], [], []
+        frame = self._frame_pose
         if record:
-            pos, orn = pb.getBasePositionAndOrientation(obj, physicsClientId=c)
+            pos, orn = frame(*pb.getBasePositionAndOrientation(obj, physicsClientId=c))
             times.append(0.0); poses.append(pos); orns.append(orn)
         steps, settled, reason = 0, False, ""
         step = pb.stepSimulation
@@ -220,7 +272,7 @@ class Simulator(Client):
             step(physicsClientId=c)
             steps += 1
             if record:
-                pos, orn = pb.getBasePositionAndOrientation(obj, physicsClientId=c)
+                pos, orn = frame(*pb.getBasePositionAndOrientation(obj, physicsClientId=c))
                 times.append(steps * ph.time_step); poses.append(pos); orns.append(orn)
             if steps % check_rest == 0:
                 lin, ang = pb.getBaseVelocity(obj, physicsClientId=c)

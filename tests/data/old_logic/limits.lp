@@ -62,7 +62,8 @@ without faces (orientation_free).  Default 3142 (pi).
 
 %*! rest_vel_band
 Half width (mm/s) around 0 for a velocity component at rest at init.
-Default 100.
+Default 100; with match_init the band is also kept inside the
+vocabulary's at-rest band (move_tol), so the start is at rest too.
 *%
 #const rest_vel_band = 100.
 
@@ -74,7 +75,7 @@ velocity component (which keeps its sign).  Default 10.
 
 %*! rest_spin_band
 Half width (mrad/s) around 0 for an angular component at rest at init.
-Default 500.
+Default 500; with match_init also kept inside spin_tol.
 *%
 #const rest_spin_band = 500.
 
@@ -83,6 +84,15 @@ Half width, in percent of the init value, of the band for a spinning
 angular component (which keeps its sign).  Default 10.
 *%
 #const spin_frac = 10.
+
+%*! match_init
+1 (default): keep the limits where S_init's predicates hold: velocity
+components at rest within the vocabulary's dead band (move_tol,
+spin_tol), moving ones beyond it with their sign, and the release height
+measured at object1's lowest point in its sampled orientation
+(lowest_limit/2).  0: the bands alone, as in the paper.
+*%
+#const match_init = 1.
 
 %*! init_pose(O1,X,Y,Z,D)
 Object1's init position X,Y,Z (mm) and the height D = Z - lowest of its
@@ -117,6 +127,24 @@ bound(z,H+D+z_above_lo,H+D+z_above_hi,Why) :- p1_placed(Why,O2,above),
     top_height(O2,H), init_pose(_,_,_,_,D).
 bound(z,H+D,H+D+contact_tol,Why) :- p1_placed(Why,O2,level),
     top_height(O2,H), init_pose(_,_,_,_,D).
+%*! lowest_limit(Lo,Hi)
+With match_init, the sampler draws the height of object1's lowest point
+in [Lo,Hi] (mm) and puts the origin above it for each sampled
+orientation, so no start lies inside object2 however it is tilted; the
+z limit then spans what those orientations need.
+*%
+lowest_limit(H+z_above_lo,H+z_above_hi) :- match_init = 1,
+    p1_placed(_,O2,above), top_height(O2,H).
+lowest_limit(H,H+contact_tol) :- match_init = 1, p1_placed(_,O2,level),
+    top_height(O2,H), not p1_placed(_,O2,above).
+
+%*! xy_outline(O2,M)
+x and y come from object2's extent (P1 puts object1 over or on it): the
+sampler keeps the origin inside object2's surface outline shrunk by
+M = edge_margin (mm), not only inside the extent's box.
+*%
+xy_outline(O2,edge_margin) :- p1_placed(_,O2,_).
+
 % every other P1 predicate: a box around the init position
 bound(x,X-pos_band,X+pos_band,Why) :- holds(init,p1,Why),
     not p1_is_placed(Why), init_pose(_,X,_,_,_).
@@ -249,6 +277,20 @@ bound(P,-Rest,Rest,Why) :- rate(P,A,_,0), rate_band(A,Rest,_),
 % moving along the axis: keep the sign, a band around the init value
 bound(P,V-|V|*F/100,V+|V|*F/100,Why) :- rate(P,A,V,Sg), Sg != 0,
     rate_band(A,_,F), holds(init,A,Why).
+
+%*! dead_band(Aspect,T)
+The vocabulary's dead band T of a velocity component of Aspect: within
++-T a component has sign 0 (move_tol for p4, spin_tol for p5).
+*%
+dead_band(p4,move_tol). dead_band(p5,spin_tol).
+
+% match_init: the sign of every component stays the one of init
+bound(P,-T,T,Why) :- match_init = 1, rate(P,A,_,0), dead_band(A,T),
+    holds(init,A,Why).
+bound(P,T+1,#sup,Why) :- match_init = 1, rate(P,A,_,1), dead_band(A,T),
+    holds(init,A,Why).
+bound(P,#inf,-T-1,Why) :- match_init = 1, rate(P,A,_,-1), dead_band(A,T),
+    holds(init,A,Why).
 
 % --------------------------- intersection ----------------------------
 
