@@ -52,7 +52,7 @@ def run(args) -> int:
           f"({scene.object2.kind}); example settled={d.rollout.settled} after "
           f"{d.rollout.steps * scene.physics.time_step:.3f} s")
     inertial = scene.object1.inertial
-    if inertial is not None:
+    if inertial is not None and inertial.source != "primitive":   # a primitive: its centre
         com = ", ".join(f"{round(v, 5) + 0.0:g}" for v in inertial.center)
         print(f"{scene.object1.name}: the release parameters place its frame origin; its "
               f"centre of mass is at [{com}] m in that frame ({_SOURCES[inertial.source]})")
