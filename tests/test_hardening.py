@@ -225,8 +225,10 @@ def test_scene_constant_at_the_bound_is_used(tmp_path, capsys):
     s = scene(tmp_path, extra="[consts]\nz_above_hi = 46340\nz_above_lo = 46000\n")
     assert main(["limits", str(s), "--asp"]) == 0
     out = capsys.readouterr().out
-    # top 750 mm + half height 20 mm + the constants: no wrap-round
-    assert "limit(z,46770,47110)." in out
+    # top 750 mm + the constants + the origin's height above the lowest
+    # point (20 mm upright, more when tilted, +-1 mm): no wrap-round
+    lo, hi = map(int, out.split("limit(z,")[1].split(")")[0].split(","))
+    assert lo == 750 + 46000 + 20 - 1 and 750 + 46340 + 20 < hi < 750 + 46340 + 30
 
 
 def test_measurements_outside_the_bound_are_refused(tmp_path, capsys):

@@ -308,7 +308,7 @@ def test_container_without_a_floor_is_a_clear_error(tmp_path):
                               'shapes = [ { type = "mesh", file = "ring.obj", concave = true } ]')
     r = run_cli("describe", path)
     assert r.returncode == 2, r.stderr
-    assert "object2.shapes: container 'ring': no floor found below its rim" in r.stderr
+    assert "object2.shapes: container 'ring' has no floor below its rim" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 
 

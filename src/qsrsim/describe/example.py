@@ -72,6 +72,12 @@ def holds_by_state(symbols) -> dict[str, dict[str, str]]:
 END_PENETRATION = 0.005
 
 
+def _scale_text(scale, factor: float = 1.0) -> str:
+    """A shape's scale as the scene file writes it: one number when uniform."""
+    v = [x * factor for x in scale]
+    return f"{v[0]:g}" if len(set(v)) == 1 else "[" + ", ".join(f"{x:g}" for x in v) + "]"
+
+
 def run_example(scene: Scene, record: bool = False) -> Rollout:
     """Simulate the example release in the model as it was (no clutter).
 
@@ -177,7 +183,8 @@ def penetration_hint(scene: Scene, model: SceneModel, rollout: Rollout) -> str:
             i, s = meshes[0]
             return (f"{where}; {o1.name} is far too large: is its mesh {s.file.name} in "
                     f"millimetres or centimetres? set object1.shapes[{i}].scale "
-                    f"(now {s.scale:g}) to {s.scale * 0.001:g} or {s.scale * 0.01:g}")
+                    f"(now {_scale_text(s.scale)}) to {_scale_text(s.scale, 0.001)} or "
+                    f"{_scale_text(s.scale, 0.01)}")
         return f"{where}; {o1.name} is far too large: check the sizes in [object1] shapes"
     return (f"{where}; raise [example] z by at least {max(top - lowest, 0) + 0.005:.3g} m "
             "or check object1's shapes")

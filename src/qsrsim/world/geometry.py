@@ -154,6 +154,12 @@ def _read_mesh(path: str, mtime: int, size: int) -> trimesh.Trimesh:
     except Exception as exc:  # noqa: BLE001 - every failure is the file's
         raise ValueError(f"not a readable mesh ({type(exc).__name__}: "
                          f"{' '.join(str(exc).split())[:120]})") from None
+    if (not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0) and size > 0 \
+            and path.lower().endswith(".stl"):
+        # bytes that decode as text with no facet (whether trimesh can guess
+        # a text encoding depends on the optional charset packages installed)
+        raise ValueError("not a readable mesh (neither binary nor text STL/OBJ that "
+                         "trimesh can parse)")
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise ValueError("the mesh has no triangles (empty or not a mesh file)")
     if not np.all(np.isfinite(mesh.vertices)):
@@ -376,8 +382,9 @@ def _container_surfaces(body: Body, mesh: trimesh.Trimesh, surfaces: dict):
             & (centre[:, 2] < top_h - 2 * FLOOR_BAND)
         tris = tris[keep]
     if len(tris) == 0:
-        raise GeometryError(f"container {body.name!r}: no floor found below its rim (expected "
-                         "upward-facing inner surface below the top of its walls)")
+        raise GeometryError(f"container {body.name!r} has no floor below its rim (expected "
+                            "upward-facing inner surface below the top of its walls; "
+                            "or use kind = \"support\")")
     low = tris[:, :, 2].min()
     band = tris[tris[:, :, 2].max(axis=1) <= low + FLOOR_BAND]
     if len(band) == 0:
