@@ -9,7 +9,7 @@ releases, or allows none of them); the last line and the top of
 
 from __future__ import annotations
 
-from qsrsim.commands import add_sampling_arguments
+from qsrsim.commands import add_sampling_arguments, add_example_arguments, load_scene_arg
 
 HELP = "run steps 1-4 on a scene and write every artefact (runs/<scene>/)"
 
@@ -27,6 +27,7 @@ def _share(text: str) -> float:
 
 def add_arguments(p):
     p.add_argument("scene", help="scene file (scenes/*.toml)")
+    add_example_arguments(p)
     add_sampling_arguments(p)
     p.add_argument("--out", metavar="DIR", help="output folder (default runs/<scene>)")
     p.add_argument("--record", type=int, default=20, metavar="K",
@@ -48,13 +49,12 @@ def run(args) -> int:
     from qsrsim.core.errors import InputError
     from qsrsim.pipeline.run import run_scene
     from qsrsim.pipeline.safety import EXIT_CHECK_FAILED, MIN_FRESH
-    from qsrsim.world.scene import load_scene
 
     if args.fresh_test < MIN_FRESH:
         raise InputError(f"--fresh-test {args.fresh_test}: at least {MIN_FRESH}")
     if args.calibration is not None and args.calibration < 1:
         raise InputError(f"--calibration {args.calibration}: must be >= 1")
-    scene = load_scene(args.scene)
+    scene = load_scene_arg(args)
     res = run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
                     record=args.record, progress=args.progress, fresh=args.fresh,
                     precision=args.precision, n_calibration=args.calibration,

@@ -166,8 +166,9 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
     lab = label_dataset(scene, n, seed, jobs, out / "dataset.parquet",
                         progress=progress, description=d, fresh=fresh)
     files.append("dataset.parquet")
+    share = "" if lab.start_match is None else f"; starts matching S_init {lab.start_match:.1%}"
     log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
-        f"{lab.unusable} unusable ({lab.seconds:.1f} s)")
+        f"{lab.unusable} unusable ({lab.seconds:.1f} s){share}")
 
     cal_seed = derived_seed(scene.name, CALIBRATION_SALT)
     cal = label_fresh(scene, d, n_calibration, cal_seed, jobs, out / "calibration.parquet",
@@ -215,7 +216,8 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
     validation, special = validate(scene, d, result, seed + 1)
     log(f"    simulated: sVal label {validation.sval_label}, worst label "
         f"{validation.worst_label}, Condition-2 states desired "
-        f"{validation.cond2_desired}/{validation.cond2_states}")
+        f"{validation.cond2_desired}/{validation.cond2_states}; sVal's start matches "
+        f"S_init: {validation.sval_start_matches(d.s_init)}")
 
     # precision and coverage of allowed on fresh releases
     fresh_seed = derived_seed(scene.name, FRESH_SALT)
