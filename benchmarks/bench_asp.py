@@ -127,8 +127,8 @@ def measurements(scene_path: Path, n: int, cache: Path | None):
         stored = pickle.loads(cache.read_bytes())
         if stored["key"] == key:
             return scene, d.model, base, stored["done"]
-    label._init_worker(scene, d.model)
-    sim = label._WORKER["sim"]
+    from qsrsim.world.sim import Simulator
+    sim = Simulator(scene, updated=True)
     done = []
     t0 = time.perf_counter()
     for i, params in enumerate(sample(compute_limits(d).si, n, 0)):
@@ -136,7 +136,6 @@ def measurements(scene_path: Path, n: int, cache: Path | None):
         done.append((i, r.reason, r.steps, r.settled,
                      measure(d.model, r.final) if r.ok else None))
     sim.close()
-    label._WORKER.clear()
     print(f"simulated {n} releases in {time.perf_counter() - t0:.1f} s")
     if cache is not None:
         cache.write_bytes(pickle.dumps({"key": key, "done": done}))
@@ -146,8 +145,8 @@ def measurements(scene_path: Path, n: int, cache: Path | None):
 def bench_labels(args):
     scene, model, base, done = measurements(args.scene, max(args.sizes), args.cache)
     # the workers' output (simulate_chunk): facts rendered per final state
-    results = [(i, reason, steps, settled,
-                None if m is None else schema.measurement_facts(schema.term_final(i), model, m))
+    results = [label.Simulated(i, reason, steps, settled, None if m is None else
+                               schema.measurement_facts(schema.term_final(i), model, m))
                for i, reason, steps, settled, m in done]
     for n in args.sizes:
         batch = results[:n]

@@ -77,9 +77,10 @@ def main():
                            check=True, capture_output=True)
             cmd_t.append(time.perf_counter() - t0)
 
-    label._init_worker(scene, d.model)
-    results = label.simulate_chunk((0, states))
+    from qsrsim.sample.worker import close_worker_scenes, scene_ref
     base = d.label_base()
+    results = label.simulate_chunk(label.ChunkTask(scene_ref(scene, d.model, base), 0, states))
+    close_worker_scenes()
     ground_t = []
     for _ in range(args.repeats):
         t0 = time.perf_counter()

@@ -202,12 +202,12 @@ def test_label_batch_reports_what_the_reference_model_says(seed):
         results, measured = [], []
         for i in range(60):
             if rng.random() < 0.1:
-                results.append((i, "fell_through", 10, False, None))
+                results.append(label.Simulated(i, "fell_through", 10, False, None))
                 measured.append((i, "fell_through", 10, False, None))
                 continue
             m = random_measurement(rng, w, consts)
-            results.append((i, "", 100, True,
-                            schema.measurement_facts(schema.term_final(i), MODEL, m)))
+            results.append(label.Simulated(
+                i, "", 100, True, schema.measurement_facts(schema.term_final(i), MODEL, m)))
             measured.append((i, "", 100, True, m))
         got = label.label_batch(scene, base, results)
         want = reference_label_batch(base, measured, consts, aspects)

@@ -13,7 +13,8 @@ from conftest import ROOT
 
 from qsrsim.sample.dataset import load_training, read_meta
 from qsrsim.describe.example import describe
-from qsrsim.sample.label import _init_worker, label_batch, label_dataset, simulate_chunk, _WORKER
+from qsrsim.sample.label import ChunkTask, label_batch, label_dataset, simulate_chunk
+from qsrsim.sample.worker import close_worker_scenes, scene_ref
 
 DIE = ROOT / "scenes" / "die_table.toml"
 
@@ -47,14 +48,14 @@ def test_small_run_has_both_labels(tmp_path, die_scene, die_description):
 
 def test_die_beyond_the_edge_is_undesired_and_centre_desired(die_scene, die_description):
     d = die_description
-    _init_worker(die_scene, d.model)
+    base = d.label_base()
+    ref = scene_ref(die_scene, d.model, base)
     try:
         beyond = [0.6, 0.0, 0.80] + [0.0] * 9      # 10 cm past the table's edge
         centre = [0.1, -0.1, 0.80] + [0.0] * 9
-        res = simulate_chunk((0, np.array([beyond, centre])))
+        res = simulate_chunk(ChunkTask(ref, 0, np.array([beyond, centre])))
     finally:
-        _WORKER.pop("sim").close()
-    base = d.label_base()
+        close_worker_scenes()
     labels = label_batch(die_scene, base, res)
     assert labels[0]["label"] == 0 and labels[0]["p1"] == "fallen_off(die,table)"
     assert labels[1]["label"] == 1 and labels[1]["p1"] == "on(die,table)"

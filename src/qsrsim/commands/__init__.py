@@ -6,18 +6,39 @@ Each module defines ``HELP`` (one line), ``add_arguments(parser)`` and
 """
 
 VERBS = ("describe", "vocabulary", "limits", "label", "fit", "allowed",
-         "operator", "record", "run", "evaluate")
+         "operator", "record", "run", "evaluate", "campaign")
+
+
+def add_executor_arguments(p, what: str = "simulation") -> None:
+    """``--jobs``, ``--executor`` and ``--scheduler`` (every sampling verb)."""
+    import os
+
+    from qsrsim.core.executor import JOBS_HELP
+    p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1,
+                   help=f"{what}: {JOBS_HELP}; with --executor dask the number of local "
+                        "Dask workers; ignored with --scheduler")
+    p.add_argument("--executor", choices=["local", "dask"], default=None,
+                   help="where chunks run: local (process pool, the default) or dask "
+                        "(a local Dask cluster, or the one at --scheduler; needs "
+                        "pip install 'qsrsim[dask]')")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                   help="a running Dask scheduler to send the chunks to (implies "
+                        "--executor dask)")
+
+
+def executor_from_args(args):
+    """The executor the arguments name (a context manager)."""
+    from qsrsim.core.executor import make_executor
+    return make_executor(args.executor, args.jobs, args.scheduler)
 
 
 def add_sampling_arguments(p, n_default: int = 3000) -> None:
-    """``-n``, ``--seed``, ``--jobs`` and the progress switches (label, run)."""
-    import os
+    """``-n``, ``--seed``, the executor and the progress switches (label, run)."""
     p.add_argument("-n", type=int, default=n_default,
                    help=f"number of training instances, 1 to 1000000 (default {n_default})")
     p.add_argument("--seed", type=int, default=0,
                    help="random seed, 0 to 2**64-1 (default 0)")
-    p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1,
-                   help="worker processes (default: all cores)")
+    add_executor_arguments(p)
     p.add_argument("--progress", dest="progress", action="store_true", default=None,
                    help="show the progress bar even when stderr is not a terminal")
     p.add_argument("--no-progress", dest="progress", action="store_false",

@@ -8,8 +8,9 @@ See :mod:`qsrsim.pipeline.evaluate` for the protocol.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
+
+from qsrsim.commands import add_executor_arguments, executor_from_args
 
 from qsrsim.core.errors import InputError
 
@@ -36,9 +37,7 @@ def add_arguments(p):
                         "(default balanced_accuracy)")
     p.add_argument("--no-validation", dest="validation", action="store_false",
                    help="skip simulating sVal, Condition-2 and Condition-3 states")
-    p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1,
-                   help="worker processes for simulation and model selection "
-                        "(default: all cores)")
+    add_executor_arguments(p, "simulation and model selection")
     p.add_argument("--out", metavar="DIR",
                    help="output folder (default runs/<scene>/evaluation)")
     p.add_argument("--progress", dest="progress", action="store_true", default=None,
@@ -88,11 +87,12 @@ def run(args) -> int:
              "validation.md"] + [f"train-seed{k}.parquet" for k in range(1, args.seeds + 1)]
     refuse_overwriting_inputs([("--out", out / f) for f in names], scene.input_files)
     prepare_folder(out)
-    with output_lock(out, "--out"):
+    with output_lock(out, "--out"), executor_from_args(args) as executor:
         ev = evaluate_scene(scene, sizes=sizes, seeds=args.seeds, test=args.test,
                             jobs=args.jobs, out=out, budget=args.test_budget,
                             methods=methods, scoring=args.cv_scoring,
-                            validate=args.validation, progress=args.progress)
+                            validate=args.validation, progress=args.progress,
+                            executor=executor)
     print(summary_text(ev.summary, ev.methods, ev.sizes))
     c = ev.check
     if c is not None:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from qsrsim.commands import add_sampling_arguments
+from qsrsim.commands import add_sampling_arguments, executor_from_args
 
 HELP = "sample releases inside the limits, simulate and label them (step 2)"
 
@@ -21,8 +21,9 @@ def run(args) -> int:
     from qsrsim.world.scene import load_scene
 
     scene = load_scene(args.scene)
-    res = label_dataset(scene, args.n, args.seed, args.jobs, Path(args.output),
-                        progress=args.progress, fresh=args.fresh)
+    with executor_from_args(args) as executor:
+        res = label_dataset(scene, args.n, args.seed, args.jobs, Path(args.output),
+                            progress=args.progress, fresh=args.fresh, executor=executor)
     rate = (res.n - res.resumed) / res.seconds if res.seconds > 0 else float("nan")
     print(f"{res.path}: {res.n} instances ({res.resumed} resumed), "
           f"{res.desired} desired, {res.undesired} undesired, {res.unusable} unusable; "

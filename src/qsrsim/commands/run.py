@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from qsrsim.commands import add_sampling_arguments
+from qsrsim.commands import add_sampling_arguments, executor_from_args
 
 HELP = "run steps 1-4 on a scene and write every artefact (runs/<scene>/)"
 
@@ -20,6 +20,8 @@ def run(args) -> int:
     from qsrsim.world.scene import load_scene
 
     scene = load_scene(args.scene)
-    run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
-              record=args.record, progress=args.progress, fresh=args.fresh)
+    with executor_from_args(args) as executor:
+        run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
+                  record=args.record, progress=args.progress, fresh=args.fresh,
+                  executor=executor)
     return 0

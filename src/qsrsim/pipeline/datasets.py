@@ -70,25 +70,25 @@ def _select_balanced(data, n: int, half: int, exclude: set):
     return np.sort(np.concatenate(picks)), excluded
 
 
-def labelled(scene, d, n: int, seed: int, jobs: int, path: Path, progress=None
-             ) -> TrainingData:
+def labelled(scene, d, n: int, seed: int, jobs: int, path: Path, progress=None,
+             executor=None) -> TrainingData:
     """The labelled rows of a dataset of at least ``n`` instances of ``seed``
     at ``path`` (simulated and labelled as far as needed; a larger one is
     kept whole)."""
     label_dataset(scene, n, seed, jobs, path, progress=progress, description=d,
-                  keep_extra=True)
+                  keep_extra=True, executor=executor)
     return load_training(path)
 
 
 def build_test_set(scene, d, test: int, budget: int, jobs: int, path: Path,
                    exclude: set = frozenset(), start: int | None = None,
-                   progress=None, log=print) -> TestSet:
+                   progress=None, log=print, executor=None) -> TestSet:
     """Sample, simulate and label the test pool until both halves are full."""
     seed = derived_seed(scene.name, TEST_SALT)
     half = test // 2
     n = min(budget, start or max(4 * test, 500))
     while True:
-        data = labelled(scene, d, n, seed, jobs, path, progress)
+        data = labelled(scene, d, n, seed, jobs, path, progress, executor)
         inside = data.instances < n
         c1 = int(np.sum(inside & (data.y == 1)))
         c0 = int(np.sum(inside & (data.y == 0)))
@@ -119,11 +119,11 @@ def build_test_set(scene, d, test: int, budget: int, jobs: int, path: Path,
 
 
 def build_training(scene, d, size: int, seed: int, jobs: int, path: Path,
-                   progress=None) -> TrainingData:
+                   progress=None, executor=None) -> TrainingData:
     """A dataset with at least ``size`` labelled rows for ``seed``; its TrainingData."""
     n = size
     while True:
-        data = labelled(scene, d, n, seed, jobs, path, progress)
+        data = labelled(scene, d, n, seed, jobs, path, progress, executor)
         if len(data.y) >= size:
             order = np.argsort(data.instances, kind="stable")
             data.X, data.y, data.instances = (data.X[order], data.y[order],

@@ -68,6 +68,7 @@ from pathlib import Path
 import numpy as np
 
 from qsrsim.core.errors import InputError
+from qsrsim.core.executor import LocalExecutor
 from qsrsim.core.params import PARAMETERS, UNIT_SCALE
 from qsrsim.core.util import prepare_folder
 from qsrsim.describe.example import describe
@@ -169,8 +170,17 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
                    test: int = DEFAULT_TEST, jobs: int = 1, out: Path | None = None,
                    budget: int | None = None, methods: list[Method] | None = None,
                    scoring: str = "balanced_accuracy", validate: bool = True,
-                   progress=None, log=print) -> Evaluation:
-    """Run the protocol on ``scene``; see the module docstring."""
+                   progress=None, log=print, executor=None) -> Evaluation:
+    """Run the protocol on ``scene``; see the module docstring.
+
+    Simulation and model selection run on ``executor`` (left open), or on a
+    local pool of ``jobs`` processes kept for the whole run.
+    """
+    if executor is None:
+        check_arguments(sizes, seeds, test, jobs, budget, scoring)
+        with LocalExecutor(jobs) as ex:
+            return evaluate_scene(scene, sizes, seeds, test, jobs, out, budget, methods,
+                                  scoring, validate, progress, log, executor=ex)
     sizes = sorted(int(s) for s in sizes)
     budget = check_arguments(sizes, seeds, test, jobs, budget, scoring)
     methods = default_methods() if methods is None else list(methods)
@@ -184,7 +194,8 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
 
     # 1. the unseen balanced test pool (fails early when infeasible)
     pool_path = out / "test.parquet"
-    first = build_test_set(scene, d, test, budget, jobs, pool_path, progress=progress, log=log)
+    first = build_test_set(scene, d, test, budget, jobs, pool_path, progress=progress, log=log,
+                           executor=executor)
     log(f"[1] test pool: {first.pool} samples (seed {first.seed}), {first.pool_desired} "
         f"desired, {first.pool_undesired} undesired")
 
@@ -193,7 +204,7 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
     train = {}
     for k in range(1, seeds + 1):
         train[k] = build_training(scene, d, biggest, k, jobs, out / f"train-seed{k}.parquet",
-                                  progress=progress)
+                                  progress=progress, executor=executor)
         n1 = int(np.sum(train[k].y[:biggest] == 1))
         log(f"[2] seed {k}: {biggest} training instances, {n1} desired, "
             f"{biggest - n1} undesired")
@@ -201,7 +212,8 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
     for k, data in train.items():
         seen |= row_set(data.X[:biggest])
     testset = build_test_set(scene, d, test, budget, jobs, pool_path, exclude=seen,
-                             start=first.pool, progress=progress, log=log)
+                             start=first.pool, progress=progress, log=log,
+                             executor=executor)
     shared = len(row_set(testset.X) & seen)
     if shared:  # pragma: no cover - _select_balanced excludes them
         raise RuntimeError(f"{shared} test rows equal training rows")
@@ -221,12 +233,7 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
         m, data = by_key[key], train[k]
         tasks.append((m.make(data.limits), m.grid, data.X[:n] * m.unit_scale,
                       data.y[:n].copy(), k, scoring))
-    if jobs == 1:
-        selections = (select_task(t) for t in tasks)
-    else:
-        from joblib import Parallel, delayed
-        selections = Parallel(n_jobs=jobs, return_as="generator")(
-            delayed(select_task)(t) for t in tasks)
+    selections = executor.map(select_task, tasks)
 
     # 4. accuracy on the balanced test set, computed here (never in selection)
     found = {}

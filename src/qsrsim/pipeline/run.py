@@ -76,11 +76,13 @@ class RunResult:
 
 def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
-              log=print, fresh: bool = False) -> RunResult:
+              log=print, fresh: bool = False, executor=None) -> RunResult:
     """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>).
 
     ``out`` is locked for the run; a file of ``out`` that is one of the
-    scene's inputs is refused before anything is written."""
+    scene's inputs is refused before anything is written.  The sampling
+    runs on ``executor`` when given, else on a local pool of ``jobs``
+    processes."""
     check_sampling(n, seed, jobs)
     if record < 0:
         raise InputError(f"--record {record}: must be >= 0")
@@ -88,7 +90,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     refuse_overwriting_inputs([("--out", out / f) for f in RUN_FILES], scene.input_files)
     prepare_folder(out)
     with output_lock(out, "--out"):
-        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh)
+        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh, executor)
 
 
 #: every file ``run_scene`` writes in its folder
@@ -97,26 +99,34 @@ RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.
              "states.png", "report.md")
 
 
-def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh) -> RunResult:
+def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
+                executor) -> RunResult:
     t0 = time.perf_counter()
-    files = []
-
-    # step 1
-    d = describe(scene, record=True)
-    write_description(out / "description.lp", d)
-    files.append("description.lp")
-    log(f"[1] S_init = {conjunction(d.s_init)}")
-    log(f"    S_goal = {conjunction(d.s_goal)}")
-
-    # step 2
-    limits = d.limits
-    write_limits(out / "limits.lp", scene, limits)
-    files.append("limits.lp")
-    lab = label_dataset(scene, n, seed, jobs, out / "dataset.parquet",
-                        progress=progress, description=d, fresh=fresh)
-    files.append("dataset.parquet")
+    d, files = start_run(scene, out, log)                                  # step 1
+    lab = label_dataset(scene, n, seed, jobs, out / "dataset.parquet",    # step 2
+                        progress=progress, description=d, fresh=fresh, executor=executor)
     log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
         f"{lab.unusable} unusable ({lab.seconds:.1f} s)")
+    return finish_run(scene, d, lab, out, seed, record=record, log=log, t0=t0, files=files)
+
+
+def start_run(scene: Scene, out: Path, log=print) -> tuple[Description, list]:
+    """Step 1 and the limits: describe the example, write description.lp and limits.lp
+    (``out`` exists and is the caller's to lock)."""
+    d = describe(scene, record=True)
+    write_description(out / "description.lp", d)
+    log(f"[1] S_init = {conjunction(d.s_init)}")
+    log(f"    S_goal = {conjunction(d.s_goal)}")
+    write_limits(out / "limits.lp", scene, d.limits)
+    return d, ["description.lp", "limits.lp"]
+
+
+def finish_run(scene: Scene, d: Description, lab, out: Path, seed: int, record: int = 20,
+               log=print, t0: float | None = None, files: list | None = None) -> RunResult:
+    """Steps 3 and 4, the validation, recordings and report of the labelled
+    dataset ``out/dataset.parquet`` (``lab``: its LabelResult)."""
+    t0 = time.perf_counter() if t0 is None else t0
+    files = list(files or []) + ["dataset.parquet"]
 
     # step 3
     data = load_training(out / "dataset.parquet")

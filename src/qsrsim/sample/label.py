@@ -1,23 +1,27 @@
 """Step 2b: sample releases inside the limits, simulate them in parallel,
 describe their final states and label them in ASP, batch by batch.
 
-Workers (one pybullet client each, the updated world built once) simulate
-chunks of instances and measure each final state; the parent labels a
-whole batch in one clingo grounding and appends it to the dataset's part
-folder.  An interrupted run keeps every finished batch; the same command
-resumes it.  Same seed, same rows, whatever ``jobs`` is.
+The work runs on an executor (:mod:`qsrsim.core.executor`: a local
+process pool or a Dask cluster) as :class:`ChunkTask` records, each
+carrying its scene (:mod:`qsrsim.sample.worker`).  A worker simulates the
+chunk in its world of that scene (built once per scene), measures the
+final states and labels the chunk in one clingo grounding; the client
+collects the rows and appends them to the dataset's part folder.  An
+interrupted run keeps every finished batch; the same command resumes it.
+Same seed, same rows, whatever the executor and the number of workers.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
-import multiprocessing as mp
 import os
 import shutil
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import clingo
 import numpy as np
@@ -30,9 +34,11 @@ from qsrsim.core.params import ASPECTS, DEFAULT_LABEL_ASPECTS, PARAMETERS
 from qsrsim.describe import schema
 from qsrsim.sample.dataset import read_meta, read_verified, rows_to_table, write_table
 from qsrsim.core.errors import InputError
+from qsrsim.core.executor import Executor, LocalExecutor, check_jobs
 from qsrsim.core.util import write_text_atomic
 from qsrsim.sample.limits import Limits, sample
-from qsrsim.world.measure import SceneModel, measure_batch
+from qsrsim.world.measure import measure_batch
+from qsrsim.sample.worker import SceneRef, scene_ref, worker_scene
 from qsrsim.world.scene import Scene
 
 #: instances per clingo grounding and per part file
@@ -48,58 +54,89 @@ CHUNK = 250
 
 
 # ----------------------------------------------------------------------
+# records handed between the functions below
+
+@dataclass
+class Simulated:
+    """One release simulated in a worker.
+
+    facts : the final state's measurement facts (compact form), None when
+        the simulation went wrong (``reason`` says how)
+    """
+
+    instance: int
+    reason: str
+    steps: int
+    settled: bool
+    facts: str | None = None
+
+
+@dataclass
+class ChunkTask:
+    """Consecutive instances of one dataset, for one worker.
+
+    ``scene`` names (by content digest) and carries the scene the states
+    belong to; ``dataset`` tells the client which dataset of a run the rows
+    go to (a campaign labels several at once).  Fields added later (such
+    as per-instance physics factors) must have defaults.
+    """
+
+    scene: SceneRef
+    start: int
+    states: np.ndarray            # (k, 12) SI, instances start .. start+k-1
+    dataset: int = 0
+
+
+@dataclass
+class ChunkResult:
+    """The labelled rows of one :class:`ChunkTask`."""
+
+    dataset: int
+    start: int
+    rows: list[dict]
+
+
+# ----------------------------------------------------------------------
 # worker side
 
-_WORKER: dict = {}
-
-
-def _init_worker(scene: Scene, model: SceneModel, base: str = "",
-                 states: np.ndarray | None = None) -> None:
-    """Build this process's world once; ``base`` = scene + goal facts."""
-    from qsrsim.world.sim import Simulator
-    _WORKER["sim"] = Simulator(scene, updated=True)
-    _WORKER.update(model=model, scene=scene, base=base, states=states)
-
-
-def simulate_chunk(task) -> list[tuple]:
-    """Simulate a chunk; returns (index, reason, steps, settled, facts) each."""
-    start, states = task
-    if isinstance(states, int):     # (start, count): states sent once, at start-up
-        states = _WORKER["states"][start:start + states]
-    sim, model = _WORKER["sim"], _WORKER["model"]
-    rollouts = [sim.release(params) for params in states]
-    measured = iter(measure_batch(model, [r.final for r in rollouts if r.ok]))
+def simulate_chunk(task: ChunkTask) -> list[Simulated]:
+    """Simulate a chunk in this worker's world of its scene, measure each final state."""
+    w = worker_scene(task.scene)
+    rollouts = [w.sim.release(params) for params in task.states]
+    measured = iter(measure_batch(w.model, [r.final for r in rollouts if r.ok]))
     out = []
     for k, r in enumerate(rollouts):
-        i = start + k
-        facts = (schema.measurement_facts(schema.term_final(i), model, next(measured))
+        i = task.start + k
+        facts = (schema.measurement_facts(schema.term_final(i), w.model, next(measured))
                  if r.ok else None)
-        out.append((i, r.reason, r.steps, r.settled, facts))
+        out.append(Simulated(i, r.reason, r.steps, r.settled, facts))
     return out
 
 
-def process_chunk(task) -> list[dict]:
-    """Simulate a chunk and label it in one grounding: dataset rows.
+def process_chunk(task: ChunkTask) -> ChunkResult:
+    """Simulate a chunk and label it in one grounding: its dataset rows.
 
     Labelling runs in the worker, so the parent only collects rows: on two
     cores a parent grounding would take its time from the simulations.
     """
     results = simulate_chunk(task)
-    labels = label_batch(_WORKER["scene"], _WORKER["base"], results)
-    return batch_rows(_WORKER["states"], results, labels)
+    w = worker_scene(task.scene)
+    labels = label_batch(w.scene, w.base, results)
+    return ChunkResult(task.dataset, task.start,
+                       batch_rows(task.states, results, labels, task.start))
 
 
 # ----------------------------------------------------------------------
 # labelling
 
-def label_facts(scene: Scene, results: list[tuple]) -> str:
+def label_facts(scene: Scene, results: list[Simulated]) -> str:
     """The ASP input of one batch: instances and their final states.
 
     The instances are written as ranges (``instance(0..24;26..499).``);
     the final states are the workers' text (the compact form
     ``final_measured/23``, see :func:`qsrsim.describe.schema.measurement_facts`).
     """
-    done = [(i, facts) for i, reason, _, _, facts in results if not reason]
+    done = [(r.instance, r.facts) for r in results if not r.reason]
     parts = [_instance_ranges([i for i, _ in done])]
     parts += [facts for _, facts in done]
     if tuple(scene.label_aspects) != DEFAULT_LABEL_ASPECTS:  # the scene's own replace the defaults
@@ -127,7 +164,7 @@ def _instance_ranges(indices: list[int]) -> str:
 
 
 
-def label_batch(scene: Scene, base_facts: str, results: list[tuple]) -> dict[int, dict]:
+def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict[int, dict]:
     """Label a batch in one grounding: {index: {"label": 0|1, "p1".."p5": text}}.
 
     An aspect with several predicates (possible only with odd constants)
@@ -186,12 +223,15 @@ def _decode_row(row) -> dict:
     return {"label": label_.number, **{a: str(p) for a, p in zip(ASPECTS, preds)}}
 
 
-def batch_rows(states: np.ndarray, results: list[tuple], labels: dict[int, dict]) -> list[dict]:
+def batch_rows(states: np.ndarray, results: list[Simulated], labels: dict[int, dict],
+               start: int = 0) -> list[dict]:
+    """Dataset rows of simulated instances; ``states[i - start]`` is instance i's."""
     rows = []
-    for i, reason, steps, settled, _ in results:
-        row = {"instance": i, **dict(zip(PARAMETERS, states[i].tolist())),
-               "reason": reason, "steps": steps, "settled": settled, "label": None}
-        if not reason:
+    for r in results:
+        i = r.instance
+        row = {"instance": i, **dict(zip(PARAMETERS, states[i - start].tolist())),
+               "reason": r.reason, "steps": r.steps, "settled": r.settled, "label": None}
+        if not r.reason:
             got = labels.get(i, {})
             if "label" not in got:
                 row["reason"] = "undescribed"  # never silently labelled
@@ -281,30 +321,207 @@ def _progress(total: int, initial: int, enabled: bool | None):
                 ncols=width if width >= 40 else 80, nrows=height if height > 0 else 24)
 
 
+class LabelRun:
+    """One dataset being labelled: what it holds, what is left, where rows go.
+
+    Opening a run checks the output, resumes what an interrupted run of
+    the same scene, seed and vocabulary finished (refusing any other run's
+    data), and draws every state up front.  :meth:`tasks` cuts the missing
+    instances into chunks, :meth:`accept` takes the rows of each finished
+    chunk (any order; part files every :data:`BATCH` rows), :meth:`finish`
+    merges everything into ``out``.  :func:`label_dataset` runs one; a
+    campaign runs several on one executor.
+    """
+
+    def __init__(self, scene: Scene, n: int, seed: int, out: Path, description=None,
+                 fresh: bool = False, keep_extra: bool = False):
+        from qsrsim.core.util import output_lock, refuse_overwriting_inputs
+        check_sampling(n, seed)
+        self.t0 = time.perf_counter()
+        self.scene, self.seed = scene, seed
+        self.out = out = Path(out)
+        _check_output(out)
+        refuse_overwriting_inputs([("-o", out), ("-o", _parts_dir(out))],
+                                  getattr(scene, "input_files", ()))   # stand-ins have none
+        # ``out`` is locked from here until finish() or close(): a second run on
+        # the same output stops at once and touches nothing, even with fresh
+        self._locks = contextlib.ExitStack()
+        self._locks.enter_context(output_lock(out, "-o"))
+        try:
+            self._open(scene, n, seed, description, fresh, keep_extra)
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        """Release the output's lock (finish() does so too)."""
+        self._locks.close()
+
+    def _open(self, scene, n, seed, description, fresh, keep_extra) -> None:
+        from qsrsim.describe.example import describe
+        out = self.out
+        self.description = d = description or describe(scene)
+        self.limits = d.limits
+        meta = run_meta(scene, n, seed, self.limits)
+        self.parts = parts = _parts_dir(out)
+        if fresh:
+            out.unlink(missing_ok=True)
+            shutil.rmtree(parts, ignore_errors=True)
+
+        done_tables: list[pa.Table] = []
+        if out.exists():
+            old = read_meta(out)
+            _same_run(old, meta, out)
+            done_tables.append(read_verified(out))
+        if parts.exists():
+            manifest = parts / "manifest.json"
+            # a part folder with no part holds nothing to mix with (a run that
+            # stopped before its first batch): its manifest is replaced
+            if manifest.exists() and any(parts.glob("part-*.parquet")):
+                _same_run(json.loads(manifest.read_text()), meta, parts)
+            done_tables += _read_parts(parts)
+        parts.mkdir(exist_ok=True)
+        write_text_atomic(parts / "manifest.json", json.dumps(meta, sort_keys=True))
+
+        done: set[int] = set()
+        for t in done_tables:
+            done.update(t.column("instance").to_pylist())
+        if done and max(done) >= n and keep_extra:
+            n = max(done) + 1
+            meta["n"] = n
+        elif done and max(done) >= n:
+            raise InputError(f"{out}: already holds {len(done)} instances, more than -n {n}; "
+                             f"nothing is cut away (use -n {len(done)} or more, another "
+                             f"output, or --fresh)")
+        self.n, self.meta = n, meta
+        self.states = sample(self.limits.si, n, seed)
+        self.todo = [i for i in range(n) if i not in done]
+        self.resumed = len(done & set(range(n)))
+        self._pending: list[dict] = []
+        self._received: set[int] = set()
+
+    def scene_ref(self, ship_files: bool = False) -> SceneRef:
+        """This run's scene, packed for workers."""
+        d = self.description
+        return scene_ref(self.scene, d.model, d.label_base(), ship_files=ship_files)
+
+    def tasks(self, ref: SceneRef, workers: int, dataset: int = 0) -> list[ChunkTask]:
+        """The missing instances as chunks: small enough that every worker
+        gets several, large enough that each grounding (in the worker) is
+        mostly instances."""
+        todo = self.todo
+        size = max(25, min(CHUNK, -(-len(todo) // (4 * max(1, workers))))) if todo else CHUNK
+        return [ChunkTask(ref, start, self.states[start:start + count], dataset)
+                for start, count in _contiguous_chunks(todo, size)]
+
+    def accept(self, rows: list[dict]) -> None:
+        """Rows of one finished chunk; each instance must come exactly once."""
+        ids = [r["instance"] for r in rows]
+        twice = self._received.intersection(ids)
+        if twice:
+            raise RuntimeError(f"instances {sorted(twice)[:5]} came back twice from the "
+                               "executor")
+        self._received.update(ids)
+        self._pending.extend(rows)
+        if len(self._pending) >= BATCH:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the rows not yet in a part file (also when interrupted)."""
+        if self._pending:
+            self._pending.sort(key=lambda r: r["instance"])
+            _write_part(self._pending, self.parts, self.meta)
+            self._pending = []
+
+    def finish(self) -> LabelResult:
+        """Merge everything finished, sorted by instance, into ``out`` (atomically),
+        and release the lock."""
+        try:
+            return self._merge()
+        finally:
+            self.close()
+
+    def _merge(self) -> LabelResult:
+        self.flush()
+        out, parts, meta = self.out, self.parts, self.meta
+        tables = ([read_verified(out)] if out.exists() else []) + _read_parts(parts)
+        empty = rows_to_table([], meta)
+        merged = pa.concat_tables([t.select(empty.column_names).cast(
+            empty.schema.remove_metadata()) for t in tables])
+        merged = merged.sort_by("instance")
+        ids = merged.column("instance").to_numpy()
+        keep = np.concatenate([[True], ids[1:] != ids[:-1]]) if len(ids) else np.zeros(0, bool)
+        merged = merged.filter(pa.array(keep)).replace_schema_metadata(empty.schema.metadata)
+        got = merged.column("instance").to_numpy()
+        if len(got) != self.n or (len(got) and (got[0] != 0 or got[-1] != self.n - 1)):
+            raise InputError(f"{out}: the finished run holds {len(got)} instances, not the "
+                             f"{self.n} of -n {self.n}; nothing was replaced (the parts in "
+                             f"{parts} are kept; rerun the same command to complete them)")
+        write_table(merged, out)
+        shutil.rmtree(parts, ignore_errors=True)
+
+        labels = merged.column("label").to_numpy(zero_copy_only=False)
+        labels = np.asarray([np.nan if v is None else v for v in labels], dtype=float)
+        return LabelResult(path=out, n=len(merged), desired=int(np.sum(labels == 1)),
+                           undesired=int(np.sum(labels == 0)),
+                           unusable=int(np.sum(np.isnan(labels))), resumed=self.resumed,
+                           seconds=time.perf_counter() - self.t0, limits=self.limits)
+
+
+def run_chunks(executor: Executor, runs: list[LabelRun], progress: bool | None = None) -> None:
+    """Simulate and label the missing chunks of several runs on one executor.
+
+    All runs' chunks are scheduled at once (scene by scene); each run keeps
+    its part files up to date, so an interrupted call loses at most the
+    rows of the chunks in flight.
+    """
+    tasks = []
+    for k, run in enumerate(runs):
+        if run.todo:
+            tasks += run.tasks(run.scene_ref(executor.ships_files), executor.workers, k)
+    total = sum(r.n for r in runs)
+    bar = _progress(total, sum(r.resumed for r in runs), progress)
+    try:
+        for res in executor.map_unordered(process_chunk, tasks):
+            runs[res.dataset].accept(res.rows)
+            bar.update(len(res.rows))
+    finally:
+        try:
+            for run in runs:
+                run.flush()     # Ctrl-C or an error: keep every finished row
+        finally:
+            bar.close()
+
+
 def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
                   progress: bool | None = None, description=None,
-                  fresh: bool = False, keep_extra: bool = False) -> LabelResult:
+                  fresh: bool = False, keep_extra: bool = False,
+                  executor: Executor | None = None) -> LabelResult:
     """Sample, simulate and label ``n`` releases of ``scene`` into ``out``.
 
     Resumes a run interrupted earlier (same scene, seed, vocabulary);
     extends a finished dataset when ``n`` grew.  ``fresh`` discards what
     ``out`` (and its part folder) held and starts over.  A dataset holding
     more than ``n`` instances is an error, unless ``keep_extra`` (then it is
-    kept whole: the first ``n`` instances are there).
-
-    ``out`` is locked for the whole run (:func:`qsrsim.core.util.output_lock`):
-    a second run on the same output stops at once with an
-    :class:`InputError` and touches nothing, even with ``fresh``.
+    kept whole: the first ``n`` instances are there).  The chunks run on
+    ``executor`` when given (it stays open), else on a local pool of
+    ``jobs`` processes.
     """
-    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
-    check_sampling(n, seed, jobs)
-    out = Path(out)
-    _check_output(out)
-    refuse_overwriting_inputs([("-o", out), ("-o", _parts_dir(out))],
-                              getattr(scene, "input_files", ()))   # stand-ins have none
-    with output_lock(out, "-o"):
-        return _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
-                             keep_extra)
+    check_sampling(n, seed)
+    if executor is None:
+        check_jobs(jobs)
+    run = LabelRun(scene, n, seed, out, description=description, fresh=fresh,
+                   keep_extra=keep_extra)
+    try:
+        if run.todo:
+            if executor is not None:
+                run_chunks(executor, [run], progress)
+            else:
+                with LocalExecutor(jobs) as ex:
+                    run_chunks(ex, [run], progress)
+        return run.finish()
+    finally:
+        run.close()
 
 
 def check_sampling(n: int, seed: int, jobs: int | None = None) -> None:
@@ -318,129 +535,10 @@ def check_sampling(n: int, seed: int, jobs: int | None = None) -> None:
         raise InputError(f"--jobs {jobs}: must be positive")
 
 
-def _label_locked(scene, n, seed, jobs, out, progress, description, fresh,
-                  keep_extra) -> LabelResult:
-    from qsrsim.describe.example import describe
-    if n <= 0:
-        raise InputError(f"-n {n}: the number of instances must be positive")
-    if jobs <= 0:
-        raise InputError(f"--jobs {jobs}: must be positive")
-    out = Path(out)
-    _check_output(out)
-    t0 = time.perf_counter()
-    d = description or describe(scene)
-    limits = d.limits
-    meta = run_meta(scene, n, seed, limits)
-    parts = _parts_dir(out)
-    if fresh:
-        out.unlink(missing_ok=True)
-        shutil.rmtree(parts, ignore_errors=True)
-
-    done_tables: list[pa.Table] = []
-    if out.exists():
-        old = read_meta(out)
-        _same_run(old, meta, out)
-        done_tables.append(read_verified(out))
-    if parts.exists():
-        manifest = parts / "manifest.json"
-        # a part folder with no part holds nothing to mix with (a run that
-        # stopped before its first batch): its manifest is replaced
-        if manifest.exists() and any(parts.glob("part-*.parquet")):
-            _same_run(json.loads(manifest.read_text()), meta, parts)
-        done_tables += _read_parts(parts)
-    parts.mkdir(exist_ok=True)
-    write_text_atomic(parts / "manifest.json", json.dumps(meta, sort_keys=True))
-
-    done: set[int] = set()
-    for t in done_tables:
-        done.update(t.column("instance").to_pylist())
-    if done and max(done) >= n and keep_extra:
-        n = max(done) + 1
-        meta["n"] = n
-    elif done and max(done) >= n:
-        raise InputError(f"{out}: already holds {len(done)} instances, more than -n {n}; "
-                         f"nothing is cut away (use -n {len(done)} or more, another "
-                         f"output, or --fresh)")
-    states = sample(limits.si, n, seed)
-    todo = [i for i in range(n) if i not in done]
-    resumed = len(done & set(range(n)))
-
-    model = d.model
-    base = d.label_base()
-    bar = _progress(n, resumed, progress)
-    # chunks small enough that every worker gets several, large enough that
-    # the grounding of each (labelled in the worker) is mostly instances
-    size = max(25, min(CHUNK, -(-len(todo) // (4 * jobs)))) if todo else CHUNK
-    runs = _contiguous_chunks(todo, size)
-    tasks = [(start, states[start:start + size]) for start, size in runs]
-    try:
-        pending: list[dict] = []
-        for rows in _map(scene, model, base, states, tasks, jobs):
-            pending.extend(rows)
-            bar.update(len(rows))
-            if len(pending) >= BATCH:
-                _write_part(pending, parts, meta)
-                pending = []
-        if pending:
-            _write_part(pending, parts, meta)
-    finally:
-        bar.close()
-
-    # merge: everything finished, sorted by instance, written atomically
-    tables = ([read_verified(out)] if out.exists() else []) + _read_parts(parts)
-    merged = pa.concat_tables([t.select(rows_to_table([], meta).column_names).cast(
-        rows_to_table([], meta).schema.remove_metadata()) for t in tables])
-    merged = merged.sort_by("instance")
-    ids = merged.column("instance").to_numpy()
-    keep = np.concatenate([[True], ids[1:] != ids[:-1]]) if len(ids) else np.zeros(0, bool)
-    merged = merged.filter(pa.array(keep)).replace_schema_metadata(
-        rows_to_table([], meta).schema.metadata)
-    if len(merged) != n or (n and merged.column("instance")[n - 1].as_py() != n - 1):
-        raise InputError(f"{out}: the finished run holds {len(merged)} instances, not the "
-                         f"{n} of -n {n}; nothing was replaced (the parts in {parts} are "
-                         "kept; rerun the same command to complete them)")
-    write_table(merged, out)
-    shutil.rmtree(parts, ignore_errors=True)
-
-    labels = merged.column("label").to_numpy(zero_copy_only=False)
-    labels = np.asarray([np.nan if v is None else v for v in labels], dtype=float)
-    return LabelResult(path=out, n=len(merged), desired=int(np.sum(labels == 1)),
-                       undesired=int(np.sum(labels == 0)),
-                       unusable=int(np.sum(np.isnan(labels))), resumed=resumed,
-                       seconds=time.perf_counter() - t0, limits=limits)
-
-
 def _contiguous_chunks(indices: list[int], size: int) -> list[tuple[int, int]]:
     """Runs of consecutive indices cut into pieces of at most ``size``: (start, length)."""
     return [(start, min(size, last + 1 - start))
             for first, last in _runs(indices) for start in range(first, last + 1, size)]
-
-
-def _map(scene: Scene, model: SceneModel, base: str, states: np.ndarray,
-         tasks: list, jobs: int):
-    """Rows of ``process_chunk`` over ``tasks``, in task order."""
-    if not tasks:
-        return
-    if jobs == 1:
-        _init_worker(scene, model, base, states)
-        try:
-            for t in tasks:
-                yield process_chunk(t)
-        finally:
-            _WORKER.pop("sim").close()
-        return
-    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    ctx = mp.get_context(method)
-    pool = ctx.Pool(jobs, initializer=_init_worker, initargs=(scene, model, base, states))
-    try:
-        yield from pool.imap(process_chunk, [(start, len(chunk)) for start, chunk in tasks],
-                             chunksize=1)
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
 
 
 def _write_part(rows: list[dict], parts: Path, meta: dict) -> None:
@@ -448,7 +546,16 @@ def _write_part(rows: list[dict], parts: Path, meta: dict) -> None:
     write_table(table, parts / f"part-{rows[0]['instance']:09d}.parquet")
 
 
-def describe_rollouts(scene: Scene, description, rollouts) -> list[tuple[dict, dict, int | None]]:
+class Described(NamedTuple):
+    """A finished rollout described in ASP: holds of its initial and final
+    state ({aspect: predicate}) and its label (None when unusable)."""
+
+    initial: dict
+    final: dict
+    label: int | None
+
+
+def describe_rollouts(scene: Scene, description, rollouts) -> list[Described]:
     """Describe and label finished rollouts (outside a dataset) in one grounding.
 
     Returns, per rollout, (initial-state holds, final-state holds, label);
@@ -457,8 +564,9 @@ def describe_rollouts(scene: Scene, description, rollouts) -> list[tuple[dict, d
     from qsrsim.describe.example import holds_by_state
     from qsrsim.describe.vocabulary import LABEL_FILES
     model = description.model
-    results = [(i, r.reason, r.steps, r.settled,
-                schema.state_facts(schema.term_final(i), model, r.final) if r.ok else None)
+    results = [Simulated(i, r.reason, r.steps, r.settled,
+                         schema.state_facts(schema.term_final(i), model, r.final)
+                         if r.ok else None)
                for i, r in enumerate(rollouts)]
     parts = [description.label_base(), label_facts(scene, results)]
     parts += [schema.state_facts(schema.term_initial(i), model, r.initial)
@@ -466,5 +574,5 @@ def describe_rollouts(scene: Scene, description, rollouts) -> list[tuple[dict, d
     symbols = asp.solve(asp.encoding_paths(LABEL_FILES, scene.logic), "".join(parts), scene.consts)
     holds = holds_by_state(symbols)
     labels = {s.arguments[0].number: s.arguments[1].number for s in asp.atoms(symbols, "label", 2)}
-    return [(holds.get(schema.term_initial(i), {}), holds.get(schema.term_final(i), {}),
-             labels.get(i) if r.ok else None) for i, r in enumerate(rollouts)]
+    return [Described(holds.get(schema.term_initial(i), {}), holds.get(schema.term_final(i), {}),
+                      labels.get(i) if r.ok else None) for i, r in enumerate(rollouts)]

@@ -1,0 +1,140 @@
+"""The Dask implementation of :class:`qsrsim.core.executor.Executor`.
+
+Needs the optional extra ``qsrsim[dask]`` (``distributed``).  Without a
+scheduler address it starts a local cluster of ``jobs`` worker processes
+(one thread each) for the executor's lifetime; with ``tcp://HOST:PORT`` it
+connects to a running cluster (``dask scheduler`` + ``dask worker``) and
+leaves it running.
+
+Tasks travel with the bytes of every file their scene refers to
+(:attr:`ships_files`), so workers need no access to the client's disk.
+Every worker must run the client's qsrsim version and vocabulary; one that
+does not is refused before any work is sent (and again by each task, for
+workers that join later).  When a worker is lost, the scheduler runs its
+tasks again on another one; each task's result is still yielded exactly
+once.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from qsrsim.core.errors import InputError
+from qsrsim.core.executor import Executor, check_jobs
+
+#: seconds to wait for a scheduler to answer, and for a first worker
+CONNECT_TIMEOUT = 20
+
+
+def _identity():
+    from qsrsim.sample.worker import client_identity
+    return client_identity()
+
+
+def _preload() -> None:
+    """Import what chunks need (pybullet, clingo, ...) once, at start-up."""
+    import qsrsim.sample.label  # noqa: F401
+    import qsrsim.world.sim  # noqa: F401
+
+
+class DaskExecutor(Executor):
+    """Run tasks on a Dask cluster.
+
+    Parameters
+    ----------
+    jobs : int
+        Worker processes of the local cluster started when no ``scheduler``
+        is given (bounded like ``--jobs``).
+    scheduler : str, optional
+        Address of a running scheduler, ``tcp://HOST:PORT``.
+    """
+
+    kind = "dask"
+    ships_files = True
+
+    def __init__(self, jobs: int = 1, scheduler: str | None = None):
+        try:
+            import distributed
+        except ImportError:
+            raise InputError("--executor dask: the package 'distributed' is not installed "
+                             "(pip install 'qsrsim[dask]')") from None
+        self.scheduler = scheduler
+        self.cluster = None
+        self.client = None
+        try:
+            if scheduler is None:
+                check_jobs(jobs)
+                self.cluster = distributed.LocalCluster(
+                    n_workers=jobs, threads_per_worker=1, processes=True,
+                    dashboard_address=None, silence_logs=logging.ERROR)
+                self.client = distributed.Client(self.cluster)
+            else:
+                if not scheduler.startswith(("tcp://", "tls://", "inproc://", "ws://",
+                                             "wss://", "ucx://")):
+                    raise InputError(f"--scheduler {scheduler!r}: expected an address "
+                                     "such as tcp://HOST:PORT")
+                try:
+                    self.client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT)
+                except (OSError, TimeoutError, ValueError) as exc:
+                    raise InputError(f"--scheduler {scheduler}: cannot connect "
+                                     f"({exc.__class__.__name__}: {exc})") from None
+                try:
+                    self.client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+                except (TimeoutError, OSError):
+                    raise InputError(f"--scheduler {scheduler}: no worker joined within "
+                                     f"{CONNECT_TIMEOUT} s (start some with "
+                                     f"'dask worker {scheduler}')") from None
+            self.check_workers()
+            self.client.run(_preload)
+        except BaseException:
+            self.close()
+            raise
+
+    def check_workers(self) -> None:
+        """Refuse the cluster if a worker runs another qsrsim or vocabulary."""
+        mine = _identity()
+        for address, theirs in sorted(self.client.run(_identity).items()):
+            theirs = tuple(theirs)
+            if theirs != mine:
+                raise InputError(
+                    f"Dask worker {address} runs qsrsim {theirs[0]} with vocabulary "
+                    f"{theirs[1][:12]}, this client qsrsim {mine[0]} with vocabulary "
+                    f"{mine[1][:12]}; refusing it (install the same qsrsim on every worker)")
+
+    @property
+    def workers(self) -> int:
+        info = self.client.scheduler_info(n_workers=-1)["workers"]
+        return max(1, sum(int(w.get("nthreads", 1)) for w in info.values()))
+
+    def map_unordered(self, fn, tasks):
+        from distributed import as_completed
+        tasks = list(tasks)
+        if not tasks:
+            return
+        futures = self.client.map(fn, tasks, pure=False)
+        finished = False
+        try:
+            for future in as_completed(futures):
+                result = future.result()
+                future.release()
+                yield result
+            finished = True
+        finally:
+            if not finished:
+                self.client.cancel(futures)
+
+    def submit(self, fn, *args):
+        """A Dask future of ``fn(*args)`` (``.result()`` waits for it)."""
+        return self.client.submit(fn, *args, pure=False)
+
+    def describe(self) -> str:
+        where = self.scheduler or "a local cluster"
+        return f"dask executor on {where}, {self.workers} worker thread(s)"
+
+    def close(self) -> None:
+        client, self.client = self.client, None
+        cluster, self.cluster = self.cluster, None
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()

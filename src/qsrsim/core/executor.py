@@ -1,0 +1,268 @@
+"""One interface for running work in parallel: map a function over tasks.
+
+``label``, ``run``, ``evaluate`` and ``campaign`` hand their work to an
+:class:`Executor`: chunks of releases to simulate and label, or model
+selections to fit.  The executor only moves tasks and results; it knows
+nothing of scenes.  What a worker must build once (a ``Simulator`` per
+scene) travels inside the tasks, named by a content digest, and is cached
+by the worker (see :mod:`qsrsim.sample.worker`), so the chunks of several
+scenes can share one pool.
+
+Implementations
+---------------
+:class:`LocalExecutor`
+    This machine: ``jobs`` forked worker processes (a
+    :class:`multiprocessing.Pool`), or the calling process itself when
+    ``jobs == 1``.
+:class:`qsrsim.core.dask_executor.DaskExecutor`
+    A Dask cluster (optional extra ``qsrsim[dask]``): a local one of
+    ``jobs`` worker processes, or a running one at ``tcp://HOST:PORT``.
+
+Both are context managers; leaving the block stops every process they
+started.  Ctrl-C in the parent stops the workers quietly (they ignore
+SIGINT; the parent terminates them), so the command prints one
+"interrupted" line and leaves no process behind.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable, Iterator
+
+from qsrsim.core.errors import InputError
+
+#: resident memory one worker process may need (measured: about 37 MB for
+#: the die scene; the margin covers meshes and larger groundings)
+WORKER_MEMORY = 60 * 2**20
+#: at most this many worker processes per core (they are CPU bound)
+JOBS_PER_CORE = 4
+
+EXECUTORS = ("local", "dask")
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to new processes (MemAvailable), or None."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def max_jobs() -> int:
+    """The most worker processes this machine is allowed to start now:
+    ``min(4 x cores, available memory / 60 MB)``, at least 1."""
+    bound = JOBS_PER_CORE * (os.cpu_count() or 1)
+    memory = available_memory()
+    if memory is not None:
+        bound = min(bound, memory // WORKER_MEMORY)
+    return max(1, int(bound))
+
+
+JOBS_HELP = ("worker processes (default: all cores; at most 4 per core and one per "
+             "60 MB of available memory)")
+
+
+def check_jobs(jobs: int) -> int:
+    """``jobs`` if this machine can run that many workers, else InputError."""
+    if isinstance(jobs, bool) or not isinstance(jobs, int):
+        raise InputError(f"--jobs {jobs!r}: expected a whole number")
+    if jobs <= 0:
+        raise InputError(f"--jobs {jobs}: must be positive")
+    bound = max_jobs()
+    if jobs > bound:
+        memory = available_memory()
+        mem = f"{memory / 2**30:.1f} GiB" if memory is not None else "unknown memory"
+        raise InputError(f"--jobs {jobs}: more workers than this machine can run; at most "
+                         f"{bound} here ({JOBS_PER_CORE} per core of {os.cpu_count() or 1}, "
+                         f"one per {WORKER_MEMORY // 2**20} MB of the {mem} available)")
+    return jobs
+
+
+class Executor(ABC):
+    """Runs ``fn(task)`` for many tasks, somewhere, and hands back results.
+
+    ``fn`` and the tasks must be picklable (module-level functions,
+    dataclasses, numpy arrays).  Each task's result is yielded exactly
+    once, even when a worker is lost on the way.
+    """
+
+    #: name given on the command line (``--executor``)
+    kind: str = ""
+    #: whether workers may run on other machines: then tasks must carry
+    #: file contents, not paths
+    ships_files: bool = False
+
+    @property
+    @abstractmethod
+    def workers(self) -> int:
+        """How many tasks run at the same time (used to size chunks)."""
+
+    @abstractmethod
+    def map_unordered(self, fn: Callable, tasks: Iterable) -> Iterator:
+        """``fn(task)`` for every task, yielded as each finishes."""
+
+    def map(self, fn: Callable, tasks: Iterable) -> Iterator:
+        """``fn(task)`` for every task, yielded in the order of ``tasks``."""
+        ready: dict[int, object] = {}
+        wanted = 0
+        for i, result in self.map_unordered(_Indexed(fn), list(enumerate(tasks))):
+            ready[i] = result
+            while wanted in ready:
+                yield ready.pop(wanted)
+                wanted += 1
+
+    def submit(self, fn: Callable, *args):
+        """Run ``fn(*args)`` on a worker: a future (``.result()``)."""
+        from concurrent.futures import Future
+        future: Future = Future()
+        try:
+            (result,) = list(self.map_unordered(_Star(fn), [args]))
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller
+            future.set_exception(exc)
+        else:
+            future.set_result(result)
+        return future
+
+    def close(self) -> None:
+        """Stop every process this executor started."""
+
+    def describe(self) -> str:
+        """One line for logs: kind and workers."""
+        return f"{self.kind} executor, {self.workers} worker(s)"
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class _Indexed:
+    """``(i, task) -> (i, fn(task))``: lets :meth:`Executor.map` restore order."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __call__(self, item):
+        i, task = item
+        return i, self.fn(task)
+
+
+class _Star:
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __call__(self, args):
+        return self.fn(*args)
+
+
+#: called when an in-process executor closes: what workers cached (simulators)
+#: is released in the calling process too (see :func:`on_close_in_process`)
+_IN_PROCESS_CLEANUP: list[Callable[[], None]] = []
+
+
+def on_close_in_process(fn: Callable[[], None]) -> None:
+    """Register ``fn`` to release worker caches after in-process work."""
+    if fn not in _IN_PROCESS_CLEANUP:
+        _IN_PROCESS_CLEANUP.append(fn)
+
+
+def _quiet_worker() -> None:
+    """Pool initializer: the parent alone answers Ctrl-C (it terminates us)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class LocalExecutor(Executor):
+    """``jobs`` worker processes on this machine (fork where available).
+
+    With ``jobs == 1`` the tasks run in the calling process.  The pool is
+    started on first use and kept until :meth:`close`, so successive maps
+    (the growing test pool of ``evaluate``, the datasets of a campaign)
+    reuse its workers and their cached simulators.
+    """
+
+    kind = "local"
+
+    def __init__(self, jobs: int = 1):
+        self.jobs = check_jobs(jobs)
+        self._pool = None
+
+    @property
+    def workers(self) -> int:
+        return self.jobs
+
+    def _start(self):
+        if self._pool is None:
+            method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+            # children inherit SIGINT ignored from the moment they exist (no
+            # window before the initializer runs); the parent's handler is back
+            # right after
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                self._pool = mp.get_context(method).Pool(self.jobs, initializer=_quiet_worker)
+            finally:
+                signal.signal(signal.SIGINT, previous)
+        return self._pool
+
+    def map_unordered(self, fn, tasks):
+        tasks = list(tasks)
+        if not tasks:
+            return
+        if self.jobs == 1:
+            for t in tasks:
+                yield fn(t)
+            return
+        pool = self._start()
+        finished = False
+        try:
+            yield from pool.imap_unordered(fn, tasks, chunksize=1)
+            finished = True
+        finally:
+            if not finished:   # an error, Ctrl-C, or the caller stopped early
+                self._terminate()
+
+    def _terminate(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.terminate()
+            pool.join()
+
+    def close(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.close()
+            pool.join()
+        if self.jobs == 1:
+            for fn in _IN_PROCESS_CLEANUP:
+                fn()
+
+
+def make_executor(kind: str | None = None, jobs: int = 1,
+                  scheduler: str | None = None) -> Executor:
+    """The executor named on the command line.
+
+    ``kind`` "local" (process pool of ``jobs``) or "dask" (a local Dask
+    cluster of ``jobs`` workers, or the running cluster at ``scheduler``).
+    None means "dask" when a ``scheduler`` is given, else "local".
+    """
+    if kind is None:
+        kind = "dask" if scheduler is not None else "local"
+    if kind not in EXECUTORS:
+        raise InputError(f"--executor {kind!r}: expected one of {', '.join(EXECUTORS)}")
+    if scheduler is not None and kind == "local":
+        raise InputError(f"--scheduler {scheduler}: a scheduler is a Dask cluster's; "
+                         "use it with --executor dask (or leave --executor out)")
+    if kind == "local":
+        return LocalExecutor(jobs)
+    from qsrsim.core.dask_executor import DaskExecutor
+    return DaskExecutor(jobs=jobs, scheduler=scheduler)
