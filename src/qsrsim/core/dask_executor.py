@@ -18,6 +18,7 @@ once.
 from __future__ import annotations
 
 import logging
+import warnings
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.executor import Executor, check_jobs
@@ -64,9 +65,13 @@ class DaskExecutor(Executor):
         try:
             if scheduler is None:
                 check_jobs(jobs)
-                self.cluster = distributed.LocalCluster(
-                    n_workers=jobs, threads_per_worker=1, processes=True,
-                    dashboard_address=None, silence_logs=logging.ERROR)
+                with warnings.catch_warnings():
+                    # the scheduler's HTTP server says so when 8787 is taken (it
+                    # takes another port): not the user's concern
+                    warnings.filterwarnings("ignore", message="Port .* is already in use")
+                    self.cluster = distributed.LocalCluster(
+                        n_workers=jobs, threads_per_worker=1, processes=True,
+                        dashboard_address=None, silence_logs=logging.ERROR)
                 self.client = distributed.Client(self.cluster)
             else:
                 if not scheduler.startswith(("tcp://", "tls://", "inproc://", "ws://",
