@@ -9,7 +9,7 @@ releases, or allows none of them); the last line and the top of
 
 from __future__ import annotations
 
-from qsrsim.commands import add_sampling_arguments, add_example_arguments, load_scene_arg
+from qsrsim.commands import add_example_arguments, add_sampling_arguments, executor_from_args, load_scene_arg
 
 HELP = "run steps 1-4 on a scene and write every artefact (runs/<scene>/)"
 
@@ -55,8 +55,10 @@ def run(args) -> int:
     if args.calibration is not None and args.calibration < 1:
         raise InputError(f"--calibration {args.calibration}: must be >= 1")
     scene = load_scene_arg(args)
-    res = run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
-                    record=args.record, progress=args.progress, fresh=args.fresh,
-                    precision=args.precision, n_calibration=args.calibration,
-                    n_fresh=args.fresh_test, robust_trials=args.robust_trials)
+    with executor_from_args(args) as executor:
+        res = run_scene(scene, n=args.n, seed=args.seed, jobs=args.jobs, out=args.out,
+                        record=args.record, progress=args.progress, fresh=args.fresh,
+                        precision=args.precision, n_calibration=args.calibration,
+                        n_fresh=args.fresh_test, robust_trials=args.robust_trials,
+                        executor=executor)
     return EXIT_CHECK_FAILED if res.problems else 0

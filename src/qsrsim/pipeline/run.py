@@ -47,13 +47,13 @@ DEFAULT_FRESH = 1000
 
 
 def label_fresh(scene, d, n: int, seed: int, jobs: int, path: Path, progress=None,
-                fresh: bool = False, least: int = 0):
+                fresh: bool = False, least: int = 0, executor=None):
     """Label ``n`` releases of ``seed`` into ``path`` (more while fewer than
     ``least`` are usable, up to 3 n); their TrainingData."""
     total = n
     while True:
         label_dataset(scene, total, seed, jobs, path, progress=progress, description=d,
-                      fresh=fresh, keep_extra=True)
+                      fresh=fresh, keep_extra=True, executor=executor)
         fresh = False
         data = load_training(path)
         if len(data.y) >= least or total >= 3 * max(n, least):
@@ -107,7 +107,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
               log=print, fresh: bool = False, precision: float = 0.99,
               n_calibration: int | None = None, n_fresh: int = DEFAULT_FRESH,
-              robust_trials: int = 200) -> RunResult:
+              robust_trials: int = 200, executor=None) -> RunResult:
     """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>).
 
     Besides the ``n`` training releases (``seed``) it labels ``n_calibration``
@@ -120,7 +120,9 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     noisy releases per candidate) and added to ``nbins.lp`` / ``nbins.json``.
 
     ``out`` is locked for the run; a file of ``out`` that is one of the
-    scene's inputs is refused before anything is written."""
+    scene's inputs is refused before anything is written.  The sampling
+    runs on ``executor`` when given, else on a local pool of ``jobs``
+    processes."""
     check_sampling(n, seed, jobs)
     if record < 0:
         raise InputError(f"--record {record}: must be >= 0")
@@ -137,7 +139,7 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     prepare_folder(out)
     with output_lock(out, "--out"):
         return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
-                           precision, n_calibration, n_fresh, robust_trials)
+                           precision, n_calibration, n_fresh, robust_trials, executor)
 
 
 #: every file ``run_scene`` writes in its folder
@@ -148,31 +150,46 @@ RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.
 
 
 def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
-                precision, n_calibration, n_fresh, robust_trials) -> RunResult:
+                precision, n_calibration, n_fresh, robust_trials, executor) -> RunResult:
     t0 = time.perf_counter()
-    files = []
-
-    # step 1
-    d = describe(scene, record=True)
-    write_description(out / "description.lp", d)
-    files.append("description.lp")
-    log(f"[1] S_init = {conjunction(d.s_init)}")
-    log(f"    S_goal = {conjunction(d.s_goal)}")
-
-    # step 2
-    limits = d.limits
-    write_limits(out / "limits.lp", scene, limits)
-    files.append("limits.lp")
-    lab = label_dataset(scene, n, seed, jobs, out / "dataset.parquet",
-                        progress=progress, description=d, fresh=fresh)
-    files.append("dataset.parquet")
+    d, files = start_run(scene, out, log)                                  # step 1
+    lab = label_dataset(scene, n, seed, jobs, out / "dataset.parquet",    # step 2
+                        progress=progress, description=d, fresh=fresh, executor=executor)
     share = "" if lab.start_match is None else f"; starts matching S_init {lab.start_match:.1%}"
     log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
         f"{lab.unusable} unusable ({lab.seconds:.1f} s){share}")
+    return finish_run(scene, d, lab, out, seed, record=record, log=log, t0=t0, files=files,
+                      jobs=jobs, executor=executor, progress=progress, fresh=fresh,
+                      precision=precision, n_calibration=n_calibration or n, n_fresh=n_fresh,
+                      robust_trials=robust_trials)
+
+
+def start_run(scene: Scene, out: Path, log=print) -> tuple[Description, list]:
+    """Step 1 and the limits: describe the example, write description.lp and limits.lp
+    (``out`` exists and is the caller's to lock)."""
+    d = describe(scene, record=True)
+    write_description(out / "description.lp", d)
+    log(f"[1] S_init = {conjunction(d.s_init)}")
+    log(f"    S_goal = {conjunction(d.s_goal)}")
+    write_limits(out / "limits.lp", scene, d.limits)
+    return d, ["description.lp", "limits.lp"]
+
+
+def finish_run(scene: Scene, d: Description, lab, out: Path, seed: int, record: int = 20,
+               log=print, t0: float | None = None, files: list | None = None, *,
+               jobs: int = 2, executor=None, progress=None, fresh: bool = False,
+               precision: float = 0.99, n_calibration: int | None = None,
+               n_fresh: int = DEFAULT_FRESH, robust_trials: int = 200) -> RunResult:
+    """Steps 3 and 4, the calibration and fresh releases of the safe
+    allowed/3, the validation, recordings and report of the labelled
+    dataset ``out/dataset.parquet`` (``lab``: its LabelResult)."""
+    t0 = time.perf_counter() if t0 is None else t0
+    files = list(files or []) + ["dataset.parquet"]
+    n_calibration = lab.n if n_calibration is None else n_calibration
 
     cal_seed = derived_seed(scene.name, CALIBRATION_SALT)
     cal = label_fresh(scene, d, n_calibration, cal_seed, jobs, out / "calibration.parquet",
-                      progress, fresh)
+                      progress, fresh, executor=executor)
     files.append("calibration.parquet")
     log(f"    calibration: {len(cal.y)} usable releases (seed {cal_seed})")
 
@@ -222,7 +239,7 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
     # precision and coverage of allowed on fresh releases
     fresh_seed = derived_seed(scene.name, FRESH_SALT)
     test = label_fresh(scene, d, n_fresh, fresh_seed, jobs, out / "fresh.parquet",
-                       progress, fresh, least=safety_mod.MIN_FRESH)
+                       progress, fresh, least=safety_mod.MIN_FRESH, executor=executor)
     files.append("fresh.parquet")
     safety = safety_mod.measure(result, np.rint(test.X * u), test.y, seed=fresh_seed)
     result.safety = safety
