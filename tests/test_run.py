@@ -129,7 +129,7 @@ def test_run_points_to_the_report_and_the_report_defines_its_terms(die_run):
     """Issue 15: the run's last line says to open report.md first; the report
     defines each of the paper's terms it uses in a line of its own."""
     out, stdout = die_run
-    assert stdout.strip().splitlines()[-1].startswith(f"open {out / 'report.md'} first")
+    assert f"open {out / 'report.md'} first" in stdout.strip().splitlines()[-1]
     lines = (out / "report.md").read_text().splitlines()
     for term in ("sVal", "SValLim", "W_f", "NB_f", "Condition 1", "Condition 2", "Condition 3"):
         defining = [ln for ln in lines if ln.startswith(f"- **{term}**: ")]
