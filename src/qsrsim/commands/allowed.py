@@ -106,8 +106,8 @@ def format_answer(ans: dict) -> str:
             bounds = ", ".join(f"{p} in [{lo:g}, {hi:g}]" for p, (lo, hi) in box["bounds"].items())
             lines.append(f"    the state lies in box {box['box']} ({bounds or 'the whole limits'}):"
                          f" {box['desired']} of {box['instances']} training releases there "
-                         f"landed desired (lower bound {box['score']:.3f}), below the "
-                         "threshold")
+                         f"landed desired (lower bound {box['score']:.3f})"
+                         + ("" if why.get("no_safe_model") else ", below the threshold"))
         for b in why.get("bad_bins", []):
             lines.append(f"    {b['parameter']} = {ans['state'][b['parameter']]:g} falls in bin "
                          f"{b['bin']}, contribution {b['contribution']:.4g}")
