@@ -61,7 +61,11 @@ def runs(tmp_path_factory):
         r = subprocess.run([sys.executable, "-m", "qsrsim", "run", str(SCENES / f"{name}.toml"),
                             "-n", "400", "--record", "2", "--out", str(out), "--no-progress"],
                            capture_output=True, text=True, cwd=ROOT, timeout=300)
-        assert r.returncode == 0, f"{name}: {r.stderr[-2000:]}"
+        # exit 3: the run finished but failed its own check; with 400 training
+        # releases the safe allowed/3 may allow nothing (issue 12), and says so
+        assert r.returncode in (0, 3), f"{name}: {r.stderr[-2000:]}"
+        if r.returncode == 3:
+            assert r.stdout.strip().splitlines()[-1].startswith("CHECK FAILED"), name
         done[name] = (out, r.stdout)
     return done
 
@@ -106,7 +110,12 @@ def test_run_describes_labels_and_writes_everything(runs, name):
 
 
 def test_every_scene_file_is_run():
-    assert sorted(EXPECTED) == sorted(p.stem for p in SCENES.glob("*.toml"))
+    """Every scene file runs here, except the [uncertainty] variants of a scene
+    that does (tests/test_robustness.py runs one of those end to end)."""
+    stems = sorted(p.stem for p in SCENES.glob("*.toml"))
+    variants = [s for s in stems if s.endswith("_uncertain")]
+    assert all(s[: -len("_uncertain")] in EXPECTED for s in variants)
+    assert sorted(EXPECTED) == [s for s in stems if s not in variants]
 
 
 # ----------------------------------------------------------------------

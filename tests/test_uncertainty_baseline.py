@@ -1,9 +1,14 @@
 """A scene without ``[uncertainty]`` labels exactly the rows it did before
 domain randomisation existed.
 
-The digest below was computed on main (b356304) before the uncertainty
-code was written: die_table, n = 40, seed 7, every column of every row,
-serialised as sorted-key JSON (floats as Python's repr, so bit-exact).
+The digest below is that of die_table, n = 40, seed 7, every column of
+every row, serialised as sorted-key JSON (floats as Python's repr, so
+bit-exact).  It was first computed on main (b356304) before the uncertainty
+code was written (43ac44d6...).  Issue 11 then changed the rows on purpose
+(starts inside S_init's velocity bands and the support's outline, the
+``start_match`` column), so the digest was computed again with issue 11's
+code alone (branch ``real`` at 46171f7, no uncertainty code in it): the
+integrated code gives exactly those rows.
 """
 
 import hashlib
@@ -18,9 +23,9 @@ from qsrsim.world.scene import load_scene
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
-DIE_ROWS_N40_SEED7 = "43ac44d6a6863242e0f30e447396d036d65b058a5aa0c2ea5c07bbde89255089"
+DIE_ROWS_N40_SEED7 = "a2590887849e6a7668726fb6a2ab47f2cf29c5ff287f13f9b89fcba8305e6511"
 COLUMNS = ['instance', 'x', 'y', 'z', 'roll', 'pitch', 'yaw', 'vx', 'vy', 'vz', 'wx', 'wy',
-           'wz', 'label', 'reason', 'steps', 'settled', 'p1', 'p2', 'p3', 'p4', 'p5']
+           'wz', 'label', 'reason', 'steps', 'settled', 'p1', 'p2', 'p3', 'p4', 'p5', 'start_match']
 
 
 def _digest(rows: list[dict]) -> str:
