@@ -90,7 +90,11 @@ def test_readme_sessions_are_true(tmp_path):
                 command += " " + " ".join(SMALL[argv[1]])
             r = subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env,
                                capture_output=True, text=True, timeout=900)
-            assert r.returncode == 0, f"`{command}` exited {r.returncode}:\n{r.stderr}"
+            status = 0          # a shown last line "[exit N]" states another status
+            if shown and re.fullmatch(r"\[exit (\d+)\]", shown[-1].strip()):
+                status = int(shown[-1].strip()[6:-1])
+                shown = shown[:-1]
+            assert r.returncode == status, f"`{command}` exited {r.returncode}:\n{r.stderr}"
             expect_in_order(shown, r.stdout, command)
 
 

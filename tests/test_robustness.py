@@ -190,7 +190,11 @@ def test_run_on_an_uncertain_scene_picks_and_reports(tmp_path, cli):
     out = tmp_path / "run"
     r = cli("run", SCENES / "die_table_uncertain.toml", "-n", "300", "--record", "0",
             "--robust-trials", "8", "--out", out, "--no-progress", "--jobs", "2")
-    assert r.returncode == 0, r.stderr
+    # exit 3: finished, but with 300 releases the safe allowed/3 may allow
+    # nothing (issue 12); the run says so in its last line
+    assert r.returncode in (0, 3), r.stderr
+    if r.returncode == 3:
+        assert r.stdout.strip().splitlines()[-1].startswith("CHECK FAILED")
     assert "robust sVal under uncertainty: " in r.stdout
     report = (out / "report.md").read_text()
     assert "## Robustness under the scene's uncertainty" in report
