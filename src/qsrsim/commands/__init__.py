@@ -62,3 +62,15 @@ def load_scene_arg(args):
     from qsrsim.world.scene import load_scene
     scene = load_scene(args.scene)
     return replace(scene, accept_unsettled=bool(getattr(args, "accept_unsettled", False)))
+
+
+def share_arg(text: str) -> float:
+    """argparse type: a number strictly between 0 and 1 (a target precision)."""
+    import argparse
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0 < value < 1:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 1 (exclusive): {text!r}")
+    return value

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from qsrsim.commands import share_arg
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import AUG_BIN, BIN_MUL, PARAMETERS
 
@@ -54,20 +55,11 @@ def add_arguments(parser) -> None:
                         help="labelled releases of another seed (Parquet, same scene) on "
                              "which the default allowed/3 is calibrated; without it every "
                              "third training row (instance %% 3 == 0) is split off for it")
-    parser.add_argument("--precision", type=_share, default=0.99, metavar="P",
+    parser.add_argument("--precision", type=share_arg, default=0.99, metavar="P",
                         help="target precision of the default allowed/3, met as a one-sided "
                              "95 %% lower bound on the calibration data (default 0.99)")
 
 
-def _share(text: str) -> float:
-    import argparse
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0 < value < 1:
-        raise argparse.ArgumentTypeError(f"must be between 0 and 1 (exclusive): {text!r}")
-    return value
 
 
 def _fmt(v: float) -> str:

@@ -9,20 +9,10 @@ releases, or allows none of them); the last line and the top of
 
 from __future__ import annotations
 
-from qsrsim.commands import add_example_arguments, add_sampling_arguments, executor_from_args, load_scene_arg
+from qsrsim.commands import (add_example_arguments, add_sampling_arguments, executor_from_args,
+                             load_scene_arg, share_arg)
 
 HELP = "run steps 1-4 on a scene and write every artefact (runs/<scene>/)"
-
-
-def _share(text: str) -> float:
-    import argparse
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0 < v < 1:
-        raise argparse.ArgumentTypeError(f"must be between 0 and 1 (exclusive): {text!r}")
-    return v
 
 
 def add_arguments(p):
@@ -35,7 +25,7 @@ def add_arguments(p):
     p.add_argument("--robust-trials", type=int, default=200, metavar="K",
                    help="scenes with [uncertainty]: noisy releases per candidate of the "
                         "robust sVal (default 200)")
-    p.add_argument("--precision", type=_share, default=0.99, metavar="P",
+    p.add_argument("--precision", type=share_arg, default=0.99, metavar="P",
                    help="target precision of the default allowed/3, met as a one-sided "
                         "95 %% lower bound on the calibration releases (default 0.99)")
     p.add_argument("--calibration", type=int, default=None, metavar="N",
