@@ -27,3 +27,18 @@ def cli():
 def die_scene():
     from qsrsim.world.scene import load_scene
     return load_scene(SCENES / "die_table.toml")
+
+
+#: the smallest valid scene file (a die over a table top), for tests to extend
+MINIMAL_SCENE = """
+name = "t"
+[object1]
+name = "die"
+mass = 0.02
+shapes = [ { type = "box", size = [0.04, 0.04, 0.04] } ]
+[object2]
+name = "table"
+shapes = [ { type = "box", size = [1.0, 0.6, 0.04], offset = [0.0, 0.0, 0.73] } ]
+[example]
+z = 0.8
+"""

@@ -6,21 +6,11 @@ import numpy as np
 import pytest
 import trimesh
 
+from conftest import MINIMAL_SCENE
 from qsrsim.core.errors import SceneError
 from qsrsim.world.scene import load_scene
 
-GOOD = """
-name = "t"
-[object1]
-name = "die"
-mass = 0.02
-shapes = [ { type = "box", size = [0.04, 0.04, 0.04] } ]
-[object2]
-name = "table"
-shapes = [ { type = "box", size = [1.0, 0.6, 0.04], offset = [0.0, 0.0, 0.73] } ]
-[example]
-z = 0.8
-"""
+GOOD = MINIMAL_SCENE
 
 
 def write(tmp_path, text, name="s.toml"):

@@ -18,20 +18,9 @@ from qsrsim.sample.uncertainty import (TRIAL_FACTOR_TAG, add_noise, draw_factors
 from qsrsim.world.scene import FACTORS, Uncertainty, load_scene
 from qsrsim.world.sim import Simulator
 
-from conftest import SCENES
+from conftest import MINIMAL_SCENE, SCENES
 
-BASE = """
-name = "t"
-[object1]
-name = "die"
-mass = 0.02
-shapes = [ { type = "box", size = [0.04, 0.04, 0.04] } ]
-[object2]
-name = "table"
-shapes = [ { type = "box", size = [1.0, 0.6, 0.04], offset = [0.0, 0.0, 0.73] } ]
-[example]
-z = 0.8
-"""
+BASE = MINIMAL_SCENE
 
 
 def scene_file(tmp_path, extra):
