@@ -180,28 +180,28 @@ other axis beats it: A_J+M_J > A_K+M_K for the lower ranks J < K and
 A_J+M_J >= A_K+M_K for the higher ones.
 *%
 up_face(S,O1,F) :- up_candidate(S,O1,F,_,_), not beaten(S,O1,F).
-up_face(final(I),O1,top) :-
-    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
+up_face(S,O1,top) :-
+    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B1 = A1+M1, B1 <= T,
     A2+M2 >= B1, A3+M3 >= B1, A4+M4 >= B1, A5+M5 >= B1, A6+M6 >= B1.
-up_face(final(I),O1,bottom) :-
-    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
+up_face(S,O1,bottom) :-
+    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B2 = A2+M2, B2 <= T,
     A1+M1 > B2, A3+M3 >= B2, A4+M4 >= B2, A5+M5 >= B2, A6+M6 >= B2.
-up_face(final(I),O1,front) :-
-    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
+up_face(S,O1,front) :-
+    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B3 = A3+M3, B3 <= T,
     A1+M1 > B3, A2+M2 > B3, A4+M4 >= B3, A5+M5 >= B3, A6+M6 >= B3.
-up_face(final(I),O1,back) :-
-    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
+up_face(S,O1,back) :-
+    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B4 = A4+M4, B4 <= T,
     A1+M1 > B4, A2+M2 > B4, A3+M3 > B4, A5+M5 >= B4, A6+M6 >= B4.
-up_face(final(I),O1,left) :-
-    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
+up_face(S,O1,left) :-
+    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B5 = A5+M5, B5 <= T,
     A1+M1 > B5, A2+M2 > B5, A3+M3 > B5, A4+M4 > B5, A6+M6 >= B5.
-up_face(final(I),O1,right) :-
-    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
+up_face(S,O1,right) :-
+    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B6 = A6+M6, B6 <= T,
     A1+M1 > B6, A2+M2 > B6, A3+M3 > B6, A4+M4 > B6, A5+M5 > B6.
 
@@ -216,8 +216,8 @@ heading H.
 *%
 no_face_up(S,O1,T,H) :- state(S), faced(O1), tilt_pose(S,O1,T,H),
     not some_face_up(S,O1).
-no_face_up(final(I),O1,T,H) :- tilt_pose(final(I),O1,T,H),
-    face_angles(final(I),O1,A1,A2,A3,A4,A5,A6),
+no_face_up(S,O1,T,H) :- tilt_pose(S,O1,T,H),
+    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,Tol),
     A1+M1 > Tol, A2+M2 > Tol, A3+M3 > Tol,
     A4+M4 > Tol, A5+M5 > Tol, A6+M6 > Tol.

@@ -3,9 +3,10 @@
 % input form of schema.lp.
 %
 % A state comes as the full form (state(S) plus one fact per
-% measurement, schema.lp) or, for the final state final(I) of a sampled
-% instance, as the one compact fact final_measured/23 declared here.
-% This file is the only one that reads final_measured/23.  It derives,
+% measurement, schema.lp) or, for the final state final(I) and the start
+% initial(I) of a sampled instance, as the one compact fact measured/23
+% declared here.  This file is the only one that reads measured/23
+% (orientation.lp reads its face_angles/8).  It derives,
 % for every state S of either form, the tuples below; rcc8.lp and the
 % aspect files read these (orientation.lp also reads face_angle/4 of a
 % full-form state, whose faces are given by name).  A user's own rules,
@@ -17,84 +18,93 @@
 % =====================================================================
 
 % optional inputs (no warning when absent)
-#defined final_measured/23.
+#defined measured/23.
 #defined state/1.
 #defined surface_area/2.
 
-%*! final_measured(I,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B)
-Input, the compact form of state final(I) of object1 (object1/1) over
-object2 (object2/2): the measurements the vocabulary reads, in one fact
-(about seven times less text to parse than the full form).  Arguments,
-with the full-form fact each one stands for:
-  I        the sampled instance (instance/1)
-  X        x (mm) of object1's origin        position(final(I),O1,X,_,_)
-  Y        y (mm) of object1's origin        position(final(I),O1,_,Y,_)
-  L        lowest marker z (mm)              lowest(final(I),O1,L)
-  U        highest marker z (mm)             highest(final(I),O1,U)
-  T        tilt (mrad)                       tilt(final(I),O1,T)
-  H        tilt heading (mrad)               tilt_heading(final(I),O1,H)
-  Ftop     angle (mrad) of axis top to +z    face_angle(final(I),O1,top,Ftop)
+%*! measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B)
+Input, the compact form of state S of object1 (object1/1) over object2
+(object2/2): the measurements the vocabulary reads, in one fact (about
+seven times less text to parse than the full form).  The labelling batch gives every sampled instance I
+(instance/1) this way: its final state S = final(I) and its start
+S = initial(I) (start.lp); the example's states come in the full form.
+A state is given in one form only.  Arguments, with the full-form fact
+each one stands for:
+  S        the state (final(I) or initial(I))
+  X        x (mm) of object1's origin        position(S,O1,X,_,_)
+  Y        y (mm) of object1's origin        position(S,O1,_,Y,_)
+  L        lowest marker z (mm)              lowest(S,O1,L)
+  U        highest marker z (mm)             highest(S,O1,U)
+  T        tilt (mrad)                       tilt(S,O1,T)
+  H        tilt heading (mrad)               tilt_heading(S,O1,H)
+  Ftop     angle (mrad) of axis top to +z    face_angle(S,O1,top,Ftop)
   Fbottom  angle of axis bottom (-z)         (all six axes, as in the
   Ffront   angle of axis front (+x)           full form; orientation.lp
   Fback    angle of axis back (-x)            decides which count)
   Fleft    angle of axis left (+y)
   Fright   angle of axis right (-y)
-  Vx       linear velocity x (mm/s)          lin_vel(final(I),O1,Vx,_,_)
-  Vy       linear velocity y (mm/s)          lin_vel(final(I),O1,_,Vy,_)
-  Vz       linear velocity z (mm/s)          lin_vel(final(I),O1,_,_,Vz)
-  Wx       angular velocity x (mrad/s)       ang_vel(final(I),O1,Wx,_,_)
-  Wy       angular velocity y (mrad/s)       ang_vel(final(I),O1,_,Wy,_)
-  Wz       angular velocity z (mrad/s)       ang_vel(final(I),O1,_,_,Wz)
-  A1       area (mm2) of object1's xy hull   xy_area(final(I),O1,A1)
-  Ov       overlap area (mm2) of the hulls   xy_overlap(final(I),O1,O2,Ov)
-  G        gap (mm) between the hulls        xy_gap(final(I),O1,O2,G)
-  B        gap (mm) between the boundaries   xy_boundary_gap(final(I),O1,O2,B)
+  Vx       linear velocity x (mm/s)          lin_vel(S,O1,Vx,_,_)
+  Vy       linear velocity y (mm/s)          lin_vel(S,O1,_,Vy,_)
+  Vz       linear velocity z (mm/s)          lin_vel(S,O1,_,_,Vz)
+  Wx       angular velocity x (mrad/s)       ang_vel(S,O1,Wx,_,_)
+  Wy       angular velocity y (mrad/s)       ang_vel(S,O1,_,Wy,_)
+  Wz       angular velocity z (mrad/s)       ang_vel(S,O1,_,_,Wz)
+  A1       area (mm2) of object1's xy hull   xy_area(S,O1,A1)
+  Ov       overlap area (mm2) of the hulls   xy_overlap(S,O1,O2,Ov)
+  G        gap (mm) between the hulls        xy_gap(S,O1,O2,G)
+  B        gap (mm) between the boundaries   xy_boundary_gap(S,O1,O2,B)
 Object2's hull area is surface_area/2.  Not given: z, euler/5, speed/3,
-ang_speed/3 (the vocabulary does not read them of a final state).
+ang_speed/3 (the vocabulary does not read them of a sampled state).
 *%
+
+%*! state_given(S)
+State S is given, in either form (state/1 or measured/23).
+*%
+state_given(S) :- state(S).
+state_given(S) :- measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! heights(S,O1,L,U)
 Object1's lowest marker z is L and its highest U (mm) in state S.
 *%
 heights(S,O1,L,U) :- state(S), object1(O1), lowest(S,O1,L), highest(S,O1,U).
-heights(final(I),O1,L,U) :- object1(O1),
-    final_measured(I,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
+heights(S,O1,L,U) :- object1(O1),
+    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! origin_xy(S,O1,X,Y)
 Object1's origin lies at X,Y (mm) in state S.
 *%
 origin_xy(S,O1,X,Y) :- state(S), object1(O1), position(S,O1,X,Y,_).
-origin_xy(final(I),O1,X,Y) :- object1(O1),
-    final_measured(I,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
+origin_xy(S,O1,X,Y) :- object1(O1),
+    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! tilt_pose(S,O1,T,H)
 Object1's tilt is T and its tilt heading H (mrad) in state S.
 *%
 tilt_pose(S,O1,T,H) :- state(S), object1(O1), tilt(S,O1,T), tilt_heading(S,O1,H).
-tilt_pose(final(I),O1,T,H) :- object1(O1),
-    final_measured(I,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
+tilt_pose(S,O1,T,H) :- object1(O1),
+    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! face_angles(S,O1,Ftop,Fbottom,Ffront,Fback,Fleft,Fright)
 The angles (mrad) of object1's six local axes to +z in the compact state
-S = final(I), in this order.  A
-full-form state gives face_angle/4 per face instead.
+S (measured/23), in this order.  A full-form state gives face_angle/4
+per face instead.
 *%
-face_angles(final(I),O1,Ft,Fb,Ff,Fk,Fl,Fr) :- object1(O1),
-    final_measured(I,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
+face_angles(S,O1,Ft,Fb,Ff,Fk,Fl,Fr) :- object1(O1),
+    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! velocity(S,O1,Vx,Vy,Vz)
 Object1's linear velocity (mm/s) in state S.
 *%
 velocity(S,O1,Vx,Vy,Vz) :- state(S), object1(O1), lin_vel(S,O1,Vx,Vy,Vz).
-velocity(final(I),O1,Vx,Vy,Vz) :- object1(O1),
-    final_measured(I,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
+velocity(S,O1,Vx,Vy,Vz) :- object1(O1),
+    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! spin(S,O1,Wx,Wy,Wz)
 Object1's angular velocity (mrad/s, about the world axes) in state S.
 *%
 spin(S,O1,Wx,Wy,Wz) :- state(S), object1(O1), ang_vel(S,O1,Wx,Wy,Wz).
-spin(final(I),O1,Wx,Wy,Wz) :- object1(O1),
-    final_measured(I,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
+spin(S,O1,Wx,Wy,Wz) :- object1(O1),
+    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! xy_pair(S,O1,O2,A1,A2,Ov,G,B)
 All measurements of the xy hulls of object1 (area A1) and object2
@@ -105,6 +115,6 @@ xy_pair(S,O1,O2,A1,A2,Ov,G,B) :-
     xy_area(S,O1,A1), xy_area(S,O2,A2),
     xy_overlap(S,O1,O2,Ov), xy_gap(S,O1,O2,G),
     xy_boundary_gap(S,O1,O2,B).
-xy_pair(final(I),O1,O2,A1,A2,Ov,G,B) :- object1(O1), object2(O2,_),
+xy_pair(S,O1,O2,A1,A2,Ov,G,B) :- object1(O1), object2(O2,_),
     surface_area(O2,A2),
-    final_measured(I,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
+    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).

@@ -161,7 +161,7 @@ def test_full_form_decides_as_the_reference(seed):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_compact_form_decides_as_the_full_form(seed):
-    """final_measured/23 gives the same holds/3 and labels as the full form."""
+    """measured/23 of final(I) gives the same holds/3 and labels as the full form."""
     keep = ("holds", "label", "label_mismatch")
     for rng, w, consts in worlds(100 + seed, 8):
         base = scene_text(w) + full_facts("goal", random_measurement(rng, w, consts))
@@ -177,6 +177,37 @@ def test_compact_form_decides_as_the_full_form(seed):
         new = {s for s in shown(asp.encoding_paths(LABEL_FILES), compact, consts, "")
                if s.startswith(keep)}
         assert old == new, (w, consts, sorted(old ^ new)[:8])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_compact_start_decides_as_the_full_form(seed):
+    """measured/23 of initial(I) gives the same holds/3 and start_match/2 as
+    the full form (issue 16); the reference predates start.lp, so both forms
+    go through the package's encodings."""
+    keep = ("holds", "label", "label_mismatch", "start_match")
+    matched = 0
+    for rng, w, consts in worlds(300 + seed, 6):
+        m_init = random_measurement(rng, w, consts)
+        base = (scene_text(w) + full_facts("init", m_init)
+                + full_facts("goal", random_measurement(rng, w, consts)))
+        full = compact = base
+        for i in range(40):
+            m, m0 = random_measurement(rng, w, consts), random_measurement(rng, w, consts)
+            if rng.random() < 0.3:          # S_init's own measurements: a matching start
+                m0 = m_init
+            full += full_facts(f"final({i})", m) + full_facts(f"initial({i})", m0)
+            compact += (schema.measurement_facts(f"final({i})", MODEL, m)
+                        + schema.measurement_facts(f"initial({i})", MODEL, m0))
+        assert "state(initial(" not in compact and "measured(initial(" in compact
+        full += "instance(0..39).\n"
+        compact += "instance(0..39).\n"
+        files = asp.encoding_paths(LABEL_FILES)
+        old = {s for s in shown(files, full, consts, "") if s.startswith(keep)}
+        new = {s for s in shown(files, compact, consts, "") if s.startswith(keep)}
+        assert sum(s.startswith("start_match") for s in old) == 40
+        assert old == new, (w, consts, sorted(old ^ new)[:8])
+        matched += sum(s.startswith("start_match") and s.endswith(",1)") for s in new)
+    assert matched > 0
 
 
 def reference_label_batch(base, results, consts, aspects):

@@ -4,7 +4,7 @@
 Facts are produced as ASP text, which clingo parses in one go per batch
 (measured faster than adding thousands of symbols through the backend
 from Python, see ``benchmarks/bench_asp.py``).  The final states of a
-labelled batch use the compact form ``final_measured/23`` (one fact per
+labelled batch and their starts use the compact form ``measured/23`` (one fact per
 state, the values the vocabulary reads): clingo's parse time grows with
 the number of facts and terms, and a batch has thousands of states.
 """
@@ -73,7 +73,7 @@ def scene_facts(model: SceneModel) -> str:
     return "\n".join(lines) + "\n"
 
 
-#: faces in the order of final_measured/23's angle arguments
+#: faces in the order of measured/23's angle arguments
 COMPACT_FACES = ("top", "bottom", "front", "back", "left", "right")
 
 
@@ -81,14 +81,15 @@ def measurement_facts(term: str, model: SceneModel, m: dict,
                       compact: bool | None = None) -> str:
     """Facts of one measured state ``m`` (from :func:`qsrsim.world.measure.measure`).
 
-    ``compact`` (default: whether ``term`` is a final state ``final(I)``)
-    writes the one fact ``final_measured/23`` instead of the full form.
+    ``compact`` (default: whether ``term`` is the final state ``final(I)``
+    or the start ``initial(I)`` of a sampled instance) writes the one fact
+    ``measured/23`` instead of the full form.
     """
     if compact is None:
-        compact = term.startswith("final(")
+        compact = term.startswith(("final(", "initial("))
     _check_measured(term, m)
     if compact:
-        return final_measured_fact(term[len("final("):-1], m)
+        return measured_fact(term, m)
     o1, o2 = model.object1, model.object2
     x, y, z = m["position"]
     r, p, yw = m["euler"]
@@ -129,8 +130,8 @@ def _check_measured(term: str, m: dict) -> None:
                      zip(("xy_area", "xy_area", "xy_overlap"), m["xy"][:3]))
 
 
-def final_measured_fact(index, m: dict) -> str:
-    """The compact fact ``final_measured/23`` of final state ``final(index)``.
+def measured_fact(term: str, m: dict) -> str:
+    """The compact fact ``measured/23`` of state ``term`` (logic/state_input.lp).
 
     Object2's area (``m["xy"][1]``) is not repeated: it is the scene fact
     ``surface_area/2``.  A face object1 does not have gets the angle
@@ -142,7 +143,7 @@ def final_measured_fact(index, m: dict) -> str:
     values = [x, y, m["lowest"], m["highest"], m["tilt"], m["tilt_heading"],
               *(fa.get(f, "#sup") for f in COMPACT_FACES),
               *m["lin_vel"], *m["ang_vel"], a1, ov, gap, bgap]
-    return f"final_measured({index},{','.join(map(str, values))}).\n"
+    return f"measured({term},{','.join(map(str, values))}).\n"
 
 
 def state_facts(term: str, model: SceneModel, state: BodyState) -> str:

@@ -122,7 +122,7 @@ def simulate_chunk(task: ChunkTask) -> list[Simulated]:
     for k, r in enumerate(rollouts):
         i = task.start + k
         facts = None
-        if r.ok:   # the final state (compact) and the start (full form)
+        if r.ok:   # the final state and the start, both compact (measured/23)
             facts = (schema.measurement_facts(schema.term_final(i), w.model, next(measured))
                      + schema.measurement_facts(schema.term_initial(i), w.model, next(started)))
         out.append(Simulated(i, r.reason, r.steps, r.settled, facts))
@@ -151,7 +151,8 @@ def label_facts(scene: Scene, results: list[Simulated]) -> str:
 
     The instances are written as ranges (``instance(0..24;26..499).``);
     the final states are the workers' text (the compact form
-    ``final_measured/23``, see :func:`qsrsim.describe.schema.measurement_facts`).
+    ``measured/23`` of final(I) and initial(I), see
+    :func:`qsrsim.describe.schema.measurement_facts`).
     """
     done = [(r.instance, r.facts) for r in results if not r.reason]
     parts = [_instance_ranges([i for i, _ in done])]
