@@ -1,19 +1,27 @@
-"""Step-2 throughput: `qsrsim label` against a bare pybullet loop.
+"""Step-2 throughput: `qsrsim label` against the bare physics (issue 16).
 
-Measures, for N die/table instances with J worker processes:
-  * the bare loop: the same initial states released in the same pybullet
-    world by J processes, nothing else (no measurement, no ASP, no file);
-  * the pipeline: qsrsim.sample.label.label_dataset (simulate + measure + describe
-    and label in ASP + Parquet), in process;
-  * one grounding labelling all N final states (qsrsim.sample.label.label_batch);
-  * the whole command `qsrsim label -n N --jobs J` as a subprocess.
+For N die/table instances with J worker processes, median of R runs in
+one run of this script, each of the first three timed as a whole process:
+  * bare: ``benchmarks/bare_release.py STATES.npy --jobs J``, a program in
+    plain pybullet (no qsrsim code) releasing the very states the command
+    samples (written to STATES.npy first) with the same physics and rest
+    rule; its physics steps are checked against the dataset's ``steps``;
+  * command: ``qsrsim label scenes/die_table.toml -n N --jobs J``;
+  * start-up: ``qsrsim label scenes/die_table.toml -n 2 --jobs 1``;
+and in process:
+  * pipeline: ``qsrsim.sample.label.label_dataset`` (simulate, measure,
+    describe and label in ASP, Parquet);
+  * grounding: one ``label_batch`` of the N instances as the workers
+    write them (final state and start, ``measured/23``).
+Prints the medians, min and max, and the ratios to bare.  Not a test: the
+figures depend on the machine (and on who else uses it).
+
 Run:  python benchmarks/bench_label.py [-n 3000] [--jobs 2] [--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 import statistics
 import subprocess
 import sys
@@ -21,80 +29,97 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = ROOT / "scenes" / "die_table.toml"
-
-_SIM = {}
-
-
-def _bare_init(scene):
-    from qsrsim.world.sim import Simulator
-    _SIM["sim"] = Simulator(scene, updated=True)
+BARE = ROOT / "benchmarks" / "bare_release.py"
 
 
-def _bare_chunk(states):
-    sim = _SIM["sim"]
-    return sum(sim.release(s).steps for s in states)
+def timed(cmd) -> tuple[float, str]:
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    t = time.perf_counter() - t0
+    if r.returncode:
+        sys.exit(f"{' '.join(map(str, cmd))} failed: {r.stderr.strip()}")
+    return t, r.stdout
 
 
-def bare(scene, states, jobs):
-    chunks = [states[i:i + 25] for i in range(0, len(states), 25)]
-    t = time.perf_counter()
-    with mp.get_context("fork").Pool(jobs, initializer=_bare_init, initargs=(scene,)) as pool:
-        steps = sum(pool.imap(_bare_chunk, chunks))
-    return time.perf_counter() - t, steps
+def label_cmd(n, jobs, out):
+    return [sys.executable, "-m", "qsrsim", "label", str(SCENE), "-n", str(n),
+            "--seed", "0", "--jobs", str(jobs), "--fresh", "-o", str(out)]
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def line(name, xs, bare=None):
+    m = statistics.median(xs)
+    text = f"{name:<34} {m:7.3f} s  (min {min(xs):.3f}, max {max(xs):.3f})"
+    if bare is not None:
+        text += f"  ratio to bare {m / bare:.2f}"
+    return text
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-n", type=int, default=3000)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
 
-    from qsrsim.sample import label
+    import pyarrow.parquet as pq
+    from qsrsim import PARAMETERS
     from qsrsim.describe.example import describe
-    from qsrsim.sample.limits import compute_limits, sample
+    from qsrsim.sample import label
+    from qsrsim.sample.limits import compute_limits
+    from qsrsim.sample.worker import close_worker_scenes, scene_ref
     from qsrsim.world.scene import load_scene
 
     scene = load_scene(SCENE)
     d = describe(scene)
-    states = sample(compute_limits(d).si, args.n, 0)
-
-    bare_t, pipe_t, cmd_t = [], [], []
-    for r in range(args.repeats):
-        t, steps = bare(scene, states, args.jobs)
-        bare_t.append(t)
-        with tempfile.TemporaryDirectory() as tmp:
+    states = np.asarray(compute_limits(d).sample(args.n, 0), dtype=float)  # as the command
+    times = {k: [] for k in ("bare", "command", "startup", "pipeline", "grounding")}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        npy = tmp / "states.npy"
+        np.save(npy, states)
+        bare_steps = cmd_steps = None
+        for r in range(args.repeats):
+            t, out = timed([sys.executable, str(BARE), str(npy), "--jobs", str(args.jobs)])
+            times["bare"].append(t)
+            bare_steps = int(out.split()[-1])
+            t, _ = timed(label_cmd(args.n, args.jobs, tmp / "c.parquet"))
+            times["command"].append(t)
+            t, _ = timed(label_cmd(2, 1, tmp / "s.parquet"))
+            times["startup"].append(t)
             t0 = time.perf_counter()
-            res = label.label_dataset(scene, args.n, 0, args.jobs, Path(tmp) / "d.parquet",
+            res = label.label_dataset(scene, args.n, 0, args.jobs, tmp / f"p{r}.parquet",
                                       progress=False, description=d)
-            pipe_t.append(time.perf_counter() - t0)
-            t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "qsrsim", "label", str(SCENE), "-n", str(args.n),
-                            "--jobs", str(args.jobs), "-o", str(Path(tmp) / "c.parquet")],
-                           check=True, capture_output=True)
-            cmd_t.append(time.perf_counter() - t0)
+            times["pipeline"].append(time.perf_counter() - t0)
+        table = pq.read_table(tmp / "c.parquet").sort_by("instance")
+        same_states = np.array_equal(
+            np.column_stack([table.column(p).to_numpy() for p in PARAMETERS]), states)
+        cmd_steps = int(np.sum(table.column("steps").to_numpy()))
 
-    from qsrsim.sample.worker import close_worker_scenes, scene_ref
     base = d.label_base()
-    results = label.simulate_chunk(label.ChunkTask(scene_ref(scene, d.model, base), 0, states))
+    results = label.simulate_chunk(label.ChunkTask(scene_ref(scene, d.model, base), 0,
+                                                   list(states)))
     close_worker_scenes()
-    ground_t = []
     for _ in range(args.repeats):
         t0 = time.perf_counter()
         label.label_batch(scene, base, results)
-        ground_t.append(time.perf_counter() - t0)
+        times["grounding"].append(time.perf_counter() - t0)
 
-    b, p, c, g = (statistics.median(x) for x in (bare_t, pipe_t, cmd_t, ground_t))
+    b = statistics.median(times["bare"])
     print(f"die/table, n={args.n}, jobs={args.jobs}, median of {args.repeats} "
-          f"({res.desired} desired, {res.undesired} undesired, {steps / args.n:.0f} steps/instance)")
-    print(f"bare pybullet loop      {b:6.2f} s  {args.n / b:7.0f} instances/s")
-    print(f"label_dataset pipeline  {p:6.2f} s  {args.n / p:7.0f} instances/s  "
-          f"ratio to bare {b / p:.2f}")
-    print(f"one grounding, {args.n} final states: {g * 1000:.0f} ms")
-    print(f"`qsrsim label -n {args.n} --jobs {args.jobs}` command: {c:.2f} s")
+          f"({res.desired} desired, {res.undesired} undesired)")
+    print(f"physics steps: bare {bare_steps}, command {cmd_steps} "
+          f"({'same' if bare_steps == cmd_steps else 'DIFFERENT'}; "
+          f"{cmd_steps / args.n:.0f} per instance); "
+          f"states {'same' if same_states else 'DIFFERENT'}")
+    print(line("bare_release.py (process)", times["bare"]))
+    print(line(f"qsrsim label -n {args.n} (process)", times["command"], b))
+    print(line("start-up, qsrsim label -n 2", times["startup"], b))
+    print(line("label_dataset pipeline (in process)", times["pipeline"], b))
+    print(line(f"one grounding, {args.n} instances", times["grounding"], b))
 
 
 if __name__ == "__main__":

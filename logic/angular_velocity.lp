@@ -2,7 +2,7 @@
 % angular_velocity.lp -- aspect P5: angular velocity of object1.
 %
 % Input: spin/5 of state_input.lp (ang_vel/5 of schema.lp, about the
-% world axes, or final_measured/23).
+% world axes, or measured/23).
 %
 % Each component gets a sign with the dead band spin_tol.  No spinning
 % component: not_rotating; exactly one: rotating_pos_<axis> or

@@ -2,7 +2,7 @@
 % linear_velocity.lp -- aspect P4: linear velocity of object1.
 %
 % Input: velocity/5 of state_input.lp (lin_vel/5 of schema.lp, or
-% final_measured/23).
+% measured/23).
 %
 % Each world component of the velocity gets a sign: +1 when it exceeds
 % move_tol, -1 when it is below -move_tol, 0 otherwise.  The 27 sign

@@ -3,7 +3,7 @@
 % object2 (their convex hulls, measured by Python as areas and gaps).
 %
 % Input: xy_pair/8 of state_input.lp (from xy_area/3, xy_overlap/4,
-% xy_gap/4, xy_boundary_gap/4 of schema.lp, or final_measured/23).
+% xy_gap/4, xy_boundary_gap/4 of schema.lp, or measured/23).
 % rcc8/4 is a helper relation for connectedness.lp; it is not one of
 % the five aspects and declares no vocabulary/4 fact.
 %

@@ -14,10 +14,10 @@
 %
 % A state comes in one of two forms.  The full form is state(S) plus the
 % measurement facts below, at most one fact per measurement, state and
-% object (Python writes it for init, goal and initial(I); qsrsim
-% describe --facts writes it).  The compact form final_measured/23
-% (state_input.lp) carries in one fact what the description vocabulary
-% reads of a final state final(I); Python writes it for the final states
+% object (Python writes it for init and goal; qsrsim describe --facts
+% writes it).  The compact form measured/23 (state_input.lp) carries in
+% one fact what the description vocabulary reads of a state; Python
+% writes it for the starts initial(I) and for the final states
 % of a labelled batch, where parsing dominates.  Both forms give the same
 % holds/3 for the same measurements.
 % =====================================================================
@@ -72,7 +72,7 @@ Half extents (mm) of object1's markers along its local axes.
 %*! surface_area(O2,A)
 Area (mm2) of the convex hull of the xy projection of object2's surface
 markers.  Object2 does not move, so this is xy_area(S,O2,A) of every
-state; the compact form final_measured/23 (state_input.lp) takes it
+state; the compact form measured/23 (state_input.lp) takes it
 from here.
 *%
 
@@ -153,6 +153,6 @@ boundaries touch or cross.
 *%
 
 % ----------------------- compact final states -------------------------
-% final_measured/23, the compact form of a final state final(I), is
+% measured/23, the compact form of a state (final(I), initial(I)), is
 % declared argument by argument in state_input.lp, which also derives
 % from either form what the vocabulary reads.

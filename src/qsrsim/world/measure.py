@@ -20,7 +20,7 @@ from qsrsim.world.geometry import (FACE_NORMALS, FACES, Markers, Surface, euler_
 from qsrsim.core.params import AREA_SCALE, UNIT_SCALE
 from qsrsim.world.scene import Scene
 
-#: the six local axes, named by their faces (the order of final_measured/23)
+#: the six local axes, named by their faces (the order of measured/23)
 AXIS_FACES = FACES[:6]
 
 
