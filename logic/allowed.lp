@@ -339,6 +339,16 @@ narrower than the limits.
 *%
 refused_box_bound(A,O1,O2,P,Lo,Hi) :- refused_in_box(A,O1,O2,B,_,_,_),
     box(A,O1,O2,B,P,Lo,Hi), safe_limit(A,O1,O2,P,L,H), (Lo,Hi) != (L,H).
+refused_box_bound(A,O1,O2,F,Lo,Hi) :- refused_in_box(A,O1,O2,B,_,_,_),
+    box(A,O1,O2,B,F,Lo,Hi), safe_feature_limit(A,O1,O2,F,L,H), (Lo,Hi) != (L,H).
+
+%*! touchdown_point(A,O1,O2,F,V)
+The given state comes down through object2's surface height at F = V (mm),
+F in td_x, td_y (only when the box model bounds the touchdown point and the
+state lies inside the step-2 limits; see touchdown.lp).
+*%
+touchdown_point(A,O1,O2,F,V) :- feature_value(given,A,O1,O2,F,V),
+    safe_feature_limit(A,O1,O2,F,_,_).
 
 %*! candidate_condition(K,A,O1,O2,C)
 Shown for batch candidates K: the paper's condition C holds (both modes).
@@ -359,6 +369,7 @@ Shown in mode safe: the results hold no safe box, so nothing is allowed
 #show refused_outside_limits/4.
 #show refused_in_box/7.
 #show refused_box_bound/6.
+#show touchdown_point/5.
 #show no_safe_model(A,O1,O2) : no_safe_model(A,O1,O2), allowed_mode = safe.
 #show unknown_mode/1.
 #show unknown_parameter(A,O1,O2,P) : unknown_parameter(given,A,O1,O2,P).

@@ -16,6 +16,7 @@
 % =====================================================================
 
 #defined safe_limit/6.
+#defined safe_touchdown/5.
 
 %*! #const repair_margin_permille=100.
 Margin kept inside the target region, per side, in permille of its width
@@ -76,29 +77,133 @@ Region R shrunk by the margin on both sides.
 region_inner(A,O1,O2,R,P,Lo+M,Hi-M) :- region_bound(A,O1,O2,R,P,Lo,Hi),
     M = (Hi-Lo) * repair_margin_permille / 1000.
 
-%*! repair_target(A,O1,O2,R,P,T)
-The nearest value to the (clamped) given value of P inside region R.
+%*! repair_projection(A,O1,O2,R,P,T)
+The nearest value to the (clamped) given value of P inside region R, each
+parameter on its own.
 *%
-repair_target(A,O1,O2,R,P,Lo) :- region_inner(A,O1,O2,R,P,Lo,_),
+repair_projection(A,O1,O2,R,P,Lo) :- region_inner(A,O1,O2,R,P,Lo,_),
     repair_from(A,O1,O2,P,V), V < Lo.
-repair_target(A,O1,O2,R,P,Hi) :- region_inner(A,O1,O2,R,P,Lo,Hi),
+repair_projection(A,O1,O2,R,P,Hi) :- region_inner(A,O1,O2,R,P,Lo,Hi),
     repair_from(A,O1,O2,P,V), V > Hi, V >= Lo.
-repair_target(A,O1,O2,R,P,V) :- region_inner(A,O1,O2,R,P,Lo,Hi),
+repair_projection(A,O1,O2,R,P,V) :- region_inner(A,O1,O2,R,P,Lo,Hi),
     repair_from(A,O1,O2,P,V), Lo <= V, V <= Hi.
+
+% ---------------------------------------------------------------------
+% Touchdown bounds (touchdown.lp): a box may also bound where the release
+% comes down, td = (x, y) + (vx, vy) T / 1000.  The other parameters are
+% projected first; the fall time T then follows from the projected z and
+% vz, and x (y) moves to the nearest value that keeps both x and td_x
+% (y and td_y) inside the region.  A region where no such x (y) exists is
+% not a repair target.
+% ---------------------------------------------------------------------
+
+%*! touchdown_pair(P,F)
+Parameter P is moved to bring touchdown feature F into a region.
+*%
+touchdown_pair(x,td_x). touchdown_pair(y,td_y).
+
+%*! touchdown_velocity(P,V)
+V is the velocity that carries parameter P during the fall.
+*%
+touchdown_velocity(x,vx). touchdown_velocity(y,vy).
+
+%*! region_fall(A,O1,O2,R,D)
+Region R bounds a touchdown feature and its projected release lies above
+the surface: D = vz^2 + 2 G (z - H) for the projected z, vz.
+*%
+region_fall(A,O1,O2,R,VZ*VZ + 2*G*(Z-H)) :- region_inner(A,O1,O2,R,td_x,_,_),
+    safe_touchdown(A,O1,O2,H,G), repair_projection(A,O1,O2,R,z,Z),
+    repair_projection(A,O1,O2,R,vz,VZ), Z > H.
+
+%*! region_root(A,O1,O2,R,I,Q)
+Newton's iteration for isqrt(D) of region R (as td_root/6 of touchdown.lp).
+*%
+region_root(A,O1,O2,R,0,46341) :- region_fall(A,O1,O2,R,_).
+region_root(A,O1,O2,R,I+1,Q2) :- region_root(A,O1,O2,R,I,Q), region_fall(A,O1,O2,R,D),
+    I < td_sqrt_steps, Q2 = (Q + D/Q) / 2, Q2 < Q.
+
+%*! region_time(A,O1,O2,R,T)
+Milliseconds of free flight of region R's projected release.
+*%
+region_time(A,O1,O2,R,1000*(VZ+Q)/G) :- region_root(A,O1,O2,R,_,Q),
+    region_fall(A,O1,O2,R,D), (Q + D/Q) / 2 >= Q,
+    safe_touchdown(A,O1,O2,_,G), repair_projection(A,O1,O2,R,vz,VZ).
+region_time(A,O1,O2,R,0) :- region_inner(A,O1,O2,R,td_x,_,_),
+    safe_touchdown(A,O1,O2,H,_), repair_projection(A,O1,O2,R,z,Z), Z <= H.
+
+%*! touchdown_offset(A,O1,O2,R,P,O)
+In region R, the fall carries P by O (mm): td = P + O.
+*%
+touchdown_offset(A,O1,O2,R,P,VP*T/1000) :- region_time(A,O1,O2,R,T),
+    touchdown_velocity(P,PV), repair_projection(A,O1,O2,R,PV,VP).
+
+%*! touchdown_low(A,O1,O2,R,P,L)
+The lower end of P's window in region R: the larger of P's own bound and
+the one its touchdown bound implies.
+*%
+touchdown_low(A,O1,O2,R,P,PL) :- touchdown_offset(A,O1,O2,R,P,O), touchdown_pair(P,F),
+    region_inner(A,O1,O2,R,P,PL,_), region_inner(A,O1,O2,R,F,FL,_), PL >= FL-O.
+touchdown_low(A,O1,O2,R,P,FL-O) :- touchdown_offset(A,O1,O2,R,P,O), touchdown_pair(P,F),
+    region_inner(A,O1,O2,R,P,PL,_), region_inner(A,O1,O2,R,F,FL,_), PL < FL-O.
+%*! touchdown_high(A,O1,O2,R,P,U)
+The upper end of P's window in region R (the smaller of the two bounds).
+*%
+touchdown_high(A,O1,O2,R,P,PU) :- touchdown_offset(A,O1,O2,R,P,O), touchdown_pair(P,F),
+    region_inner(A,O1,O2,R,P,_,PU), region_inner(A,O1,O2,R,F,_,FU), PU <= FU-O.
+touchdown_high(A,O1,O2,R,P,FU-O) :- touchdown_offset(A,O1,O2,R,P,O), touchdown_pair(P,F),
+    region_inner(A,O1,O2,R,P,_,PU), region_inner(A,O1,O2,R,F,_,FU), PU > FU-O.
+%*! touchdown_window(A,O1,O2,R,P,L,U)
+In region R, P must lie in L..U: inside its own bounds, and so that the
+touchdown feature paired with P lies inside its bounds (empty when L > U).
+*%
+touchdown_window(A,O1,O2,R,P,L,U) :- touchdown_low(A,O1,O2,R,P,L),
+    touchdown_high(A,O1,O2,R,P,U).
+
+%*! touchdown_moved(A,O1,O2,R,P)
+In region R, P is moved by its touchdown window, not by its projection.
+*%
+touchdown_moved(A,O1,O2,R,P) :- touchdown_window(A,O1,O2,R,P,_,_).
+%*! repair_target(A,O1,O2,R,P,T)
+In region R, P moves to T: its projection, or for x and y under touchdown
+bounds the nearest value of their window.
+*%
+repair_target(A,O1,O2,R,P,T) :- repair_projection(A,O1,O2,R,P,T),
+    not touchdown_moved(A,O1,O2,R,P).
+repair_target(A,O1,O2,R,P,L) :- touchdown_window(A,O1,O2,R,P,L,U), L <= U,
+    repair_from(A,O1,O2,P,V), V < L.
+repair_target(A,O1,O2,R,P,U) :- touchdown_window(A,O1,O2,R,P,L,U), L <= U,
+    repair_from(A,O1,O2,P,V), V > U.
+repair_target(A,O1,O2,R,P,V) :- touchdown_window(A,O1,O2,R,P,L,U),
+    repair_from(A,O1,O2,P,V), L <= V, V <= U.
+
+%*! repair_infeasible(A,O1,O2,R)
+Region R cannot take the state: a parameter has no target in it (its
+window, or the region shrunk by the margin, is empty; or the touchdown
+time is unknown).
+*%
+repair_infeasible(A,O1,O2,R) :- repair_region(A,O1,O2,R), repair_from(A,O1,O2,P,_),
+    region_bound(A,O1,O2,R,P,_,_), not repair_target(A,O1,O2,R,P,_).
+repair_infeasible(A,O1,O2,R) :- region_inner(A,O1,O2,R,td_x,_,_),
+    not region_time(A,O1,O2,R,_).
+
+%*! repair_feasible(A,O1,O2,R)
+Region R can take the state.
+*%
+repair_feasible(A,O1,O2,R) :- repair_region(A,O1,O2,R), not repair_infeasible(A,O1,O2,R).
 
 %*! region_cost(A,O1,O2,R,C)
 Range-scaled cost of moving the given state into region R.
 *%
-region_cost(A,O1,O2,R,C) :- repair_region(A,O1,O2,R),
+region_cost(A,O1,O2,R,C) :- repair_feasible(A,O1,O2,R),
     C = #sum{ |T-V| * W,P : repair_target(A,O1,O2,R,P,T),
                             repair_from(A,O1,O2,P,V), repair_weight(A,O1,O2,P,W) }.
 
 %*! repair_choice(A,O1,O2,R)
 The region chosen for the repair (exactly one when the state is refused
-and some region exists).
+and some region can take it).
 *%
-1 { repair_choice(A,O1,O2,R) : repair_region(A,O1,O2,R) } 1 :-
-    refused(A,O1,O2), repair_region(A,O1,O2,_).
+1 { repair_choice(A,O1,O2,R) : repair_feasible(A,O1,O2,R) } 1 :-
+    refused(A,O1,O2), repair_feasible(A,O1,O2,_).
 
 #minimize{ C,A,O1,O2 : repair_choice(A,O1,O2,R), region_cost(A,O1,O2,R,C) }.
 
@@ -115,9 +220,9 @@ The range-scaled cost of the chosen repair.
 repair_cost(A,O1,O2,C) :- repair_choice(A,O1,O2,R), region_cost(A,O1,O2,R,C).
 
 %*! no_repair(A,O1,O2)
-The given state is refused and no allowed region exists to move it to.
+The given state is refused and no allowed region can take it.
 *%
-no_repair(A,O1,O2) :- refused(A,O1,O2), not repair_region(A,O1,O2,_).
+no_repair(A,O1,O2) :- refused(A,O1,O2), not repair_feasible(A,O1,O2,_).
 
 #show repair/5.
 #show repair_cost/4.

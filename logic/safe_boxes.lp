@@ -9,6 +9,9 @@
 %                                        (absent: no box reached the target)
 %   safe_limit(A,O1,O2,P,Lo,Hi).         the step-2 limits, integers
 %   box(A,O1,O2,B,P,Lo,Hi).              box B holds Lo <= V <= Hi for P
+%                                        (a parameter, or a touchdown
+%                                        feature of touchdown.lp)
+%   safe_touchdown/5, safe_feature_limit/6   see touchdown.lp
 %   box_score(A,O1,O2,B,S,K,N).          K of N training instances in box B
 %                                        were desired; S = floor(1000 x
 %                                        Wilson 95 % lower bound of K/N)
@@ -22,6 +25,8 @@
 #defined safe_limit/6.
 #defined box/7.
 #defined box_score/7.
+
+#include "touchdown.lp".
 
 %*! safe_box(A,O1,O2,B)
 Box B scores at least the calibrated threshold: releases in it are safe.
@@ -38,8 +43,8 @@ outside_limits(K,A,O1,O2,P) :- value(K,A,O1,O2,P,V), safe_limit(A,O1,O2,P,_,Hi),
 %*! outside_box(K,A,O1,O2,B)
 Candidate K lies outside box B (some parameter is outside its interval).
 *%
-outside_box(K,A,O1,O2,B) :- value(K,A,O1,O2,P,V), box(A,O1,O2,B,P,Lo,_), V < Lo.
-outside_box(K,A,O1,O2,B) :- value(K,A,O1,O2,P,V), box(A,O1,O2,B,P,_,Hi), V > Hi.
+outside_box(K,A,O1,O2,B) :- feature_value(K,A,O1,O2,P,V), box(A,O1,O2,B,P,Lo,_), V < Lo.
+outside_box(K,A,O1,O2,B) :- feature_value(K,A,O1,O2,P,V), box(A,O1,O2,B,P,_,Hi), V > Hi.
 
 %*! in_box(K,A,O1,O2,B)
 Candidate K lies in box B.

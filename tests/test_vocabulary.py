@@ -563,7 +563,7 @@ SHOW_LP = ["show.lp", "show/batch_rows.lp", "show/bounds.lp", "show/vocabulary.l
 # loaded directly by users (`python -m clingo logic/allowed.lp RESULTS.lp ...`)
 TOP_LEVEL_LP = ["allowed.lp", "repair.lp"]
 # included by a top-level file, no #show of their own
-PART_LP = ["safe_boxes.lp"]
+PART_LP = ["safe_boxes.lp", "touchdown.lp"]
 
 
 @pytest.mark.parametrize("name", VOCABULARY_LP + PART_LP)

@@ -22,7 +22,7 @@ from qsrsim.learn.results import ASP_VALUE_BOUND, asp_term
 
 from qsrsim.allow import DEFAULT_MARGIN, MAX_MARGIN, MODES  # noqa: F401  (re-exported)
 
-ALLOWED_FILES = ("allowed.lp", "params.lp", "safe_boxes.lp")
+ALLOWED_FILES = ("allowed.lp", "params.lp", "safe_boxes.lp", "touchdown.lp")
 REPAIR_FILE = "repair.lp"
 
 
@@ -184,6 +184,8 @@ def query(result, state: dict[str, int], consts=None, repair: bool = False,
                                 "svallim": [lims[p][0] / u, lims[p][1] / u]}
                             for p in result.parameters if p in outside},
         "why_not": _why_not(shown, result),
+        "touchdown": {str(s.arguments[3]): s.arguments[4].number / u
+                      for s in atoms(shown, "touchdown_point", 5)},
     }
     if repair:
         moves = {str(s.arguments[3]).strip('"'): s.arguments[4].number

@@ -92,6 +92,10 @@ def format_answer(ans: dict) -> str:
         lines.append(f"  cumulative strength {ans['cumulative_strength']:.6g} "
                      f"(ASP sum {ans['cumulative_strength_scaled']}, "
                      f"strength scale {ans['strength_scale']})")
+    if ans.get("touchdown"):
+        td = ans["touchdown"]
+        lines.append("  comes down through object2's surface height at "
+                     + ", ".join(f"{f} = {td[f]:g} m" for f in sorted(td)))
     why = ans["why_not"]
     if not ans["allowed"]:
         lines.append("  why not:")
@@ -118,7 +122,7 @@ def format_answer(ans: dict) -> str:
             lines.append(f"    {p} = {d['value']:g} {_si_unit(p)} not in [{lo:g}, {hi:g}]")
     if "repair" in ans and not ans["allowed"]:
         if ans["no_repair"]:
-            lines.append("  no repair: no allowed region exists in this mode")
+            lines.append("  no repair: no allowed region can take this state in this mode")
         else:
             lines.append(f"  nearest allowed state (region {', '.join(ans['repair_region'])}):")
             for m in ans["repair"]:

@@ -507,7 +507,13 @@ def fit_safe(data, calibration=None, target: float = 0.99, source=None,
     if len(set(yt.tolist())) < 2:
         raise InputError(f"{source or 'dataset'}: the box model needs both outcomes "
                          "in its training rows")
-    return fit_safe_boxes(Xt, yt, lim, Xc, yc, target=target, source=where)
+    td = (data.meta or {}).get("touchdown")
+    touchdown_at = None
+    if isinstance(td, dict) and isinstance(td.get("height"), int) \
+            and isinstance(td.get("gravity"), int) and td["gravity"] > 0:
+        touchdown_at = (td["height"], td["gravity"])
+    return fit_safe_boxes(Xt, yt, lim, Xc, yc, target=target, source=where,
+                          touchdown_at=touchdown_at)
 
 
 def fit_training(data, bin_mul: float = BIN_MUL, aug_bin: int = AUG_BIN, source=None):

@@ -17,6 +17,15 @@ lies in a safe box (``logic/safe_boxes.lp``).  :meth:`SafeBoxes.predict`
 is the same rule in Python, on the same integers; the ASP facts and the
 JSON data are written from one :class:`SafeBoxes`.
 
+Touchdown features: a thrown object's outcome depends on where it comes
+down, a combination of position, velocity and height that axis-aligned boxes
+over the twelve parameters cut badly.  When the dataset names the height of
+object2's surface and the gravity (``touchdown`` metadata), the tree also
+splits on ``td_x`` and ``td_y``: where the release point, flying free, comes
+down through that height (:func:`touchdown`).  It is measured in integer
+arithmetic that ``logic/touchdown.lp`` repeats exactly, so a box may bound
+them like any parameter.
+
 Integer boxes from the tree: a split ``v <= t`` (``t`` a float between two
 training values) sends an integer ``v`` left iff ``v <= floor(t)``, so the
 left child gets ``Hi = floor(t)`` and the right child ``Lo = floor(t) + 1``.
@@ -32,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["SafeBoxes", "wilson_interval", "fit_safe_boxes", "calibrate_threshold",
+           "calibration_aim", "touchdown", "touchdown_fits", "TOUCHDOWN_FEATURES",
            "DEFAULT_PRECISION", "DEFAULT_MIN_LEAF", "DEFAULT_CALIBRATION_SHARE"]
 
 DEFAULT_PRECISION = 0.99
@@ -43,6 +53,105 @@ DEFAULT_MIN_LEAF = 25
 DEFAULT_CALIBRATION_SHARE = 1 / 3
 """Share of the training data split off for calibration when no separate
 calibration data are given (``qsrsim fit`` without ``--calibration``)."""
+
+TOUCHDOWN_FEATURES = ("td_x", "td_y")
+"""Names of the two derived features (mm), after the twelve parameters."""
+
+ASP_INT_MAX = 2 ** 31 - 1
+"""clingo's integers are 32-bit: touchdown terms must stay below this."""
+
+
+def calibration_aim(target: float) -> float:
+    """The precision the calibration demands for a target: half its failure rate.
+
+    The lower confidence bound on the calibration data must reach
+    ``1 - (1 - target) / 2`` (0.995 for 0.99), not the target itself: the
+    threshold is the lowest one that passes, so the precision just above it
+    is what fresh releases meet, and a 1000-release measurement of a rule
+    whose true precision is exactly the target falls below it half the time.
+    """
+    return 1.0 - (1.0 - float(target)) / 2.0
+
+
+def _isqrt(d: np.ndarray) -> np.ndarray:
+    """Exact floor square root of non-negative int64 values (< 2**52)."""
+    d = np.asarray(d, dtype=np.int64)
+    r = np.floor(np.sqrt(d.astype(np.float64))).astype(np.int64)
+    r = np.where(r * r > d, r - 1, r)
+    return np.where((r + 1) * (r + 1) <= d, r + 1, r)
+
+
+def _tdiv(a: np.ndarray, b: int) -> np.ndarray:
+    """Integer division truncating toward zero (clingo's ``/``), ``b > 0``."""
+    a = np.asarray(a, dtype=np.int64)
+    return np.sign(a) * (np.abs(a) // b)
+
+
+def touchdown(X, height: int, gravity: int) -> np.ndarray:
+    """Where the release point, flying free, comes down through ``height``.
+
+    X : (n, 12) int
+        Release states in integer units (mm, mrad, mm/s, mrad/s).
+    height : int
+        Height of object2's surface (mm): a support's top, a container's rim.
+    gravity : int
+        Magnitude of the gravity (mm/s²), > 0.
+
+    Returns (n, 2) int64 ``td_x, td_y`` (mm).  With ``dz = z - height`` and
+    ``D = vz² + 2 g dz``, the fall takes ``T = 1000 (vz + isqrt(D)) // g``
+    ms (``T = 0`` when the release is not above the height), and
+    ``td = (x, y) + trunc((vx, vy) T / 1000)``.  ``logic/touchdown.lp``
+    computes the same integers (the square root by Newton's iteration).
+    """
+    X = np.atleast_2d(np.asarray(X, dtype=np.int64))
+    g = int(gravity)
+    dz = X[:, 2] - int(height)
+    d = X[:, 8] * X[:, 8] + 2 * g * dz
+    above = dz > 0
+    r = _isqrt(np.where(above, d, 0))
+    t = np.where(above, (1000 * (X[:, 8] + r)) // g, 0)
+    return np.column_stack([X[:, 0] + _tdiv(X[:, 6] * t, 1000),
+                            X[:, 1] + _tdiv(X[:, 7] * t, 1000)])
+
+
+def _corners(limits_int: np.ndarray, cols) -> np.ndarray:
+    """Every corner of the limits box in the parameters ``cols`` (others at lo)."""
+    lim = np.asarray(limits_int, dtype=np.int64)
+    base = lim[:, 0].copy()
+    out = []
+    for bits in range(2 ** len(cols)):
+        v = base.copy()
+        for j, c in enumerate(cols):
+            v[c] = lim[c, (bits >> j) & 1]
+        out.append(v)
+    return np.asarray(out)
+
+
+def touchdown_fits(limits_int, height: int, gravity: int):
+    """Touchdown ranges over the limits, or None when clingo could overflow.
+
+    ``td_x`` is linear in ``x`` and ``vx`` and the fall time grows with ``z``
+    and ``vz``, so the extremes lie at corners of the limits box in
+    ``x, y, z, vx, vy, vz``.  Returns ``[[lo, hi], [lo, hi]]`` (mm) for
+    ``td_x, td_y``, or None when ``D`` or ``v T`` may exceed 32 bits (the
+    rule then uses the twelve parameters only).
+    """
+    lim = np.asarray(limits_int, dtype=np.int64)
+    if gravity <= 0:
+        return None
+    vz = np.abs(lim[8]).max()
+    dz = max(int(lim[2, 1]) - int(height), 0)
+    d_max = int(vz) ** 2 + 2 * int(gravity) * dz
+    t_max = 1000 * (int(vz) + math.isqrt(d_max)) // int(gravity) if d_max >= 0 else 0
+    v_max = int(max(np.abs(lim[6]).max(), np.abs(lim[7]).max()))
+    if d_max > ASP_INT_MAX // 2 or 1000 * (int(vz) + math.isqrt(d_max)) > ASP_INT_MAX // 2 \
+            or v_max * t_max > ASP_INT_MAX // 2:
+        return None
+    c = _corners(lim, [0, 1, 2, 6, 7, 8])
+    td = touchdown(c, height, gravity)
+    return [[int(td[:, 0].min()), int(td[:, 0].max())],
+            [int(td[:, 1].min()), int(td[:, 1].max())]]
+
 
 Z95 = 1.959963984540054
 """Two-sided 95 % normal quantile: the Wilson intervals reported."""
@@ -137,7 +246,8 @@ class SafeBoxes:
     limits : list of [int, int]
         Integer step-2 limits per parameter (``ceil(lo)``, ``floor(hi)``).
     boxes : list of list of [int, int]
-        Per box, per parameter, ``Lo .. Hi`` (inside ``limits``).
+        Per box, per feature, ``Lo .. Hi`` (inside ``limits``; then, with
+        ``touchdown``, the ``td_x`` and ``td_y`` bounds inside its ranges).
     train_n, train_desired : list of int
         Training instances in each box, and how many were desired.
     score_permille : list of int
@@ -150,6 +260,10 @@ class SafeBoxes:
         ``n`` (calibration instances), ``allowed``, ``desired``, ``lower``
         (Wilson lower bound of their precision), ``source``.
     min_samples_leaf : int
+    touchdown : dict or None
+        ``height`` (mm), ``gravity`` (mm/s²) and ``limits`` (the ranges of
+        ``td_x``, ``td_y`` over the limits) when the boxes also bound the
+        touchdown point (:func:`touchdown`); None: the twelve parameters only.
     """
 
     limits: list
@@ -161,6 +275,7 @@ class SafeBoxes:
     target: float
     calibration: dict = field(default_factory=dict)
     min_samples_leaf: int = DEFAULT_MIN_LEAF
+    touchdown: dict | None = None
 
     # ------------------------------------------------------------ derived
     @property
@@ -171,9 +286,23 @@ class SafeBoxes:
             return np.zeros(s.shape, dtype=bool)
         return s >= self.threshold_permille
 
+    @property
+    def n_features(self) -> int:
+        """Features the boxes bound: 12, or 14 with the touchdown point."""
+        return len(self.limits) + (len(TOUCHDOWN_FEATURES) if self.touchdown else 0)
+
+    def features(self, X) -> np.ndarray:
+        """(n, n_features) int64: the states, then their touchdown point if used."""
+        X = np.atleast_2d(np.asarray(X))
+        Xi = np.rint(X).astype(np.int64)
+        if not self.touchdown:
+            return Xi
+        return np.column_stack([Xi, touchdown(Xi, self.touchdown["height"],
+                                              self.touchdown["gravity"])])
+
     def box_of(self, X) -> np.ndarray:
         """Index of the box holding each integer state (``-1``: none)."""
-        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        X = self.features(X).astype(np.float64)
         B = np.asarray(self.boxes, dtype=np.float64)          # (L, F, 2)
         if B.size == 0:
             return np.full(X.shape[0], -1)
@@ -203,7 +332,8 @@ class SafeBoxes:
                 "threshold_permille": (None if self.threshold_permille is None
                                        else int(self.threshold_permille)),
                 "target": float(self.target), "calibration": dict(self.calibration),
-                "min_samples_leaf": int(self.min_samples_leaf)}
+                "min_samples_leaf": int(self.min_samples_leaf),
+                "touchdown": None if not self.touchdown else dict(self.touchdown)}
 
     @classmethod
     def from_dict(cls, data: dict, n_features: int) -> "SafeBoxes":
@@ -217,10 +347,21 @@ class SafeBoxes:
         lim = np.asarray(sb.limits)
         if lim.shape != (n_features, 2) or lim.dtype.kind not in "iu":
             raise ValueError(f"'safe.limits' must be {n_features} integer pairs")
+        if sb.touchdown is not None:
+            td = sb.touchdown
+            ok = (isinstance(td, dict) and set(td) == {"height", "gravity", "limits"}
+                  and all(isinstance(td[k], int) and not isinstance(td[k], bool)
+                          for k in ("height", "gravity")) and td["gravity"] > 0
+                  and np.asarray(td["limits"]).shape == (2, 2)
+                  and np.asarray(td["limits"]).dtype.kind in "iu")
+            if not ok:
+                raise ValueError("'safe.touchdown' must hold integer height, gravity > 0 "
+                                 "and two integer [lo, hi] limits")
+        nf = sb.n_features
         boxes = np.asarray(sb.boxes)
-        if boxes.size and (boxes.ndim != 3 or boxes.shape[1:] != (n_features, 2)
+        if boxes.size and (boxes.ndim != 3 or boxes.shape[1:] != (nf, 2)
                            or boxes.dtype.kind not in "iu"):
-            raise ValueError(f"'safe.boxes' must be boxes of {n_features} integer pairs")
+            raise ValueError(f"'safe.boxes' must be boxes of {nf} integer pairs")
         L = len(sb.boxes)
         for name in ("train_n", "train_desired", "score_permille"):
             vals = getattr(sb, name)
@@ -246,20 +387,32 @@ class SafeBoxes:
             lines.append(f"safe_threshold_permille({key},{self.threshold_permille}).")
         for p, (lo, hi) in zip(names, self.limits):
             lines.append(f"safe_limit({key},{p},{lo},{hi}).")
+        features = list(names)
+        if self.touchdown:
+            td = self.touchdown
+            lines.append(f"safe_touchdown({key},{td['height']},{td['gravity']}).")
+            for f, (lo, hi) in zip(TOUCHDOWN_FEATURES, td["limits"]):
+                lines.append(f"safe_feature_limit({key},{f},{lo},{hi}).")
+            features += list(TOUCHDOWN_FEATURES)
         for b, box in enumerate(self.boxes, start=1):
             lines.append(f"box_score({key},{b},{self.score_permille[b - 1]},"
                          f"{self.train_desired[b - 1]},{self.train_n[b - 1]}).")
             lines.append(" ".join(f"box({key},{b},{p},{lo},{hi})."
-                                  for p, (lo, hi) in zip(names, box)))
+                                  for p, (lo, hi) in zip(features, box)))
         return "\n".join(lines) + "\n"
 
 
 def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECISION,
                    min_samples_leaf: int = DEFAULT_MIN_LEAF, source: str = "",
-                   random_state: int = 0) -> SafeBoxes:
+                   random_state: int = 0, touchdown_at: tuple | None = None) -> SafeBoxes:
     """Grow the tree on ``X, y`` and calibrate the threshold on ``X_cal, y_cal``.
 
     All states in integer units; ``limits_int`` from :func:`int_limits`.
+    ``touchdown_at`` = ``(height mm, gravity mm/s²)`` adds the touchdown
+    features (unless they could overflow clingo's integers, see
+    :func:`touchdown_fits`).  The threshold is the lowest box score whose
+    safe boxes hold calibration releases with a one-sided 95 % Wilson lower
+    bound of at least :func:`calibration_aim` of the target.
     """
     from sklearn.tree import DecisionTreeClassifier
 
@@ -268,13 +421,22 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
     limits_int = np.asarray(limits_int, dtype=np.int64)
-    tree = DecisionTreeClassifier(min_samples_leaf=int(min_samples_leaf),
-                                  random_state=random_state).fit(X, y)
-    _, boxes = tree_boxes(tree, limits_int)
-    model = SafeBoxes(limits=limits_int.tolist(), boxes=boxes.tolist(),
+    td = None
+    if touchdown_at is not None:
+        height, gravity = int(touchdown_at[0]), int(touchdown_at[1])
+        ranges = touchdown_fits(limits_int, height, gravity)
+        if ranges is not None:
+            td = {"height": height, "gravity": gravity, "limits": ranges}
+    model = SafeBoxes(limits=limits_int.tolist(), boxes=[],
                       train_n=[], train_desired=[], score_permille=[],
                       threshold_permille=None, target=float(target),
-                      min_samples_leaf=int(min_samples_leaf))
+                      min_samples_leaf=int(min_samples_leaf), touchdown=td)
+    F = model.features(X).astype(np.float64)
+    root = limits_int if td is None else np.vstack([limits_int, np.asarray(td["limits"])])
+    tree = DecisionTreeClassifier(min_samples_leaf=int(min_samples_leaf),
+                                  random_state=random_state).fit(F, y)
+    _, boxes = tree_boxes(tree, root)
+    model.boxes = boxes.tolist()
     # counts from the integer boxes themselves (the rule that ASP applies)
     box = model.box_of(X)
     L = len(boxes)
@@ -288,8 +450,9 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     scores = np.where(cal_box >= 0,
                       np.asarray(model.score_permille, dtype=float)[np.maximum(cal_box, 0)],
                       -np.inf)
-    t, allowed, desired, lb = calibrate_threshold(scores, np.asarray(y_cal), target)
+    aim = calibration_aim(target)
+    t, allowed, desired, lb = calibrate_threshold(scores, np.asarray(y_cal), aim)
     model.threshold_permille = None if t is None else int(t)
     model.calibration = {"n": int(len(y_cal)), "allowed": allowed, "desired": desired,
-                         "lower": lb, "source": str(source)}
+                         "lower": lb, "aim": aim, "source": str(source)}
     return model

@@ -30,7 +30,7 @@ import pyarrow.parquet as pq
 
 from qsrsim import __version__
 from qsrsim.core import asp
-from qsrsim.core.params import ASPECTS, DEFAULT_LABEL_ASPECTS, PARAMETERS
+from qsrsim.core.params import ASPECTS, DEFAULT_LABEL_ASPECTS, PARAMETERS, UNIT_SCALE
 from qsrsim.describe import schema
 from qsrsim.sample.dataset import read_meta, read_verified, rows_to_table, write_table
 from qsrsim.core.errors import InputError
@@ -313,6 +313,9 @@ def run_meta(scene: Scene, n: int, seed: int, limits: Limits) -> dict:
             "object1": scene.object1.name, "object2": scene.object2.name,
             "label_aspects": list(scene.label_aspects), "limits": limits.as_dict(),
             "consts": scene.consts,
+            **({"touchdown": {"height": limits.surface_height,
+                              "gravity": int(round(abs(scene.physics.gravity) * UNIT_SCALE))}}
+               if limits.surface_height is not None and scene.physics.gravity < 0 else {}),
             **({"uncertainty": scene.uncertainty.as_dict()} if scene.uncertainty else {})}
 
 

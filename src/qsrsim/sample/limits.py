@@ -29,6 +29,9 @@ class Limits:
         (object2's surface outline shrunk by ``xy_outline/2``'s margin), or None
     points : (k, 3) object1's hull points (object frame, m), for the height
         of its origin above its lowest point in a sampled orientation
+    surface_height : mm, object2's surface height (a support's top, a
+        container's rim), or None; stored with datasets for the touchdown
+        features of the safe default (:func:`qsrsim.learn.safe.touchdown`)
     """
 
     lo: np.ndarray
@@ -37,6 +40,7 @@ class Limits:
     lowest: tuple | None = None
     outline: object = None
     points: np.ndarray | None = None
+    surface_height: int | None = None
 
     def sample(self, n: int, seed: int) -> np.ndarray:
         """``n`` release states inside the limits: see :func:`sample_states`."""
@@ -94,7 +98,8 @@ def compute_limits(description) -> Limits:
         lo[2] = int(np.floor(lowest[0] + d.min())) - 1
         hi[2] = int(np.ceil(lowest[1] + d.max())) + 1
     return Limits(lo=lo, hi=hi, why={p: sorted(v) for p, v in why.items()},
-                  lowest=lowest, outline=outline, points=points)
+                  lowest=lowest, outline=outline, points=points,
+                  surface_height=int(round(model.surface.height * UNIT_SCALE)))
 
 
 def _angle_grid(lo, hi, k: int = 101) -> np.ndarray:

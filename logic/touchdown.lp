@@ -1,0 +1,72 @@
+% =====================================================================
+% touchdown.lp -- where a release comes down: the touchdown features of
+% the safe default (included by safe_boxes.lp; reads allowed.lp's value/6
+% and candidate/4, safe_boxes.lp's input facts).
+%
+% Input fact written by `qsrsim fit` when the box model uses them:
+%   safe_touchdown(A,O1,O2,H,G).   object2's surface height H (mm) and the
+%                                  gravity G (mm/s^2, > 0)
+%   safe_feature_limit(A,O1,O2,F,Lo,Hi).  the range of feature F (td_x,
+%                                  td_y) over the step-2 limits
+% For a candidate inside the step-2 limits (so every term fits 32 bits, as
+% `qsrsim fit` checks), with dz = z - H and D = vz^2 + 2 G dz:
+%   T  = 1000 (vz + isqrt(D)) / G    ms of free flight down to height H
+%                                    (0 when the release is not above H)
+%   td_x = x + vx T / 1000,  td_y = y + vy T / 1000     (mm)
+% Divisions truncate toward zero, as in qsrsim.learn.safe.touchdown.
+% =====================================================================
+
+#defined safe_touchdown/5.
+#defined safe_feature_limit/6.
+
+%*! td_sqrt_steps
+Newton steps allowed for the integer square root (it needs about 25 for
+any D below 2^31, starting from 46341).
+*%
+#const td_sqrt_steps = 40.
+
+%*! td_outside_limits(K,A,O1,O2)
+Candidate K has a parameter outside the step-2 limits: no touchdown is
+computed for it (its terms could overflow; no box holds it anyway).
+*%
+td_outside_limits(K,A,O1,O2) :- outside_limits(K,A,O1,O2,_).
+
+%*! td_fall(K,A,O1,O2,D)
+Candidate K is released above height H; D = vz^2 + 2 G (z - H) > 0.
+*%
+td_fall(K,A,O1,O2,VZ*VZ + 2*G*(Z-H)) :-
+    safe_touchdown(A,O1,O2,H,G), candidate(K,A,O1,O2),
+    not td_outside_limits(K,A,O1,O2),
+    value(K,A,O1,O2,z,Z), value(K,A,O1,O2,vz,VZ), Z > H.
+
+%*! td_root(K,A,O1,O2,I,R)
+Newton's iteration for isqrt(D): R after I steps from 46341 (above the
+root of any D < 2^31); it decreases until it reaches isqrt(D).
+*%
+td_root(K,A,O1,O2,0,46341) :- td_fall(K,A,O1,O2,_).
+td_root(K,A,O1,O2,I+1,R2) :- td_root(K,A,O1,O2,I,R), td_fall(K,A,O1,O2,D),
+    I < td_sqrt_steps, R2 = (R + D/R) / 2, R2 < R.
+
+%*! td_sqrt(K,A,O1,O2,R)
+R = isqrt(D): the step where Newton's iteration stops decreasing.
+*%
+td_sqrt(K,A,O1,O2,R) :- td_root(K,A,O1,O2,_,R), td_fall(K,A,O1,O2,D),
+    (R + D/R) / 2 >= R.
+
+%*! td_time(K,A,O1,O2,T)
+Milliseconds of free flight of candidate K down to height H.
+*%
+td_time(K,A,O1,O2,1000*(VZ+R)/G) :- td_sqrt(K,A,O1,O2,R), safe_touchdown(A,O1,O2,_,G),
+    value(K,A,O1,O2,vz,VZ).
+td_time(K,A,O1,O2,0) :- safe_touchdown(A,O1,O2,H,_), candidate(K,A,O1,O2),
+    not td_outside_limits(K,A,O1,O2), value(K,A,O1,O2,z,Z), Z <= H.
+
+%*! feature_value(K,A,O1,O2,F,V)
+The features the boxes bound: every parameter's value, and for a candidate
+inside the limits its touchdown point td_x, td_y (mm).
+*%
+feature_value(K,A,O1,O2,P,V) :- value(K,A,O1,O2,P,V).
+feature_value(K,A,O1,O2,td_x,X + VX*T/1000) :- td_time(K,A,O1,O2,T),
+    value(K,A,O1,O2,x,X), value(K,A,O1,O2,vx,VX).
+feature_value(K,A,O1,O2,td_y,Y + VY*T/1000) :- td_time(K,A,O1,O2,T),
+    value(K,A,O1,O2,y,Y), value(K,A,O1,O2,vy,VY).
