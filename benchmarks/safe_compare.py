@@ -4,8 +4,9 @@ Reads ``dataset.parquet`` (training), ``calibration.parquet`` and
 ``fresh.parquet`` of a run folder and prints, per candidate rule, the fresh
 releases it allows, their precision with the Wilson 95 % interval, and the
 coverage (share of desired fresh releases allowed).  Every calibrated rule
-meets the target as a one-sided 95 % Wilson lower bound on the calibration
-releases (``qsrsim.learn.safe.calibrate_threshold``).
+meets ``calibration_aim(target)`` (0.995 for 0.99) as a one-sided 95 % Wilson
+lower bound on the calibration releases (``qsrsim.learn.safe``), as the
+default does.
 
     python benchmarks/safe_compare.py runs/die_table [--precision 0.99]
 """
@@ -30,7 +31,8 @@ def main(argv=None) -> int:
 
     from qsrsim import PARAMETERS
     from qsrsim.learn.results import UNIT_SCALE, NBinsResult, fit_training
-    from qsrsim.learn.safe import calibrate_threshold, fit_safe_boxes, int_limits, wilson_interval
+    from qsrsim.learn.safe import (calibrate_threshold, calibration_aim, fit_safe_boxes,
+                                   int_limits, wilson_interval)
     from qsrsim.sample.dataset import load_training
 
     tr, ca, te = (load_training(args.run / f) for f in
@@ -56,7 +58,8 @@ def main(argv=None) -> int:
     vetoed = lambda X: np.any([veto[f][model.apply(X)[:, f]] for f in range(12)], axis=0)  # noqa
 
     def gate(score_ca, ok_ca, score_te, ok_te):
-        t = calibrate_threshold(np.where(ok_ca, score_ca, -np.inf), ca.y, target)[0]
+        t = calibrate_threshold(np.where(ok_ca, score_ca, -np.inf), ca.y,
+                                calibration_aim(target))[0]
         return np.zeros(len(te.y), bool) if t is None else (score_te >= t) & ok_te
 
     rules = {
@@ -68,18 +71,27 @@ def main(argv=None) -> int:
         "Condition 3 gated + veto": gate(cs(Xca), inside(Xca) & ~vetoed(Xca), cs(Xte),
                                          inside(Xte) & ~vetoed(Xte)),
     }
+    td = tr.meta.get("touchdown")
+    td_at = (td["height"], td["gravity"]) if td else None
     for msl in (10, 25, 50):
-        sb = fit_safe_boxes(Xtr, tr.y, lim, Xca, ca.y, target=target, min_samples_leaf=msl)
-        name = f"tree boxes, min_samples_leaf {msl}" + (" (default)" if msl == 25 else "")
+        sb = fit_safe_boxes(Xtr, tr.y, lim, Xca, ca.y, target=target, min_samples_leaf=msl,
+                            touchdown_at=td_at)
+        name = (f"tree boxes{' + touchdown' if sb.touchdown else ''}, min_samples_leaf {msl}"
+                + (" (default)" if msl == 25 else ""))
         rules[name] = sb.predict(Xte).astype(bool)
+        if msl == 25 and sb.touchdown:
+            sb12 = fit_safe_boxes(Xtr, tr.y, lim, Xca, ca.y, target=target)
+            rules["tree boxes, twelve parameters only, min_samples_leaf 25"] = \
+                sb12.predict(Xte).astype(bool)
         # each box on its own: calibration lower bound of the box >= target
         tree = DecisionTreeClassifier(min_samples_leaf=msl, random_state=0).fit(Xtr, tr.y)
         leaf_ca, leaf_te = tree.apply(Xca), tree.apply(Xte)
         L = tree.tree_.node_count
         n = np.bincount(leaf_ca, minlength=L)
         k = np.bincount(leaf_ca, weights=ca.y, minlength=L)
-        rules[f"tree boxes {msl}, each box's own lower bound >= target"] = \
-            (wilson_interval(k, n, 1.6448536269514722)[0][leaf_te] >= target) & inside(Xte)
+        rules[f"tree boxes {msl}, each box's own lower bound >= aim"] = \
+            (wilson_interval(k, n, 1.6448536269514722)[0][leaf_te] >= calibration_aim(target)) \
+            & inside(Xte)
     rf = RandomForestClassifier(200, min_samples_leaf=5, random_state=0).fit(Xtr, tr.y)
     p = lambda X: rf.predict_proba(X)[:, 1]         # noqa: E731
     rules["random forest, calibrated (reference; not in ASP)"] = \

@@ -40,6 +40,8 @@ def test_small_run_has_both_labels(tmp_path, die_scene, die_description):
     assert meta["seed"] == 7 and meta["n"] == 200 and meta["scene"] == "die_table"
     lim = meta["limits"]
     assert lim["yaw"] == pytest.approx([-0.785, 0.785])
+    # the table top is 0.75 m high (0.73 + 0.02): the touchdown height of the safe default
+    assert meta["touchdown"] == {"height": 750, "gravity": 9810}
     td = load_training(out)
     X = td.X
     for k, p in enumerate(["x", "y", "z"]):

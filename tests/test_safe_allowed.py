@@ -318,3 +318,17 @@ def test_safe_boxes_round_trip(results):
     _, result, _ = results
     sb = result.safe_model()
     assert SafeBoxes.from_dict(json.loads(json.dumps(sb.to_dict())), 12) == sb
+
+
+def test_calibration_aims_at_half_the_failure_rate(results):
+    from qsrsim.learn.safe import calibration_aim
+    assert calibration_aim(0.99) == pytest.approx(0.995)
+    assert calibration_aim(0.9) == pytest.approx(0.95)
+    _, result, _ = results
+    cal = result.safe_model().calibration
+    assert cal["aim"] == pytest.approx(0.995) and cal["lower"] >= 0.995
+    # the same data calibrated at a looser aim admits at least as many releases
+    X, y = world(3000, 1)
+    Xc, yc = world(3000, 2)
+    loose = fit_safe_boxes(X, y, LIM_INT, Xc, yc, target=0.98)
+    assert loose.calibration["allowed"] >= cal["allowed"]
