@@ -178,3 +178,19 @@ def test_overflowing_limits_drop_the_touchdown_features():
     X, y = thrown(600, 4)
     sb = fit_safe_boxes(X, y, big, X, y, touchdown_at=(RIM, G))
     assert sb.touchdown is None and len(sb.boxes[0]) == 12
+
+
+def test_selection_keeps_the_tree_that_allows_most_calibration_releases():
+    from qsrsim.learn.safe import LEAF_SIZES, select_safe_boxes
+    X, y = thrown(3000, 1)
+    Xc, yc = thrown(3000, 2)
+    sb = select_safe_boxes(X, y, LIM_INT, Xc, yc, touchdown_at=(RIM, G))
+    tried = sb.calibration["candidates"]
+    assert [(c["touchdown"], c["min_samples_leaf"]) for c in tried] == \
+        [(True, m) for m in LEAF_SIZES] + [(False, m) for m in LEAF_SIZES]
+    assert sb.calibration["allowed"] == max(c["allowed"] for c in tried)
+    assert sb.touchdown is not None           # only the touchdown trees cut this world
+    assert all(c["allowed"] < sb.calibration["allowed"] for c in tried if not c["touchdown"])
+    # no touchdown height known: the plain trees only
+    plain = select_safe_boxes(X, y, LIM_INT, Xc, yc)
+    assert all(not c["touchdown"] for c in plain.calibration["candidates"])

@@ -56,8 +56,9 @@ def add_arguments(parser) -> None:
                              "which the default allowed/3 is calibrated; without it every "
                              "third training row (instance %% 3 == 0) is split off for it")
     parser.add_argument("--precision", type=share_arg, default=0.99, metavar="P",
-                        help="target precision of the default allowed/3, met as a one-sided "
-                             "95 %% lower bound on the calibration data (default 0.99)")
+                        help="target precision of the default allowed/3 (default 0.99); the "
+                             "calibration data must give a one-sided 95 %% lower bound of "
+                             "1 - (1 - P)/2 (0.995 for 0.99)")
 
 
 
@@ -131,8 +132,9 @@ def run(args) -> int:
     print(f"default allowed/3: {int(safe.safe.sum())} of {len(safe.boxes)} boxes safe at "
           f"target precision {args.precision:g}; calibration ({c['source']}): "
           f"{c['allowed']} of {c['n']} in safe boxes, {c['desired']} desired, one-sided "
-          f"95 % lower bound {c['lower']:.4f}"
+          f"95 % lower bound {c['lower']:.4f} (aim {c.get('aim', args.precision):g})"
+          + ("" if not safe.touchdown else ", boxes also bound the touchdown point")
           + ("" if safe.threshold_permille is not None else
-             " -- no box reached the target: the default allowed/3 allows nothing"))
+             " -- no box reached the aim: the default allowed/3 allows nothing"))
     print(f"wrote {lp} and {js}")
     return 0

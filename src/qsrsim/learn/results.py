@@ -490,7 +490,7 @@ def fit_safe(data, calibration=None, target: float = 0.99, source=None,
     instance number, ``instance % 3 == 0``: the share 1/3) is split off for
     calibration and the tree grows on the rest.
     """
-    from qsrsim.learn.safe import fit_safe_boxes, int_limits
+    from qsrsim.learn.safe import int_limits, select_safe_boxes
     X = np.rint(data.X * UNIT_SCALE)
     lim = int_limits(data.limits * UNIT_SCALE)
     if calibration is None:
@@ -512,8 +512,8 @@ def fit_safe(data, calibration=None, target: float = 0.99, source=None,
     if isinstance(td, dict) and isinstance(td.get("height"), int) \
             and isinstance(td.get("gravity"), int) and td["gravity"] > 0:
         touchdown_at = (td["height"], td["gravity"])
-    return fit_safe_boxes(Xt, yt, lim, Xc, yc, target=target, source=where,
-                          touchdown_at=touchdown_at)
+    return select_safe_boxes(Xt, yt, lim, Xc, yc, target=target, source=where,
+                             touchdown_at=touchdown_at)
 
 
 def fit_training(data, bin_mul: float = BIN_MUL, aug_bin: int = AUG_BIN, source=None):

@@ -42,13 +42,19 @@ import numpy as np
 
 __all__ = ["SafeBoxes", "wilson_interval", "fit_safe_boxes", "calibrate_threshold",
            "calibration_aim", "touchdown", "touchdown_fits", "TOUCHDOWN_FEATURES",
+           "select_safe_boxes", "LEAF_SIZES",
            "DEFAULT_PRECISION", "DEFAULT_MIN_LEAF", "DEFAULT_CALIBRATION_SHARE"]
 
 DEFAULT_PRECISION = 0.99
 """Target precision of the default ``allowed/3`` (a Wilson lower bound)."""
 
 DEFAULT_MIN_LEAF = 25
-"""``min_samples_leaf`` of the tree (see docs/decisions.md for the comparison)."""
+"""``min_samples_leaf`` of a single tree (:func:`fit_safe_boxes`)."""
+
+LEAF_SIZES = (10, 25, 50, 100)
+"""The trees :func:`select_safe_boxes` grows, with and without the touchdown
+features: one tree's leaves are unstable, and which size carves the safe
+region best differs between scenes (see docs/decisions.md)."""
 
 DEFAULT_CALIBRATION_SHARE = 1 / 3
 """Share of the training data split off for calibration when no separate
@@ -456,3 +462,39 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     model.calibration = {"n": int(len(y_cal)), "allowed": allowed, "desired": desired,
                          "lower": lb, "aim": aim, "source": str(source)}
     return model
+
+
+def select_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECISION,
+                      source: str = "", touchdown_at: tuple | None = None,
+                      leaf_sizes=LEAF_SIZES, random_state: int = 0) -> SafeBoxes:
+    """The box model of the default rule: the best of a small family of trees.
+
+    One tree per ``min_samples_leaf`` in ``leaf_sizes``, each with the
+    touchdown features (when ``touchdown_at`` is given and they fit 32 bits)
+    and without, is grown on ``X, y`` and calibrated on ``X_cal, y_cal`` as
+    :func:`fit_safe_boxes` does.  The one whose safe boxes hold the most
+    calibration releases wins (ties: fewer boxes, then the order tried).  The
+    calibration data thus also choose the tree, which makes their lower
+    bound a little optimistic; the aim's margin (:func:`calibration_aim`)
+    and the fresh releases of ``qsrsim run`` are there for that.  Every
+    candidate's figures are kept in ``calibration["candidates"]``.
+    """
+    tried, best, best_key = [], None, None
+    variants = [None] if touchdown_at is None else [touchdown_at, None]
+    for td_at in variants:
+        for msl in leaf_sizes:
+            sb = fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target=target,
+                                min_samples_leaf=msl, source=source,
+                                random_state=random_state, touchdown_at=td_at)
+            if td_at is not None and sb.touchdown is None:
+                break                          # would overflow: the plain trees follow
+            c = sb.calibration
+            tried.append({"min_samples_leaf": int(msl), "touchdown": bool(sb.touchdown),
+                          "boxes": len(sb.boxes), "safe_boxes": int(sb.safe.sum()),
+                          "allowed": int(c["allowed"]), "lower": float(c["lower"])})
+            key = (int(c["allowed"]) if sb.threshold_permille is not None else -1,
+                   -len(sb.boxes))
+            if best is None or key > best_key:
+                best, best_key = sb, key
+    best.calibration["candidates"] = tried
+    return best

@@ -97,7 +97,8 @@ def safety_md(safety: dict) -> list[str]:
         lines += [f"Default rule: target precision {safety['target']:g}, calibrated on "
                   f"{c.get('n')} held-out instances ({c.get('source')}): "
                   f"{c.get('allowed')} in safe boxes, {c.get('desired')} desired, "
-                  f"one-sided 95 % lower bound {_fmt(c.get('lower'))}.", ""]
+                  f"one-sided 95 % lower bound {_fmt(c.get('lower'))} (aim "
+                  f"{_fmt(c.get('aim'))}).", ""]
     lines += ["| rule | allowed | desired among allowed | precision | Wilson 95 % | coverage |",
               "|---|---|---|---|---|---|"]
     for r in RULES:
