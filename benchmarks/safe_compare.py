@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     from sklearn.tree import DecisionTreeClassifier
 
     from qsrsim import PARAMETERS
-    from qsrsim.learn.results import UNIT_SCALE, NBinsResult, fit_training
+    from qsrsim.learn.results import UNIT_SCALE, NBinsResult, fit_safe, fit_training
     from qsrsim.learn.safe import (calibrate_threshold, calibration_aim, fit_safe_boxes,
                                    int_limits, wilson_interval)
     from qsrsim.sample.dataset import load_training
@@ -76,8 +76,7 @@ def main(argv=None) -> int:
     for msl in (10, 25, 50):
         sb = fit_safe_boxes(Xtr, tr.y, lim, Xca, ca.y, target=target, min_samples_leaf=msl,
                             touchdown_at=td_at)
-        name = (f"tree boxes{' + touchdown' if sb.touchdown else ''}, min_samples_leaf {msl}"
-                + (" (default)" if msl == 25 else ""))
+        name = f"tree boxes{' + touchdown' if sb.touchdown else ''}, min_samples_leaf {msl}"
         rules[name] = sb.predict(Xte).astype(bool)
         if msl == 25 and sb.touchdown:
             sb12 = fit_safe_boxes(Xtr, tr.y, lim, Xca, ca.y, target=target)
@@ -92,6 +91,10 @@ def main(argv=None) -> int:
         rules[f"tree boxes {msl}, each box's own lower bound >= aim"] = \
             (wilson_interval(k, n, 1.6448536269514722)[0][leaf_te] >= calibration_aim(target)) \
             & inside(Xte)
+    best = fit_safe(tr, ca, target)
+    rules[f"default: the best of {len(best.calibration['candidates'])} trees (chose "
+          f"min_samples_leaf {best.min_samples_leaf}"
+          f"{', touchdown' if best.touchdown else ''})"] = best.predict(Xte).astype(bool)
     rf = RandomForestClassifier(200, min_samples_leaf=5, random_state=0).fit(Xtr, tr.y)
     p = lambda X: rf.predict_proba(X)[:, 1]         # noqa: E731
     rules["random forest, calibrated (reference; not in ASP)"] = \
