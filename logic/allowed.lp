@@ -35,6 +35,7 @@
 
 #include "params.lp".
 #include "safe_boxes.lp".
+#include "touchdown.lp".
 
 % Inputs that a given run may lack (no warning when absent).
 #defined release_state/5.
@@ -70,6 +71,12 @@ Which rule decides allowed/3: safe (the box model of safe_boxes.lp) or
 paper (the paper's Conditions 1-3).
 *%
 #const allowed_mode = safe.
+
+%*! #const td_sqrt_steps=40.
+Newton steps allowed for the integer square root of touchdown.lp (and
+repair.lp): about 25 reach isqrt(D) for any D below 2^31 from 46341.
+*%
+#const td_sqrt_steps = 40.
 
 % --------------------------- tolerances -------------------------------
 

@@ -1,6 +1,7 @@
 % =====================================================================
 % safe_boxes.lp -- the safe default rule of Allowed/3 (included by
-% allowed.lp; it reads allowed.lp's value/6, candidate/4, malformed/4).
+% allowed.lp; it reads allowed.lp's value/6, candidate/4, malformed/4, and
+% touchdown.lp's feature_value/6).
 %
 % Input facts written by `qsrsim fit` (integer units, see params.lp):
 %   safe_model(A,O1,O2).                 a box model exists
@@ -25,8 +26,6 @@
 #defined safe_limit/6.
 #defined box/7.
 #defined box_score/7.
-
-#include "touchdown.lp".
 
 %*! safe_box(A,O1,O2,B)
 Box B scores at least the calibrated threshold: releases in it are safe.

@@ -1,6 +1,6 @@
 % =====================================================================
 % touchdown.lp -- where a release comes down: the touchdown features of
-% the safe default (included by safe_boxes.lp; reads allowed.lp's value/6
+% the safe default (included by allowed.lp; reads allowed.lp's value/6
 % and candidate/4, safe_boxes.lp's input facts).
 %
 % Input fact written by `qsrsim fit` when the box model uses them:
@@ -19,11 +19,9 @@
 #defined safe_touchdown/5.
 #defined safe_feature_limit/6.
 
-%*! td_sqrt_steps
-Newton steps allowed for the integer square root (it needs about 25 for
-any D below 2^31, starting from 46341).
-*%
-#const td_sqrt_steps = 40.
+% The number of Newton steps is the constant td_sqrt_steps of allowed.lp (a file
+% that others include defines no constant: loading logic/*.lp together
+% would define it twice).
 
 %*! td_outside_limits(K,A,O1,O2)
 Candidate K has a parameter outside the step-2 limits: no touchdown is
