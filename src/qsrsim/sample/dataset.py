@@ -39,8 +39,9 @@ META_KEY = b"qsrsim"
 OPTIONAL_COLUMNS = ("start_match",)
 
 
-def schema(meta: dict | None = None) -> pa.Schema:
-    """The Arrow schema of a dataset, with ``meta`` attached."""
+def table_schema(factors=()) -> pa.Schema:
+    """The Arrow schema of a dataset's columns (no metadata); ``factors``
+    names the drawn physical factors (columns in :data:`FACTORS` order)."""
     fields = [pa.field("instance", pa.int64())]
     fields += [pa.field(p, pa.float64()) for p in PARAMETERS]
     fields += [pa.field("label", pa.int8()), pa.field("reason", pa.string()),
@@ -48,9 +49,14 @@ def schema(meta: dict | None = None) -> pa.Schema:
     fields += [pa.field(a, pa.string()) for a in ASPECTS]
     fields += [pa.field("start_match", pa.bool_())]
     # a scene with [uncertainty]: each instance's drawn physical factors
-    factors = ((meta or {}).get("uncertainty") or {}).get("factors", {})
     fields += [pa.field(factor_column(name), pa.float64()) for name in FACTORS if name in factors]
-    s = pa.schema(fields)
+    return pa.schema(fields)
+
+
+def schema(meta: dict | None = None) -> pa.Schema:
+    """The Arrow schema of a dataset, with ``meta`` attached."""
+    factors = ((meta or {}).get("uncertainty") or {}).get("factors", {})
+    s = table_schema(tuple(factors))
     if meta is not None:
         s = s.with_metadata({META_KEY: json.dumps(meta, sort_keys=True)})
     return s
@@ -72,19 +78,76 @@ def content_hash(table: pa.Table) -> str:
 
     Computed from the values (not the file's bytes), so it survives
     Parquet's choice of pages and compression; any changed value,
-    row or column changes it.
+    row or column changes it.  Per column it hashes the name and type,
+    the null mask (one byte per row), then the values: strings joined by
+    ``\\x1f`` (a null as the empty string), other values as their
+    fixed-width bytes with nulls as 0 (False).  Read from the Arrow
+    buffers with numpy (see :func:`_column_bytes`); columns of other
+    layouts go through Python values.
     """
     import hashlib
     h = hashlib.sha256()
     for name, col in zip(table.column_names, table.columns):
         h.update(name.encode() + b"\0" + str(col.type).encode() + b"\0")
-        h.update(np.asarray(col.is_null().to_numpy(zero_copy_only=False), dtype=bool).tobytes())
-        if pa.types.is_string(col.type) or pa.types.is_large_string(col.type):
-            h.update("\x1f".join(v or "" for v in col.to_pylist()).encode())
-        else:
-            filled = col.fill_null(False if pa.types.is_boolean(col.type) else 0)
-            h.update(np.ascontiguousarray(filled.to_numpy()).tobytes())
+        arr = col.combine_chunks() if isinstance(col, pa.ChunkedArray) else col
+        nulls, values = _column_bytes(arr)
+        h.update(nulls)
+        h.update(values)
     return h.hexdigest()
+
+
+def _null_mask(arr: pa.Array) -> np.ndarray:
+    n = len(arr)
+    if arr.null_count == 0:
+        return np.zeros(n, dtype=bool)
+    bits = np.unpackbits(np.frombuffer(arr.buffers()[0], dtype=np.uint8), bitorder="little")
+    return bits[arr.offset:arr.offset + n] == 0
+
+
+def _column_bytes(arr: pa.Array) -> tuple[bytes, bytes]:
+    """(null mask bytes, value bytes) of one column, as :func:`content_hash` hashes them."""
+    n, off, t = len(arr), arr.offset, arr.type
+    nulls = _null_mask(arr)
+    bufs = arr.buffers()
+    if pa.types.is_string(t) or pa.types.is_large_string(t):
+        width = np.int64 if pa.types.is_large_string(t) else np.int32
+        offsets = np.frombuffer(bufs[1], dtype=width)[off:off + n + 1].astype(np.int64) \
+            if n else np.zeros(1, np.int64)
+        lengths = np.diff(offsets)
+        if nulls.any() and np.any(lengths[nulls] != 0):   # nulls holding bytes: rare
+            return nulls.tobytes(), _slow_strings(arr)
+        if n == 0:
+            return b"", b""
+        data = np.frombuffer(bufs[2], dtype=np.uint8) if bufs[2] is not None \
+            else np.zeros(0, np.uint8)
+        payload = data[offsets[0]:offsets[-1]]
+        out = np.empty(len(payload) + n - 1, dtype=np.uint8)
+        seps = offsets[1:-1] - offsets[0] + np.arange(n - 1)
+        keep = np.ones(len(out), dtype=bool)
+        keep[seps] = False
+        out[keep] = payload
+        out[seps] = 0x1F
+        return nulls.tobytes(), out.tobytes()
+    if pa.types.is_boolean(t):
+        if n == 0:
+            return b"", b""
+        bits = np.unpackbits(np.frombuffer(bufs[1], dtype=np.uint8), bitorder="little")
+        values = bits[off:off + n].astype(bool)
+        values[nulls] = False
+        return nulls.tobytes(), values.tobytes()
+    if pa.types.is_integer(t) or pa.types.is_floating(t):
+        dtype = np.dtype(t.to_pandas_dtype())
+        values = np.frombuffer(bufs[1], dtype=dtype)[off:off + n].copy() if n \
+            else np.zeros(0, dtype)
+        values[nulls] = 0
+        return nulls.tobytes(), values.tobytes()
+    # any other layout: through pyarrow's own conversion
+    filled = arr.fill_null(0)
+    return nulls.tobytes(), np.ascontiguousarray(filled.to_numpy(zero_copy_only=False)).tobytes()
+
+
+def _slow_strings(arr: pa.Array) -> bytes:
+    return "\x1f".join(v or "" for v in arr.to_pylist()).encode()
 
 
 def write_table(table: pa.Table, path: Path) -> None:

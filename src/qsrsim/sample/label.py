@@ -32,7 +32,9 @@ from qsrsim import __version__
 from qsrsim.core import asp
 from qsrsim.core.params import ASPECTS, DEFAULT_LABEL_ASPECTS, PARAMETERS
 from qsrsim.describe import schema
-from qsrsim.sample.dataset import read_meta, read_verified, rows_to_table, write_table
+from qsrsim.sample.dataset import (read_meta, read_verified, rows_to_table, table_schema,
+                                   write_table)
+from qsrsim.sample.dataset import schema as dataset_schema
 from qsrsim.core.errors import InputError
 from qsrsim.core.executor import Executor, LocalExecutor, check_jobs
 from qsrsim.core.util import write_text_atomic
@@ -93,11 +95,17 @@ class ChunkTask:
 
 @dataclass
 class ChunkResult:
-    """The labelled rows of one :class:`ChunkTask`."""
+    """The labelled rows of one :class:`ChunkTask`, as one Arrow table
+    (columns of :func:`qsrsim.sample.dataset.table_schema`, instance order)."""
 
     dataset: int
     start: int
-    rows: list[dict]
+    table: pa.Table
+
+    @property
+    def rows(self) -> list[dict]:
+        """The rows as dicts (column -> value)."""
+        return self.table.to_pylist()
 
 
 # ----------------------------------------------------------------------
@@ -134,13 +142,15 @@ def process_chunk(task: ChunkTask) -> ChunkResult:
 
     Labelling runs in the worker, so the parent only collects rows: on two
     cores a parent grounding would take its time from the simulations.
+    The rows travel as one Arrow table (columns, not dicts: cheap to build,
+    to pickle and to append to a part file).
     """
     results = simulate_chunk(task)
     w = worker_scene(task.scene)
     labels = label_batch(w.scene, w.base, results)
     return ChunkResult(task.dataset, task.start,
-                       batch_rows(task.states, results, labels, task.start, task.factors,
-                                  factor_names(w.scene.uncertainty)))
+                       chunk_table(task.states, results, labels, task.start, task.factors,
+                                   factor_names(w.scene.uncertainty)))
 
 
 # ----------------------------------------------------------------------
@@ -249,27 +259,44 @@ def _decode_row(row) -> dict:
     return {"label": label_.number, **{a: str(p) for a, p in zip(ASPECTS, preds)}}
 
 
-def batch_rows(states: np.ndarray, results: list[Simulated], labels: dict[int, dict],
-               start: int = 0, factors: np.ndarray | None = None, names=()) -> list[dict]:
-    """Dataset rows of simulated instances; ``states[i - start]`` is instance i's
-    (and ``factors[i - start]`` its physical factors, columns ``names``)."""
-    rows = []
+def chunk_table(states: np.ndarray, results: list[Simulated], labels: dict[int, dict],
+                start: int = 0, factors: np.ndarray | None = None, names=()) -> pa.Table:
+    """Dataset rows of simulated instances, as a table of
+    :func:`~qsrsim.sample.dataset.table_schema` (no metadata).
+
+    ``states[i - start]`` is instance i's state (and ``factors[i - start]``
+    its physical factors, columns ``names``).  A usable instance that the
+    grounding gave no label is ``undescribed`` (never silently labelled).
+    """
+    ids = np.fromiter((r.instance for r in results), dtype=np.int64, count=len(results))
+    rows = ids - start
+    st = np.asarray(states, dtype=float).reshape(-1, len(PARAMETERS))[rows]
+    reason, label_ = [], []
+    preds = {a: [] for a in ASPECTS}
+    match = []
     for r in results:
-        i = r.instance
-        row = {"instance": i, **dict(zip(PARAMETERS, states[i - start].tolist())),
-               "reason": r.reason, "steps": r.steps, "settled": r.settled, "label": None}
-        if factors is not None:
-            row.update(zip(map(factor_column, names), factors[i - start].tolist()))
-        if not r.reason:
-            got = labels.get(i, {})
-            if "label" not in got:
-                row["reason"] = "undescribed"  # never silently labelled
-            else:
-                row["label"] = got["label"]
-                row.update({a: got.get(a) for a in ASPECTS})
-                row["start_match"] = got.get("start_match")
-        rows.append(row)
-    return rows
+        got = labels.get(r.instance, {}) if not r.reason else {}
+        if r.reason or "label" not in got:
+            reason.append(r.reason or "undescribed")
+            label_.append(None)
+            match.append(None)
+            for a in ASPECTS:
+                preds[a].append(None)
+        else:
+            reason.append("")
+            label_.append(got["label"])
+            match.append(got.get("start_match"))
+            for a in ASPECTS:
+                preds[a].append(got.get(a))
+    cols = {"instance": ids}
+    cols.update((p, st[:, j]) for j, p in enumerate(PARAMETERS))
+    cols.update(label=label_, reason=reason, steps=[r.steps for r in results],
+                settled=[r.settled for r in results], **preds, start_match=match)
+    if factors is not None:
+        f = np.asarray(factors, dtype=float)[rows]
+        cols.update((factor_column(n), f[:, k]) for k, n in enumerate(names))
+    sch = table_schema(names if factors is not None else ())
+    return pa.Table.from_pydict({f.name: cols[f.name] for f in sch}, schema=sch)
 
 
 # ----------------------------------------------------------------------
@@ -432,8 +459,13 @@ class LabelRun:
                         if factor_names(scene.uncertainty) else None)
         self.todo = [i for i in range(n) if i not in done]
         self.resumed = len(done & set(range(n)))
-        self._pending: list[dict] = []
+        self._schema = dataset_schema(meta).remove_metadata()
+        self._done_tables = done_tables       # verified on reading
+        self._written: list[pa.Table] = []    # the part files this run wrote
+        self._pending: list[pa.Table] = []
+        self._pending_rows = 0
         self._received: set[int] = set()
+        self.batch = BATCH
 
     def scene_ref(self, ship_files: bool = False) -> SceneRef:
         """This run's scene, packed for workers."""
@@ -452,23 +484,32 @@ class LabelRun:
                 for start, count in _contiguous_chunks(todo, size)]
 
     def accept(self, rows: list[dict]) -> None:
-        """Rows of one finished chunk; each instance must come exactly once."""
-        ids = [r["instance"] for r in rows]
-        twice = self._received.intersection(ids)
+        """Rows (dicts) of one finished chunk; see :meth:`accept_table`."""
+        self.accept_table(rows_to_table(rows, self.meta).replace_schema_metadata(None))
+
+    def accept_table(self, table: pa.Table) -> None:
+        """The rows of one finished chunk (a table of consecutive instances,
+        in order); each instance must come exactly once."""
+        if not table.num_rows:
+            return
+        ids = table.column("instance").to_numpy()
+        twice = self._received.intersection(ids.tolist())
         if twice:
             raise RuntimeError(f"instances {sorted(twice)[:5]} came back twice from the "
                                "executor")
-        self._received.update(ids)
-        self._pending.extend(rows)
-        if len(self._pending) >= BATCH:
+        self._received.update(ids.tolist())
+        self._pending.append(table)
+        self._pending_rows += table.num_rows
+        if self._pending_rows >= self.batch:
             self.flush()
 
     def flush(self) -> None:
         """Write the rows not yet in a part file (also when interrupted)."""
         if self._pending:
-            self._pending.sort(key=lambda r: r["instance"])
-            _write_part(self._pending, self.parts, self.meta)
-            self._pending = []
+            part = _sorted_concat(self._pending, self._schema)
+            _write_part(part, self.parts, self.meta)
+            self._written.append(part)
+            self._pending, self._pending_rows = [], 0
 
     def finish(self) -> LabelResult:
         """Merge everything finished, sorted by instance, into ``out`` (atomically),
@@ -481,30 +522,54 @@ class LabelRun:
     def _merge(self) -> LabelResult:
         self.flush()
         out, parts, meta = self.out, self.parts, self.meta
-        tables = ([read_verified(out)] if out.exists() else []) + _read_parts(parts)
-        empty = rows_to_table([], meta)
-        merged = pa.concat_tables([t.select(empty.column_names).cast(
-            empty.schema.remove_metadata()) for t in tables])
-        merged = merged.sort_by("instance")
-        ids = merged.column("instance").to_numpy()
-        keep = np.concatenate([[True], ids[1:] != ids[:-1]]) if len(ids) else np.zeros(0, bool)
-        merged = merged.filter(pa.array(keep)).replace_schema_metadata(empty.schema.metadata)
+        # what was read (and verified) when the run opened, and what this run wrote
+        merged = _sorted_concat(self._done_tables + self._written, self._schema)
         got = merged.column("instance").to_numpy()
         if len(got) != self.n or (len(got) and (got[0] != 0 or got[-1] != self.n - 1)):
             raise InputError(f"{out}: the finished run holds {len(got)} instances, not the "
                              f"{self.n} of -n {self.n}; nothing was replaced (the parts in "
                              f"{parts} are kept; rerun the same command to complete them)")
-        write_table(merged, out)
+        write_table(merged.replace_schema_metadata(dataset_schema(meta).metadata), out)
         shutil.rmtree(parts, ignore_errors=True)
 
-        labels = merged.column("label").to_numpy(zero_copy_only=False)
-        labels = np.asarray([np.nan if v is None else v for v in labels], dtype=float)
+        labels = np.asarray(merged.column("label").to_numpy(), dtype=float)  # null: nan
         matches = [m for m in merged.column("start_match").to_pylist() if m is not None]
         return LabelResult(path=out, n=len(merged), desired=int(np.sum(labels == 1)),
                            undesired=int(np.sum(labels == 0)),
                            unusable=int(np.sum(np.isnan(labels))), resumed=self.resumed,
                            seconds=time.perf_counter() - self.t0, limits=self.limits,
                            start_match=sum(matches) / len(matches) if matches else None)
+
+
+def _sorted_concat(tables: list[pa.Table], target: pa.Schema) -> pa.Table:
+    """Tables of rows as one table of ``target``'s columns, sorted by instance,
+    each instance once (the first table holding it wins).
+
+    Chunks of a run hold disjoint ranges: then the tables are only put in
+    order of their first instance and concatenated (no Arrow compute).
+    """
+    shaped = []
+    for t in tables:
+        if t.num_rows == 0:
+            continue
+        t = t.select(target.names)
+        if t.schema.remove_metadata() != target:
+            t = t.cast(target)
+        shaped.append(t.replace_schema_metadata(None))
+    if not shaped:
+        return target.empty_table()
+    firsts = [t.column("instance")[0].as_py() for t in shaped]
+    order = sorted(range(len(shaped)), key=lambda k: firsts[k])
+    merged = pa.concat_tables([shaped[k] for k in order])
+    ids = merged.column("instance").to_numpy()
+    if len(ids) < 2 or np.all(ids[1:] > ids[:-1]):
+        return merged.combine_chunks()
+    # overlapping tables (a resumed run whose parts repeat rows of its output)
+    whole = pa.concat_tables(shaped)          # input order: earlier tables win
+    ids = whole.column("instance").to_numpy()
+    idx = np.lexsort((np.arange(len(ids)), ids))
+    first = np.concatenate([[True], ids[idx][1:] != ids[idx][:-1]])
+    return whole.take(pa.array(idx[first])).combine_chunks()
 
 
 def run_chunks(executor: Executor, runs: list[LabelRun], progress: bool | None = None) -> None:
@@ -522,8 +587,8 @@ def run_chunks(executor: Executor, runs: list[LabelRun], progress: bool | None =
     bar = _progress(total, sum(r.resumed for r in runs), progress)
     try:
         for res in executor.map_unordered(process_chunk, tasks):
-            runs[res.dataset].accept(res.rows)
-            bar.update(len(res.rows))
+            runs[res.dataset].accept_table(res.table)
+            bar.update(res.table.num_rows)
     finally:
         try:
             for run in runs:
@@ -613,9 +678,10 @@ def _contiguous_chunks(indices: list[int], size: int) -> list[tuple[int, int]]:
             for first, last in _runs(indices) for start in range(first, last + 1, size)]
 
 
-def _write_part(rows: list[dict], parts: Path, meta: dict) -> None:
-    table = rows_to_table(rows, meta)
-    write_table(table, parts / f"part-{rows[0]['instance']:09d}.parquet")
+def _write_part(table: pa.Table, parts: Path, meta: dict) -> None:
+    first = table.column("instance")[0].as_py()
+    write_table(table.replace_schema_metadata(dataset_schema(meta).metadata),
+                parts / f"part-{first:09d}.parquet")
 
 
 class Described(NamedTuple):
