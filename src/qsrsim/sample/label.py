@@ -52,8 +52,11 @@ MAX_INSTANCES = 1_000_000
 #: seeds are numpy SeedSequence entropy: non-negative, at most 64 bits
 MAX_SEED = 2**64 - 1
 #: instances per task sent to a worker at most (simulated, then labelled
-#: there in one grounding)
-CHUNK = 250
+#: there in one grounding): a grounding has a fixed cost (parsing the
+#: vocabulary, the scene's own facts) of about a quarter of a 250-instance one
+CHUNK = 1000
+#: instances per task at least (the last tasks of a run)
+MIN_CHUNK = 25
 
 
 # ----------------------------------------------------------------------
@@ -476,12 +479,10 @@ class LabelRun:
         """The missing instances as chunks: small enough that every worker
         gets several, large enough that each grounding (in the worker) is
         mostly instances."""
-        todo = self.todo
-        size = max(25, min(CHUNK, -(-len(todo) // (4 * max(1, workers))))) if todo else CHUNK
         f = self.factors
         return [ChunkTask(ref, start, self.states[start:start + count], dataset,
                           None if f is None else f[start:start + count])
-                for start, count in _contiguous_chunks(todo, size)]
+                for start, count in _guided_chunks(self.todo, workers)]
 
     def accept(self, rows: list[dict]) -> None:
         """Rows (dicts) of one finished chunk; see :meth:`accept_table`."""
@@ -646,10 +647,9 @@ def label_states(scene: Scene, description, states: np.ndarray, jobs: int,
     def run(ex: Executor) -> list[dict]:
         ref = scene_ref(scene, description.model, description.label_base(),
                         ship_files=ex.ships_files)
-        size = max(25, min(CHUNK, -(-len(states) // (4 * max(1, ex.workers)))))
         tasks = [ChunkTask(ref, start, states[start:start + count], 0,
                            None if factors is None else factors[start:start + count])
-                 for start, count in _contiguous_chunks(list(range(len(states))), size)]
+                 for start, count in _guided_chunks(list(range(len(states))), ex.workers)]
         return [r for res in ex.map_unordered(process_chunk, tasks) for r in res.rows]
 
     if executor is not None:
@@ -672,10 +672,28 @@ def check_sampling(n: int, seed: int, jobs: int | None = None) -> None:
         raise InputError(f"--jobs {jobs}: must be positive")
 
 
-def _contiguous_chunks(indices: list[int], size: int) -> list[tuple[int, int]]:
-    """Runs of consecutive indices cut into pieces of at most ``size``: (start, length)."""
-    return [(start, min(size, last + 1 - start))
-            for first, last in _runs(indices) for start in range(first, last + 1, size)]
+def _guided_chunks(indices: list[int], workers: int) -> list[tuple[int, int]]:
+    """Runs of consecutive indices cut into tasks: (start, length).
+
+    Guided sizes: each task takes a third of the remaining instances'
+    share per worker, between :data:`MIN_CHUNK` and :data:`CHUNK`.  Large
+    tasks first (few groundings, each mostly instances), then smaller and
+    smaller ones, so that the workers finish at about the same time.  The
+    rows do not depend on the cut (a release does not depend on what its
+    world simulated before).
+    """
+    remaining = len(indices)
+    per = 3 * max(1, workers)
+    out = []
+    for first, last in _runs(indices):
+        start = first
+        while start <= last:
+            size = max(MIN_CHUNK, min(CHUNK, -(-remaining // per)))
+            count = min(size, last + 1 - start)
+            out.append((start, count))
+            start += count
+            remaining -= count
+    return out
 
 
 def _write_part(table: pa.Table, parts: Path, meta: dict) -> None:

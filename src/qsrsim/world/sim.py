@@ -11,6 +11,7 @@ simulated before (checked by the tests).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -255,8 +256,12 @@ class Simulator(Client):
     def reset(self, params) -> None:
         """Put object1 at a release state (12 parameters, SI)."""
         v = np.asarray(params, dtype=float)
+        self._reset(v, euler_to_quat(v[3:6]))
+
+    def _reset(self, v: np.ndarray, quat: np.ndarray) -> None:
+        """:meth:`reset` with the orientation ``quat`` of ``v[3:6]`` already computed."""
         c = self.client
-        pos, orn, lin = v[0:3], euler_to_quat(v[3:6]), v[6:9]
+        pos, orn, lin = v[0:3], quat, v[6:9]
         if self._offset:
             R = euler_to_matrix(v[3:6])
             com = pos + R @ self._com
@@ -295,9 +300,12 @@ class Simulator(Client):
         c = self.client
         obj = self.object1
         duration = ph.max_duration if duration is None else duration
-        self.reset(params)
-        initial = BodyState.from_params(params)
-        if not initial.is_finite():
+        v = np.asarray(params, dtype=float)
+        initial = BodyState.from_params(v)
+        self._reset(v, initial.orientation)
+        # the quaternion of finite angles is finite: the state is finite
+        # when its parameters are
+        if not np.isfinite(v).all():
             return Rollout(initial, initial, 0, False, "nan")
         if self.penetration() > PENETRATION:
             return Rollout(initial, initial, 0, False, "penetrating")
@@ -336,9 +344,11 @@ class Simulator(Client):
                     if pos[0] * pos[0] + pos[1] * pos[1] + pos[2] * pos[2] > ESCAPE_DISTANCE ** 2:
                         reason = "escaped"
                         break
-        final = self.state()
-        if not reason and not final.is_finite():
+        pos, orn = pb.getBasePositionAndOrientation(obj, physicsClientId=c)
+        lin, ang = pb.getBaseVelocity(obj, physicsClientId=c)
+        if not reason and not all(map(math.isfinite, (*pos, *orn, *lin, *ang))):
             reason = "nan"
+        final = self._to_frame(pos, orn, lin, ang)
         traj = None
         if record:
             traj = (np.array(times), np.array(poses), np.array(orns))
