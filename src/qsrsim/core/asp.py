@@ -123,6 +123,9 @@ def check_constants(values: Mapping[str, object], extra: Iterable[Path | str] = 
     says where the value was given (default ``-c NAME``)."""
     import difflib
 
+    if not values:       # nothing to check; a user's file must still parse
+        defined_constants(extra)
+        return
     known = known_constants(extra)
     for name, value in values.items():
         c = known.get(name)

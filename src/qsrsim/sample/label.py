@@ -370,10 +370,22 @@ def _read_parts(parts: Path) -> list[pa.Table]:
     return tables
 
 
+class _NoBar:
+    """The progress bar when none is shown (tqdm is not even imported)."""
+
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
 def _progress(total: int, initial: int, enabled: bool | None):
-    from tqdm import tqdm
     if enabled is None:
         enabled = sys.stderr.isatty()
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
     try:
         width, height = os.get_terminal_size(sys.stderr.fileno())
     except (OSError, ValueError):

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-import trimesh
 from shapely.geometry import MultiPoint, Polygon
 from shapely.ops import unary_union
 
@@ -128,7 +127,14 @@ def euler_to_quat(rpy) -> np.ndarray:
 # ----------------------------------------------------------------------
 # shapes as meshes
 
-def read_mesh(path) -> trimesh.Trimesh:
+def _trimesh():
+    """trimesh, imported on first use: scenes made of boxes never need it
+    on the way to a dataset (it takes about half a second to import)."""
+    import trimesh
+    return trimesh
+
+
+def read_mesh(path) -> "trimesh.Trimesh":
     """A mesh file (OBJ/STL) as a triangle mesh, a fresh copy each call.
 
     Raises
@@ -143,7 +149,8 @@ def read_mesh(path) -> trimesh.Trimesh:
 
 
 @lru_cache(maxsize=32)
-def _read_mesh(path: str, mtime: int, size: int) -> trimesh.Trimesh:
+def _read_mesh(path: str, mtime: int, size: int) -> "trimesh.Trimesh":
+    trimesh = _trimesh()
     try:
         # trimesh may raise anything on a damaged file (even an ImportError
         # of an optional decoder for binary noise in an .stl)
@@ -170,8 +177,9 @@ def _read_mesh(path: str, mtime: int, size: int) -> trimesh.Trimesh:
     return mesh
 
 
-def shape_mesh(shape: Shape, placed: bool = True) -> trimesh.Trimesh:
+def shape_mesh(shape: Shape, placed: bool = True) -> "trimesh.Trimesh":
     """Triangle mesh of one shape, in its object's frame when ``placed``."""
+    trimesh = _trimesh()
     if shape.type == "box":
         mesh = trimesh.creation.box(extents=shape.size)
     elif shape.type == "cylinder":
@@ -219,9 +227,100 @@ def _local_face_labels(shape: Shape, normals: np.ndarray) -> np.ndarray:
     return np.where(dots[np.arange(k), best] > Tol.AXIS_COS, best, 6)
 
 
-def body_mesh(body: Body) -> trimesh.Trimesh:
+def body_mesh(body: Body) -> "trimesh.Trimesh":
     """All shapes of a body in one mesh (object frame)."""
-    return trimesh.util.concatenate([shape_mesh(s) for s in body.shapes])
+    return _trimesh().util.concatenate([shape_mesh(s) for s in body.shapes])
+
+
+# ----------------------------------------------------------------------
+# boxes without trimesh: the same triangles, bit for bit
+
+#: the unit cube of ``trimesh.creation.box`` (corners of [0, 1]^3, its
+#: triangles and their normals, in trimesh's order), so that the meshes of
+#: boxes (and the markers sampled on them) equal trimesh's exactly; a test
+#: compares them with trimesh
+_BOX_CORNERS = np.array([[0, 0, 0], [0, 0, 1], [0, 1, 0], [0, 1, 1],
+                         [1, 0, 0], [1, 0, 1], [1, 1, 0], [1, 1, 1]], dtype=np.float64)
+_BOX_FACES = np.array([[1, 3, 0], [4, 1, 0], [0, 3, 2], [2, 4, 0], [1, 7, 3], [5, 1, 4],
+                       [5, 7, 1], [3, 7, 2], [6, 4, 2], [2, 7, 6], [6, 5, 4], [7, 5, 6]],
+                      dtype=np.int64)
+_BOX_NORMALS = np.array([[-1, 0, 0], [0, -1, 0], [-1, 0, 0], [0, 0, -1], [0, 0, 1],
+                         [0, -1, 0], [0, 0, 1], [0, 1, 0], [0, 0, -1], [0, 1, 0],
+                         [1, 0, 0], [1, 0, 0]], dtype=np.float64)
+
+
+@dataclass
+class TriangleMesh:
+    """The few mesh values the measurements read (a box's, or boxes')."""
+
+    vertices: np.ndarray          # (v, 3) float
+    faces: np.ndarray             # (f, 3) int
+    face_normals: np.ndarray      # (f, 3) float, unit
+
+    @property
+    def triangles(self) -> np.ndarray:
+        return self.vertices[self.faces]
+
+    @property
+    def area_faces(self) -> np.ndarray:
+        """Triangle areas, computed as trimesh computes them."""
+        tri = self.triangles
+        vectors = tri[:, 1:, :] - tri[:, :2, :]
+        crosses = np.cross(vectors[:, 0], vectors[:, 1])
+        return np.sqrt((crosses ** 2).sum(axis=1)) / 2.0
+
+
+def all_boxes(body: Body) -> bool:
+    """Whether every shape of ``body`` is a box (no trimesh needed)."""
+    return bool(body.shapes) and all(s.type == "box" for s in body.shapes)
+
+
+def _box_mesh(shape: Shape, placed: bool = True) -> TriangleMesh:
+    """A box's mesh as :func:`shape_mesh` builds it, without trimesh."""
+    vertices = _BOX_CORNERS.copy()
+    vertices -= 0.5
+    vertices *= np.asarray(shape.size, dtype=np.float64)
+    normals = _BOX_NORMALS.copy()
+    if placed:
+        T = np.eye(4)
+        T[:3, :3] = euler_to_matrix(shape.rpy)
+        T[:3, 3] = shape.offset
+        # as trimesh's apply_transform: no change for (nearly) the identity,
+        # else the homogeneous product, and normals turned by the rotation
+        if float(np.ptp(T - np.eye(4))) >= 1e-8 and np.abs(T - np.eye(4)).max() >= 1e-8:
+            stack = np.column_stack((vertices, np.ones(len(vertices))))
+            vertices = np.dot(T, stack.T).T[:, :3]
+            if not float(np.ptp(T[:3, :3] - np.eye(3))) < 1e-6:
+                turned = normals @ T[:3, :3].T
+                normals = turned / np.linalg.norm(turned, axis=1, keepdims=True)
+    return TriangleMesh(np.ascontiguousarray(vertices), _BOX_FACES.copy(), normals)
+
+
+def _boxes_mesh(body: Body) -> TriangleMesh:
+    """All (box) shapes of a body in one mesh, as :func:`body_mesh` concatenates them."""
+    meshes = [_box_mesh(s) for s in body.shapes]
+    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
+    return TriangleMesh(np.vstack([m.vertices for m in meshes]),
+                        np.vstack([m.faces + o for m, o in zip(meshes, offsets)]),
+                        np.vstack([m.face_normals for m in meshes]))
+
+
+def _sample_surface(mesh: TriangleMesh, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points drawn uniformly on a mesh's surface: the draws of
+    ``trimesh.sample.sample_surface`` (same generator, same arithmetic)."""
+    weight_cum = np.cumsum(mesh.area_faces)
+    random = np.random.default_rng(seed).random
+    face_pick = random(count) * weight_cum[-1]
+    face_index = np.searchsorted(weight_cum, face_pick)
+    tri_origins = mesh.vertices[mesh.faces[:, 0]]
+    tri_vectors = mesh.vertices[mesh.faces[:, 1:]].copy()
+    tri_vectors -= np.tile(tri_origins, (1, 2)).reshape((-1, 2, 3))
+    tri_origins = tri_origins[face_index]
+    tri_vectors = tri_vectors[face_index]
+    lengths = random((len(tri_vectors), 2, 1))
+    lengths[lengths.sum(axis=1).reshape(-1) > 1.0] -= 1.0
+    lengths = np.abs(lengths)
+    return (tri_vectors * lengths).sum(axis=1) + tri_origins, face_index
 
 
 @dataclass(frozen=True)
@@ -247,9 +346,10 @@ def object1_markers(body: Body, seed: int) -> Markers:
     normal points along (after the shape's ``rpy``), or ``none`` on curved
     surface.  The eight corners of each box are added with label ``none``.
     """
+    boxes = all_boxes(body)
     meshes, labels = [], []
     for shape in body.shapes:
-        raw = shape_mesh(shape, placed=False)
+        raw = _box_mesh(shape, placed=False) if boxes else shape_mesh(shape, placed=False)
         local = _local_face_labels(shape, raw.face_normals)
         R = euler_to_matrix(shape.rpy)
         normals = raw.face_normals @ R.T
@@ -257,14 +357,19 @@ def object1_markers(body: Body, seed: int) -> Markers:
         best = np.argmax(dots, axis=1)
         aligned = dots[np.arange(len(best)), best] > Tol.AXIS_COS
         labels.append(np.where((local != 6) & aligned, best, 6))
-        meshes.append(shape_mesh(shape))
-    mesh = trimesh.util.concatenate(meshes)
+        if not boxes:
+            meshes.append(shape_mesh(shape))
     face_label = np.concatenate(labels)
-    points, tri = trimesh.sample.sample_surface(mesh, body.markers, seed=seed)
+    if boxes:
+        points, tri = _sample_surface(_boxes_mesh(body), body.markers, seed)
+    else:
+        mesh = _trimesh().util.concatenate(meshes)
+        points, tri = _trimesh().sample.sample_surface(mesh, body.markers, seed=seed)
     points, faces = np.asarray(points, dtype=float), face_label[tri]
     # The corners of boxes are markers too (label none: a corner faces no
     # single axis), so that the lowest point of a box is measured exactly.
-    corners = [shape_mesh(s).vertices for s in body.shapes if s.type == "box"]
+    corners = [(_box_mesh(s) if boxes else shape_mesh(s)).vertices
+               for s in body.shapes if s.type == "box"]
     if corners:
         corners = np.vstack(corners)
         points = np.vstack([points, corners])
@@ -272,7 +377,7 @@ def object1_markers(body: Body, seed: int) -> Markers:
     return Markers(points=points, faces=faces)
 
 
-def _up_surfaces(mesh: trimesh.Trimesh) -> dict[float, "shapely.Geometry"]:
+def _up_surfaces(mesh) -> dict[float, "shapely.Geometry"]:
     """Upward-facing horizontal surfaces of a mesh, grouped by height.
 
     returns : {height (m): union of the xy projections of its triangles}
@@ -341,7 +446,7 @@ FLOOR_COS = 0.5
 FLOOR_BAND = 0.005
 
 
-def _container_surfaces(body: Body, mesh: trimesh.Trimesh, surfaces: dict):
+def _container_surfaces(body: Body, mesh, surfaces: dict):
     """Rim height and outline, floor height and outline of a container.
 
     The rim is the highest upward-facing face set when it lies at the top
@@ -401,7 +506,7 @@ def object2_surface(body: Body) -> Surface:
     A support's surface is its highest upward-facing face set (a table
     top).  A container's rim and floor: see :func:`_container_surfaces`.
     """
-    mesh = body_mesh(body)
+    mesh = _boxes_mesh(body) if all_boxes(body) else body_mesh(body)
     surfaces = _up_surfaces(mesh)
     n = body.markers
     if body.kind == "container":

@@ -87,7 +87,7 @@ class SceneModel:
         return cls(
             object1=scene.object1.name, object2=scene.object2.name,
             kind=scene.object2.kind, action=scene.action, markers=markers,
-            hull_points=hull_vertices(markers.points),
+            hull_points=_hull_points(scene.object1, markers),
             faces=tuple(FACES[i] for i in present),
             half_size=np.abs(markers.points).max(axis=0),
             surface=surface,
@@ -100,9 +100,27 @@ class SceneModel:
         return self.markers.points @ R.T + state.position
 
 
+def _single_box(body) -> bool:
+    return len(body.shapes) == 1 and body.shapes[0].type == "box"
+
+
+def _hull_points(body, markers: Markers) -> np.ndarray:
+    """The 3-D hull vertices of object1's markers.  Of a single box they are
+    its eight corners, the last markers (qhull lists a 3-D hull's vertices
+    in input order; a test checks the shortcut against it)."""
+    if _single_box(body):
+        return markers.points[-8:]
+    return hull_vertices(markers.points)
+
+
 def _radius_range(body) -> tuple[float, float]:
     """Smallest and largest distance (m) of the vertices of object1's convex
-    hull from the hull's centroid (equal for a sphere)."""
+    hull from the hull's centroid (equal for a sphere and a box)."""
+    if _single_box(body):
+        from qsrsim.world.geometry import _box_mesh
+        corners = _box_mesh(body.shapes[0]).vertices
+        r = np.linalg.norm(corners - corners.mean(axis=0), axis=1)
+        return float(r.min()), float(r.max())
     from qsrsim.world.geometry import body_mesh
     hull = body_mesh(body).convex_hull
     r = np.linalg.norm(hull.vertices - hull.center_mass, axis=1)

@@ -1,0 +1,35 @@
+"""Start-up of `qsrsim label` (issue 16): only what the verb and the scene need
+is imported.  Checked in a fresh interpreter through sys.modules (not timed)."""
+import json
+import subprocess
+import sys
+
+from conftest import ROOT
+
+NEVER_FOR_BOXES = ("trimesh", "scipy", "sklearn", "rerun", "pandas", "dask", "matplotlib",
+                   "networkx", "tqdm", "pyarrow.compute")
+
+
+def _imported(code: str) -> list[str]:
+    probe = (code + "\nimport sys, json\n"
+             f"print(json.dumps(sorted(m for m in {NEVER_FOR_BOXES!r} if m in sys.modules)))")
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                       cwd=ROOT, check=True)
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def test_parsing_label_arguments_imports_no_heavy_package():
+    code = ("from qsrsim.cli import build_parser\n"
+            "args = build_parser().parse_args(['label', 'scenes/die_table.toml', '-n', '2', "
+            "'-o', 'x.parquet'])\n"
+            "assert args.verb == 'label' and args.n == 2")
+    assert _imported(code) == []
+
+
+def test_labelling_a_scene_of_boxes_imports_no_mesh_or_learning_package(tmp_path):
+    out = tmp_path / "d.parquet"
+    code = ("from qsrsim.cli import main\n"
+            f"assert main(['label', 'scenes/die_table.toml', '-n', '2', '--jobs', '1', "
+            f"'--no-progress', '-o', {str(out)!r}]) == 0")
+    assert _imported(code) == []
+    assert out.exists()
