@@ -13,8 +13,15 @@ and in process:
     describe and label in ASP, Parquet);
   * grounding: one ``label_batch`` of the N instances as the workers
     write them (final state and start, ``measured/23``).
-Prints the medians, min and max, and the ratios to bare.  Not a test: the
-figures depend on the machine (and on who else uses it).
+Prints the medians, min and max, and the ratios to bare; for the whole
+processes also the CPU seconds (user + system, the process and its
+workers: less sensitive than wall time to others using the machine) and,
+for the command, the peak resident memory of its parent process and of
+its largest worker.  Before timing, qsrsim's modules are compiled to
+bytecode (``compileall``), as ``pip install`` does: with
+``PYTHONDONTWRITEBYTECODE`` set, an editable install would otherwise
+compile them at every start.  Not a test: the figures depend on the
+machine (and on who else uses it); the load average is printed.
 
 Run:  python benchmarks/bench_label.py [-n 3000] [--jobs 2] [--repeats 3]
 """
@@ -22,6 +29,9 @@ Run:  python benchmarks/bench_label.py [-n 3000] [--jobs 2] [--repeats 3]
 from __future__ import annotations
 
 import argparse
+import compileall
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -36,18 +46,39 @@ SCENE = ROOT / "scenes" / "die_table.toml"
 BARE = ROOT / "benchmarks" / "bare_release.py"
 
 
-def timed(cmd) -> tuple[float, str]:
+def timed(cmd) -> tuple[float, str, float]:
+    """Wall seconds, stdout and CPU seconds (the process and its children)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     t = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if r.returncode:
         sys.exit(f"{' '.join(map(str, cmd))} failed: {r.stderr.strip()}")
-    return t, r.stdout
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return t, r.stdout + r.stderr, cpu
+
+
+#: runs ``qsrsim`` as ``python -m qsrsim`` does, then reports the peak
+#: resident memory of this (parent) process and of its largest worker
+MEASURED_MAIN = ("import resource, sys\n"
+                 "from qsrsim.cli import main\n"
+                 "rc = main(sys.argv[1:])\n"
+                 "me = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+                 "kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss\n"
+                 "print(f'maxrss {me} {kids}', file=sys.stderr)\n"
+                 "sys.exit(rc)\n")
 
 
 def label_cmd(n, jobs, out):
-    return [sys.executable, "-m", "qsrsim", "label", str(SCENE), "-n", str(n),
-            "--seed", "0", "--jobs", str(jobs), "--fresh", "-o", str(out)]
+    return [sys.executable, "-c", MEASURED_MAIN, "label", str(SCENE), "-n", str(n),
+            "--seed", "0", "--jobs", str(jobs), "--fresh", "--no-progress", "-o", str(out)]
+
+
+def maxrss(text: str) -> tuple[float, float]:
+    """(parent, largest worker) peak resident memory in MB from MEASURED_MAIN."""
+    me, kids = next(ln for ln in text.splitlines() if ln.startswith("maxrss")).split()[1:]
+    return int(me) / 1024, int(kids) / 1024
 
 
 def line(name, xs, bare=None):
@@ -73,23 +104,32 @@ def main() -> None:
     from qsrsim.sample.worker import close_worker_scenes, scene_ref
     from qsrsim.world.scene import load_scene
 
+    compileall.compile_dir(str(ROOT / "src" / "qsrsim"), quiet=1)
     scene = load_scene(SCENE)
     d = describe(scene)
     states = np.asarray(compute_limits(d).sample(args.n, 0), dtype=float)  # as the command
     times = {k: [] for k in ("bare", "command", "startup", "pipeline", "grounding")}
+    cpu = {k: [] for k in ("bare", "command", "startup")}
+    memory = []
+    loads = [os.getloadavg()]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         npy = tmp / "states.npy"
         np.save(npy, states)
         bare_steps = cmd_steps = None
         for r in range(args.repeats):
-            t, out = timed([sys.executable, str(BARE), str(npy), "--jobs", str(args.jobs)])
+            t, out, c = timed([sys.executable, str(BARE), str(npy), "--jobs", str(args.jobs)])
             times["bare"].append(t)
+            cpu["bare"].append(c)
             bare_steps = int(out.split()[-1])
-            t, _ = timed(label_cmd(args.n, args.jobs, tmp / "c.parquet"))
+            t, out, c = timed(label_cmd(args.n, args.jobs, tmp / "c.parquet"))
             times["command"].append(t)
-            t, _ = timed(label_cmd(2, 1, tmp / "s.parquet"))
+            cpu["command"].append(c)
+            memory.append(maxrss(out))
+            t, _, c = timed(label_cmd(2, 1, tmp / "s.parquet"))
             times["startup"].append(t)
+            cpu["startup"].append(c)
+            loads.append(os.getloadavg())
             t0 = time.perf_counter()
             res = label.label_dataset(scene, args.n, 0, args.jobs, tmp / f"p{r}.parquet",
                                       progress=False, description=d)
@@ -108,16 +148,25 @@ def main() -> None:
         label.label_batch(scene, base, results)
         times["grounding"].append(time.perf_counter() - t0)
 
+    loads.append(os.getloadavg())
     b = statistics.median(times["bare"])
+    bc = statistics.median(cpu["bare"])
     print(f"die/table, n={args.n}, jobs={args.jobs}, median of {args.repeats} "
           f"({res.desired} desired, {res.undesired} undesired)")
     print(f"physics steps: bare {bare_steps}, command {cmd_steps} "
           f"({'same' if bare_steps == cmd_steps else 'DIFFERENT'}; "
           f"{cmd_steps / args.n:.0f} per instance); "
           f"states {'same' if same_states else 'DIFFERENT'}")
+    print("load average (1 min) during the run: "
+          + " ".join(f"{a[0]:.1f}" for a in loads) + f" ({os.cpu_count()} cores)")
     print(line("bare_release.py (process)", times["bare"]))
     print(line(f"qsrsim label -n {args.n} (process)", times["command"], b))
     print(line("start-up, qsrsim label -n 2", times["startup"], b))
+    print(line("CPU s, bare_release.py", cpu["bare"]))
+    print(line(f"CPU s, qsrsim label -n {args.n}", cpu["command"], bc))
+    print(line("CPU s, start-up", cpu["startup"]))
+    print(f"peak memory of qsrsim label -n {args.n}: parent "
+          f"{max(m[0] for m in memory):.0f} MB, largest worker {max(m[1] for m in memory):.0f} MB")
     print(line("label_dataset pipeline (in process)", times["pipeline"], b))
     print(line(f"one grounding, {args.n} instances", times["grounding"], b))
 

@@ -129,16 +129,14 @@ def test_second_run_on_one_output_is_refused_and_first_completes(tmp_path):
 def test_final_row_count_is_checked_against_n(tmp_path, capsys, monkeypatch):
     import qsrsim.sample.label as label
     out = tmp_path / "x.parquet"
-    real = label._read_parts
+    real = label._sorted_concat
 
-    def lose_a_part(parts):        # a part vanishing between write and merge
-        tables = real(parts)
-        return tables[1:] if len(tables) > 1 else tables
+    def lose_a_part(tables, target):   # a written part lost on the way to the merge
+        return real(tables[1:] if len(tables) > 2 else tables, target)
 
-    monkeypatch.setattr(label, "BATCH", 50)
-    monkeypatch.setattr(label, "_read_parts", lose_a_part)
+    monkeypatch.setattr(label, "_sorted_concat", lose_a_part)
     fails(capsys, ["label", DIE, "-n", "120", "--jobs", "1", "--no-progress", "-o", out],
-          must=["holds 60 instances, not the 120 of -n 120", "nothing was replaced"])
+          must=["instances, not the 120 of -n 120", "nothing was replaced"])
     assert not out.exists()
     assert (tmp_path / "x.parquet.parts").is_dir()   # kept for the rerun
 
