@@ -7,7 +7,10 @@ one run of this script, each of the first three timed as a whole process:
     samples (written to STATES.npy first) with the same physics and rest
     rule; its physics steps are checked against the dataset's ``steps``;
   * command: ``qsrsim label scenes/die_table.toml -n N --jobs J``;
-  * start-up: ``qsrsim label scenes/die_table.toml -n 2 --jobs 1``;
+  * start-up: ``qsrsim label scenes/die_table.toml -n 2 --jobs 1``, and
+    for reference the floor under it: a process that only imports the
+    libraries the command needs (numpy, pyarrow.parquet, shapely, clingo,
+    pybullet);
 and in process:
   * pipeline: ``qsrsim.sample.label.label_dataset`` (simulate, measure,
     describe and label in ASP, Parquet);
@@ -70,6 +73,14 @@ MEASURED_MAIN = ("import resource, sys\n"
                  "sys.exit(rc)\n")
 
 
+#: the libraries `qsrsim label` cannot start without, imported and nothing else
+FLOOR = ("import os, sys\n"
+         "import numpy, pyarrow, pyarrow.parquet, shapely, clingo\n"
+         "null = os.open(os.devnull, os.O_WRONLY); saved = os.dup(1); os.dup2(null, 1)\n"
+         "import pybullet\n"
+         "os.dup2(saved, 1)\n")
+
+
 def label_cmd(n, jobs, out):
     return [sys.executable, "-c", MEASURED_MAIN, "label", str(SCENE), "-n", str(n),
             "--seed", "0", "--jobs", str(jobs), "--fresh", "--no-progress", "-o", str(out)]
@@ -109,7 +120,8 @@ def main() -> None:
     d = describe(scene)
     states = np.asarray(compute_limits(d).sample(args.n, 0), dtype=float)  # as the command
     times = {k: [] for k in ("bare", "command", "startup", "pipeline", "grounding")}
-    cpu = {k: [] for k in ("bare", "command", "startup")}
+    cpu = {k: [] for k in ("bare", "command", "startup", "floor")}
+    times["floor"] = []
     memory = []
     loads = [os.getloadavg()]
     with tempfile.TemporaryDirectory() as tmp:
@@ -129,6 +141,9 @@ def main() -> None:
             t, _, c = timed(label_cmd(2, 1, tmp / "s.parquet"))
             times["startup"].append(t)
             cpu["startup"].append(c)
+            t, _, c = timed([sys.executable, "-c", FLOOR])
+            times["floor"].append(t)
+            cpu["floor"].append(c)
             loads.append(os.getloadavg())
             t0 = time.perf_counter()
             res = label.label_dataset(scene, args.n, 0, args.jobs, tmp / f"p{r}.parquet",
@@ -162,9 +177,11 @@ def main() -> None:
     print(line("bare_release.py (process)", times["bare"]))
     print(line(f"qsrsim label -n {args.n} (process)", times["command"], b))
     print(line("start-up, qsrsim label -n 2", times["startup"], b))
+    print(line("import floor (numpy, pyarrow, ...)", times["floor"], b))
     print(line("CPU s, bare_release.py", cpu["bare"]))
     print(line(f"CPU s, qsrsim label -n {args.n}", cpu["command"], bc))
     print(line("CPU s, start-up", cpu["startup"]))
+    print(line("CPU s, import floor", cpu["floor"]))
     print(f"peak memory of qsrsim label -n {args.n}: parent "
           f"{max(m[0] for m in memory):.0f} MB, largest worker {max(m[1] for m in memory):.0f} MB")
     print(line("label_dataset pipeline (in process)", times["pipeline"], b))

@@ -178,8 +178,15 @@ def on_close_in_process(fn: Callable[[], None]) -> None:
 
 
 def _quiet_worker() -> None:
-    """Pool initializer: the parent alone answers Ctrl-C (it terminates us)."""
+    """Pool initializer: the parent alone answers Ctrl-C (it terminates us).
+
+    The objects inherited from the parent are moved out of the garbage
+    collector's reach (``gc.freeze``): its collections then scan only what
+    the worker makes, and do not touch (and so copy) the shared pages.
+    """
+    import gc
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    gc.freeze()
 
 
 class LocalExecutor(Executor):
