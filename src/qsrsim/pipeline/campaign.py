@@ -7,8 +7,10 @@ A catalog (TOML) lists scene files, paths relative to the catalog::
     seed = 0        # optional (default 0)
 
 :func:`run_campaign` describes every scene, schedules the chunks of every
-pair's dataset on one executor at once, then fits, validates and reports
-each pair as ``qsrsim run`` does, in ``DIR/<action>-<object1>-<object2>/``.
+pair's three datasets (training, calibration of the safe allowed/3, fresh
+releases that measure it; sizes and seeds as ``qsrsim run``'s) on one
+executor at once, then fits, validates and reports each pair as ``qsrsim
+run`` does, in ``DIR/<action>-<object1>-<object2>/``.
 It adds ``DIR/kb.lp`` (every pair's N-Bins facts: ``logic/allowed.lp`` with
 it answers ``allowed(A,O1,O2)`` for any pair in one clingo call),
 ``DIR/domain.pddl`` (the ``allowed`` precondition), ``DIR/problem.pddl``
@@ -17,7 +19,8 @@ hold for sVal) and ``DIR/campaign.md`` (one row per pair).
 
 A campaign resumes: a pair whose folder holds a finished run of the same
 scene content, n, seed and vocabulary (``pair.json``) is not run again,
-and an interrupted dataset resumes chunk by chunk.
+and every interrupted dataset (training, calibration or fresh) resumes
+chunk by chunk.
 """
 
 from __future__ import annotations
@@ -105,7 +108,8 @@ class PairOutcome:
     unusable: int
     sval_label: int | None
     sval_allowed: bool
-    precision: str | None
+    safety: dict | None
+    """The pair's fresh-release figures (:func:`safety_figures`), None if not measured."""
     seconds: float
 
 
@@ -139,15 +143,32 @@ def _finished(folder: Path, ident: dict) -> PairOutcome | None:
     return outcome
 
 
-def _precision(result) -> str | None:
-    """Precision of allowed/3 when the results carry it (the safe-allowed issue)."""
-    for name in ("precision", "allowed_precision"):
-        value = getattr(result, name, None)
-        if isinstance(value, (int, float)):
-            return f"{value:.3f}"
-        if isinstance(value, dict) and "overall" in value:
-            return str(value["overall"])
-    return None
+def safety_figures(safety: dict | None) -> dict | None:
+    """What ``campaign.md`` shows of a run's ``safety`` (:mod:`qsrsim.pipeline.safety`):
+    the fresh releases, the target, and the figures of the default allowed/3
+    (``safe_box``) and of the paper mode, taken as they are."""
+    if not safety or "rules" not in safety:
+        return None
+    return {"fresh": safety.get("fresh"), "fresh_desired": safety.get("fresh_desired"),
+            "seed": safety.get("seed"), "target": safety.get("target"),
+            "default": dict(safety["rules"]["safe_box"]),
+            "paper": dict(safety["rules"]["paper"])}
+
+
+def precision_cell(f: dict | None) -> str:
+    """One rule's precision as a table cell: value, hits/allowed, Wilson 95 %."""
+    if f is None:
+        return "not measured"
+    if not f["allowed"]:
+        return "none allowed"
+    return (f"{f['precision']:.3f} ({f['allowed_desired']}/{f['allowed']}) "
+            f"[{f['precision_lower']:.3f}, {f['precision_upper']:.3f}]")
+
+
+def coverage_cell(f: dict | None) -> str:
+    if f is None or f.get("coverage") is None:
+        return "-"
+    return f"{f['coverage']:.3f} ({f['allowed_desired']}/{f['desired']})"
 
 
 def run_campaign(catalog: Catalog, out, executor, record: int = 0,
@@ -162,72 +183,133 @@ def run_campaign(catalog: Catalog, out, executor, record: int = 0,
         return _campaign_locked(catalog, out, executor, record, progress, fresh, log)
 
 
+@dataclass
+class _Pending:
+    """A pair to run: its three datasets are labelled together with every
+    other pair's, then it is fitted and reported."""
+
+    scene: Scene
+    folder: Path
+    description: object
+    runs: dict            # "dataset" / "calibration" / "fresh" -> LabelRun
+    files: list
+    seconds: float        # description and limits
+    todo: int = 0         # instances its datasets still needed
+
+
+#: the datasets of one pair: (file, role); sizes and seeds as ``qsrsim run``'s
+DATASETS = ("dataset", "calibration", "fresh")
+
+
+def _open_runs(scene, folder, d, n, seed, fresh) -> dict:
+    """The pair's training, calibration and fresh datasets, opened (locked,
+    resumed) with the sizes and seeds :func:`qsrsim.pipeline.run.finish_run`
+    uses: ``n`` training (``seed``) and calibration releases, ``DEFAULT_FRESH``
+    fresh ones, the latter two with seeds derived from the scene name."""
+    from qsrsim.pipeline.datasets import derived_seed
+    from qsrsim.pipeline.run import CALIBRATION_SALT, DEFAULT_FRESH, FRESH_SALT
+    from qsrsim.sample.label import LabelRun
+
+    plan = {"dataset": (n, seed, False),
+            "calibration": (n, derived_seed(scene.name, CALIBRATION_SALT), True),
+            "fresh": (DEFAULT_FRESH, derived_seed(scene.name, FRESH_SALT), True)}
+    runs: dict = {}
+    try:
+        for name, (size, s, keep_extra) in plan.items():
+            # calibration and fresh files may hold more than asked (label_fresh
+            # extends them until enough are usable): kept whole, as run does
+            runs[name] = LabelRun(scene, size, s, folder / f"{name}.parquet", description=d,
+                                  fresh=fresh, keep_extra=keep_extra)
+    except BaseException:
+        for r in runs.values():
+            r.close()
+        raise
+    return runs
+
+
 def _campaign_locked(catalog, out, executor, record, progress, fresh, log) -> CampaignResult:
     from qsrsim.pipeline.run import start_run
-    from qsrsim.sample.label import LabelRun
 
     t0 = time.perf_counter()
     outcomes: dict[str, PairOutcome] = {}
-    pending = []                 # (scene, folder, description, run, files, seconds so far)
-    for scene in catalog.scenes:
-        name = pair_name(scene)
-        folder = out / name
-        ident = _identity(scene, catalog.n, catalog.seed)
-        done = None if fresh else _finished(folder, ident)
-        if done is not None:
-            outcomes[name] = done
-            log(f"[{name}] already done ({done.desired} desired, {done.undesired} "
-                "undesired): kept")
-            continue
-        started = time.perf_counter()
-        log(f"[{name}] {scene.path}")
-        prepare_folder(folder)
-        d, files = start_run(scene, folder, log=lambda m: log(f"  {m}"))
-        run = LabelRun(scene, catalog.n, catalog.seed, folder / "dataset.parquet",
-                       description=d, fresh=fresh)
-        pending.append((scene, folder, d, run, files, time.perf_counter() - started))
-
+    pending: list[_Pending] = []
     try:
+        for scene in catalog.scenes:
+            name = pair_name(scene)
+            folder = out / name
+            ident = _identity(scene, catalog.n, catalog.seed)
+            done = None if fresh else _finished(folder, ident)
+            if done is not None:
+                outcomes[name] = done
+                log(f"[{name}] already done ({done.desired} desired, {done.undesired} "
+                    "undesired): kept")
+                continue
+            started = time.perf_counter()
+            log(f"[{name}] {scene.path}")
+            prepare_folder(folder)
+            d, files = start_run(scene, folder, log=lambda m: log(f"  {m}"))
+            runs = _open_runs(scene, folder, d, catalog.n, catalog.seed, fresh)
+            pending.append(_Pending(scene, folder, d, runs, files,
+                                    time.perf_counter() - started,
+                                    sum(len(r.todo) for r in runs.values())))
         return _label_and_finish(catalog, out, executor, record, progress, log, t0,
                                  outcomes, pending)
     finally:
         for p in pending:
-            p[3].close()      # release every dataset's lock, whatever happened
+            for r in p.runs.values():
+                r.close()     # release every dataset's lock, whatever happened
 
 
 def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcomes,
                       pending) -> CampaignResult:
-    from qsrsim.pipeline.run import finish_run
+    from qsrsim.pipeline import safety as safety_mod
+    from qsrsim.pipeline.run import finish_run, label_fresh
+    from qsrsim.sample.dataset import load_training
     from qsrsim.sample.label import run_chunks
 
     per_instance = 0.0
     if pending:
-        runs = [p[3] for p in pending]
-        left = sum(len(r.todo) for r in runs)
-        log(f"[2] {left} instances of {len(runs)} pair(s) on {executor.describe()}")
+        # every pair's training, calibration and fresh chunks in one schedule
+        runs = [p.runs[k] for p in pending for k in DATASETS]
+        left = sum(p.todo for p in pending)
+        counts = {k: sum(len(p.runs[k].todo) for p in pending) for k in DATASETS}
+        log(f"[2] {left} instances of {len(pending)} pair(s) on {executor.describe()} "
+            f"({counts['dataset']} training, {counts['calibration']} calibration, "
+            f"{counts['fresh']} fresh)")
         t_sim = time.perf_counter()
         run_chunks(executor, runs, progress)
         per_instance = (time.perf_counter() - t_sim) / max(1, left)
 
-    for scene, folder, d, run, files, prep in pending:
+    for p in pending:
+        scene, folder, d = p.scene, p.folder, p.description
         name = pair_name(scene)
         started = time.perf_counter()
-        lab = run.finish()
+        lab = p.runs["dataset"].finish()
+        p.runs["calibration"].finish()
+        fresh_run = p.runs["fresh"]
+        fresh_run.finish()
+        cal = load_training(folder / "calibration.parquet")
+        test = load_training(folder / "fresh.parquet")
+        if len(test.y) < safety_mod.MIN_FRESH:      # too many unusable: label more
+            test = label_fresh(scene, d, fresh_run.n, fresh_run.seed, executor.workers,
+                               folder / "fresh.parquet", progress,
+                               least=safety_mod.MIN_FRESH, executor=executor)
         rr = finish_run(scene, d, lab, folder, catalog.seed, record=record,
-                        log=lambda m: log(f"  {m}"), files=files)
-        seconds = prep + time.perf_counter() - started + len(run.todo) * per_instance
+                        log=lambda m: log(f"  {m}"), files=p.files, executor=executor,
+                        calibration=cal, fresh_releases=test)
+        seconds = p.seconds + time.perf_counter() - started + p.todo * per_instance
         outcome = PairOutcome(
             pair=name, scene=str(scene.path), **_identity(scene, catalog.n, catalog.seed),
             s_init=conjunction(d.s_init), s_goal=conjunction(d.s_goal),
             desired=lab.desired, undesired=lab.undesired, unusable=lab.unusable,
             sval_label=rr.validation.sval_label, sval_allowed=bool(rr.answers["sval"]["allowed"]),
-            precision=_precision(rr.result), seconds=round(seconds, 1))
+            safety=safety_figures(rr.safety), seconds=round(seconds, 1))
         write_text_atomic(folder / "pair.json", json.dumps(asdict(outcome), indent=1) + "\n")
         outcomes[name] = outcome
 
     pairs = [outcomes[pair_name(s)] for s in catalog.scenes]
     files = write_knowledge(catalog, out, pairs)
-    return CampaignResult(out, pairs, [pair_name(p[0]) for p in pending], files,
+    return CampaignResult(out, pairs, [pair_name(p.scene) for p in pending], files,
                           time.perf_counter() - t0)
 
 
@@ -298,15 +380,31 @@ def campaign_md(catalog: Catalog, pairs: list[PairOutcome]) -> str:
          "`python -m clingo logic/allowed.lp kb.lp CANDIDATES.lp` answers "
          "`allowed(A,O1,O2)` for every pair.", "",
          "| pair | S_init → S_goal | desired share | sVal landed | sVal allowed | "
-         "precision of allowed | time (s) |",
-         "|---|---|---|---|---|---|---|"]
+         "precision of allowed/3 [Wilson 95 %] | coverage | paper mode precision "
+         "[Wilson 95 %] | fresh releases | time (s) |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
     for p in pairs:
         usable = p.desired + p.undesired
         share = f"{p.desired / usable:.1%}" if usable else "-"
+        s = p.safety or {}
+        fresh = (f"{s['fresh']} ({s['fresh_desired']} desired)" if s else "-")
         L.append(f"| [{p.pair}]({p.pair}/report.md) | `{p.s_init}` → `{p.s_goal}` | {share} "
                  f"({p.desired}/{usable}) | {lab[p.sval_label]} | "
-                 f"{'yes' if p.sval_allowed else 'no'} | {p.precision or 'not measured'} | "
-                 f"{p.seconds:.1f} |")
-    L += ["", "Time per pair: description, fit, validation and report, plus its share of "
-              "the simulation (all pairs' chunks ran together)."]
+                 f"{'yes' if p.sval_allowed else 'no'} | {precision_cell(s.get('default'))} | "
+                 f"{coverage_cell(s.get('default'))} | {precision_cell(s.get('paper'))} | "
+                 f"{fresh} | {p.seconds:.1f} |")
+    targets = sorted({p.safety["target"] for p in pairs
+                      if p.safety and p.safety.get("target") is not None})
+    L += ["", "Precision: the share of each pair's fresh releases (`fresh.parquet`, a seed "
+              "never used for fitting) allowed by the default allowed/3 that landed "
+              "desired (desired/allowed), with its Wilson 95 % interval; coverage: the "
+              "share of the desired fresh releases it allows. The paper mode is "
+              "`-c allowed_mode=paper` (any of Conditions 1-3). "
+              + (f"Target precision of the default: {', '.join(f'{x:g}' for x in targets)}. "
+                 if targets else "")
+              + "\"none allowed\": no safe box reached the target on the calibration "
+              "releases, so the default refuses every release of that pair.", "",
+          "Time per pair: description, fit, validation and report, plus its share of "
+          "the simulation (all pairs' training, calibration and fresh chunks ran "
+          "together)."]
     return "\n".join(L) + "\n"

@@ -179,17 +179,24 @@ def finish_run(scene: Scene, d: Description, lab, out: Path, seed: int, record: 
                log=print, t0: float | None = None, files: list | None = None, *,
                jobs: int = 2, executor=None, progress=None, fresh: bool = False,
                precision: float = 0.99, n_calibration: int | None = None,
-               n_fresh: int = DEFAULT_FRESH, robust_trials: int = 200) -> RunResult:
+               n_fresh: int = DEFAULT_FRESH, robust_trials: int = 200,
+               calibration=None, fresh_releases=None) -> RunResult:
     """Steps 3 and 4, the calibration and fresh releases of the safe
     allowed/3, the validation, recordings and report of the labelled
-    dataset ``out/dataset.parquet`` (``lab``: its LabelResult)."""
+    dataset ``out/dataset.parquet`` (``lab``: its LabelResult).
+
+    ``calibration`` / ``fresh_releases``: the TrainingData of
+    ``out/calibration.parquet`` / ``out/fresh.parquet`` when the caller
+    labelled them already (seeds from CALIBRATION_SALT / FRESH_SALT; a
+    campaign labels every pair's at once); else they are labelled here."""
     t0 = time.perf_counter() if t0 is None else t0
     files = list(files or []) + ["dataset.parquet"]
     n_calibration = lab.n if n_calibration is None else n_calibration
 
     cal_seed = derived_seed(scene.name, CALIBRATION_SALT)
-    cal = label_fresh(scene, d, n_calibration, cal_seed, jobs, out / "calibration.parquet",
-                      progress, fresh, executor=executor)
+    cal = calibration if calibration is not None else label_fresh(
+        scene, d, n_calibration, cal_seed, jobs, out / "calibration.parquet", progress,
+        fresh, executor=executor)
     files.append("calibration.parquet")
     log(f"    calibration: {len(cal.y)} usable releases (seed {cal_seed})")
 
@@ -238,8 +245,9 @@ def finish_run(scene: Scene, d: Description, lab, out: Path, seed: int, record: 
 
     # precision and coverage of allowed on fresh releases
     fresh_seed = derived_seed(scene.name, FRESH_SALT)
-    test = label_fresh(scene, d, n_fresh, fresh_seed, jobs, out / "fresh.parquet",
-                       progress, fresh, least=safety_mod.MIN_FRESH, executor=executor)
+    test = fresh_releases if fresh_releases is not None else label_fresh(
+        scene, d, n_fresh, fresh_seed, jobs, out / "fresh.parquet", progress, fresh,
+        least=safety_mod.MIN_FRESH, executor=executor)
     files.append("fresh.parquet")
     safety = safety_mod.measure(result, np.rint(test.X * u), test.y, seed=fresh_seed)
     result.safety = safety
