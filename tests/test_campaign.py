@@ -1,5 +1,6 @@
 """``qsrsim campaign``: three scenes into one knowledge base, resumed after a
-kill, duplicate pairs refused."""
+kill (training, calibration and fresh datasets alike), the precision columns
+from each pair's fresh releases, duplicate pairs refused."""
 
 import os
 import re
@@ -8,12 +9,17 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pddl
 import pyarrow.parquet as pq
 import pytest
 from conftest import ROOT, SCENES, run_cli
 
 from qsrsim.learn.results import read_results
+from qsrsim.learn.safe import wilson_interval
+from qsrsim.pipeline import safety
+from qsrsim.pipeline.run import DEFAULT_FRESH
+from qsrsim.sample.dataset import load_training
 
 PAIRS = ("release-die-table", "release-carton-table", "release-ball-basket")
 
@@ -47,6 +53,10 @@ def test_bad_catalog_is_one_line(tmp_path, text, words):
     assert len(r.stderr.strip().splitlines()) == 1
 
 
+def _rows(files):
+    return sum(pq.read_table(f).num_rows for f in files)
+
+
 @pytest.mark.slow
 def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
     n = 600
@@ -57,23 +67,57 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
            "--jobs", "2"]
     p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          start_new_session=True)
-    deadline = time.time() + 300
-    while time.time() < deadline and not list(out.glob("*/dataset.parquet.parts/part-*")):
+    # killed once some calibration or fresh rows are on disk: all three
+    # datasets of every pair are labelled in one schedule
+    deadline = time.time() + 400
+    while time.time() < deadline and not (list(out.glob("*/calibration.parquet.parts/part-*"))
+                                          or list(out.glob("*/fresh.parquet.parts/part-*"))):
         time.sleep(0.05)
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
-    finished = sum(pq.read_table(f).num_rows
-                   for f in out.glob("*/dataset.parquet.parts/part-*.parquet"))
-    assert 0 < finished < 3 * n and not (out / "kb.lp").exists()
+    finished = {k: _rows(out.glob(f"*/{k}.parquet.parts/part-*.parquet"))
+                for k in ("dataset", "calibration", "fresh")}
+    assert finished["calibration"] + finished["fresh"] > 0 and not (out / "kb.lp").exists()
+    total = {"dataset": 3 * n, "calibration": 3 * n, "fresh": 3 * DEFAULT_FRESH}
+    assert all(finished[k] < total[k] for k in total), finished
 
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert f"[2] {3 * n - finished} instances of 3 pair(s)" in r.stdout  # nothing redone
+    left = {k: total[k] - finished[k] for k in total}
+    # nothing finished is redone, in any of the three datasets
+    assert (f"[2] {sum(left.values())} instances of 3 pair(s)" in r.stdout
+            and f"({left['dataset']} training, {left['calibration']} calibration, "
+                f"{left['fresh']} fresh)" in r.stdout), r.stdout
     assert "3 pair(s), 3 run now" in r.stdout
     for pair in PAIRS:
-        t = pq.read_table(out / pair / "dataset.parquet")
-        assert t.column("instance").to_pylist() == list(range(n))
+        for name, size in (("dataset", n), ("calibration", n), ("fresh", DEFAULT_FRESH)):
+            ids = pq.read_table(out / pair / f"{name}.parquet").column("instance").to_pylist()
+            assert ids == list(range(len(ids))) and len(ids) >= size
+            assert (len(ids) == size) or name == "fresh"    # fresh may be extended
         assert (out / pair / "report.md").exists()
+
+    # the precision columns are each pair's fresh figures: recomputed here from
+    # fresh.parquet through allowed.lp (ASP), they match campaign.md
+    md = (out / "campaign.md").read_text()
+    for pair in PAIRS:
+        row = next(line for line in md.splitlines() if line.startswith(f"| [{pair}]"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        res = read_results(out / pair / "nbins.json")
+        test = load_training(out / pair / "fresh.parquet")
+        got = safety.measure(res, np.rint(test.X * res.unit_scale), test.y)["rules"]
+        for cell, rule in ((cells[5], "safe_box"), (cells[7], "paper")):
+            f = got[rule]
+            if f["allowed"] == 0:
+                assert cell == "none allowed"
+                continue
+            lo, hi = wilson_interval(f["allowed_desired"], f["allowed"])
+            assert cell == (f"{f['allowed_desired'] / f['allowed']:.3f} "
+                            f"({f['allowed_desired']}/{f['allowed']}) [{lo:.3f}, {hi:.3f}]")
+        f = got["safe_box"]
+        assert cells[6] == f"{f['allowed_desired'] / f['desired']:.3f} " \
+                           f"({f['allowed_desired']}/{f['desired']})"
+        assert cells[8] == f"{len(test.y)} ({int((test.y == 1).sum())} desired)"
+        assert res.safety["rules"]["paper"] == got["paper"]
 
     # kb.lp: one plain clingo call answers allowed/3 for the sVal of every pair
     cands = []
@@ -101,12 +145,12 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
     assert "(allowed die table)" in facts
     assert {f for f in facts if f.startswith("(allowed ")} <= {
         "(allowed die table)", "(allowed carton table)", "(allowed ball basket)"}
-    md = (out / "campaign.md").read_text()
     assert all(f"[{pair}]" in md for pair in PAIRS)
 
     # a third run: every pair is finished, nothing is touched
     stamps = {f: f.stat().st_mtime_ns for pair in PAIRS
-              for f in (out / pair / "dataset.parquet", out / pair / "nbins.lp")}
+              for f in (out / pair / "dataset.parquet", out / pair / "calibration.parquet",
+                        out / pair / "fresh.parquet", out / pair / "nbins.lp")}
     r = run_cli("campaign", cat, "--out", out, "--jobs", 2)
     assert r.returncode == 0 and "3 pair(s), 0 run now" in r.stdout, r.stderr
     assert r.stdout.count("already done") == 3

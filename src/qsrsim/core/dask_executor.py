@@ -6,8 +6,11 @@ scheduler address it starts a local cluster of ``jobs`` worker processes
 connects to a running cluster (``dask scheduler`` + ``dask worker``) and
 leaves it running.
 
-Tasks travel with the bytes of every file their scene refers to
+Scenes travel with the bytes of every file they refer to
 (:attr:`ships_files`), so workers need no access to the client's disk.
+Each scene goes to every worker once, as a worker plugin (also given to
+workers that join later, or replace a lost one); its tasks carry only the
+scene's digest.  Results are gathered as they finish, in the background.
 Every worker must run the client's qsrsim version and vocabulary; one that
 does not is refused before any work is sent (and again by each task, for
 workers that join later).  When a worker is lost, the scheduler runs its
@@ -30,6 +33,35 @@ CONNECT_TIMEOUT = 20
 def _identity():
     from qsrsim.sample.worker import client_identity
     return client_identity()
+
+
+#: Dask settings of the local cluster: the workers' statistical profiler
+#: (a thread sampling every running task's stack every 10 ms) is off; it
+#: serves the dashboard, which the local cluster does not start
+LOCAL_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
+try:           # the optional extra: without it DaskExecutor says what to install
+    from distributed.diagnostics.plugin import WorkerPlugin as _WorkerPlugin
+except ImportError:  # pragma: no cover - exercised only without qsrsim[dask]
+    _WorkerPlugin = object
+
+
+class SceneInstaller(_WorkerPlugin):
+    """A worker plugin holding one scene's payload, installed in each worker
+    at setup (:func:`qsrsim.sample.worker.install_scene`) and dropped at
+    teardown.  The scheduler keeps it for workers that join later."""
+
+    def __init__(self, digest: str, payload: bytes, name: str):
+        self.digest, self.payload, self.name = digest, payload, name
+
+    def setup(self, worker=None):
+        from qsrsim.sample.worker import install_scene
+        install_scene(self.digest, self.payload, self.name)
+
+    def teardown(self, worker=None):
+        from qsrsim.sample.worker import uninstall_scene
+        uninstall_scene(self.digest, self.name)
 
 
 def _preload() -> None:
@@ -62,12 +94,15 @@ class DaskExecutor(Executor):
         self.scheduler = scheduler
         self.cluster = None
         self.client = None
+        self._installed: dict[str, str] = {}     # scene digest -> plugin name
         try:
             if scheduler is None:
                 check_jobs(jobs)
-                with warnings.catch_warnings():
+                import dask
+                with warnings.catch_warnings(), dask.config.set(LOCAL_CONFIG):
                     # the scheduler's HTTP server says so when 8787 is taken (it
-                    # takes another port): not the user's concern
+                    # takes another port): not the user's concern; the nannies
+                    # hand the settings to their worker processes
                     warnings.filterwarnings("ignore", message="Port .* is already in use")
                     self.cluster = distributed.LocalCluster(
                         n_workers=jobs, threads_per_worker=1, processes=True,
@@ -111,16 +146,31 @@ class DaskExecutor(Executor):
         info = self.client.scheduler_info(n_workers=-1)["workers"]
         return max(1, sum(int(w.get("nthreads", 1)) for w in info.values()))
 
+    def _send_scenes(self, tasks: list) -> list:
+        """``tasks`` with their scenes named by digest only; each scene not yet
+        on the cluster is installed on every worker (a worker plugin, kept by
+        the scheduler for workers that join later)."""
+        from qsrsim.sample.worker import detach_scenes
+        payloads: dict[str, bytes] = {}
+        light = [detach_scenes(task, payloads) for task in tasks]
+        for digest, payload in payloads.items():
+            if digest not in self._installed:
+                name = f"qsrsim-scene-{digest[:16]}-{self.client.id}"
+                self.client.register_plugin(SceneInstaller(digest, payload, name), name=name)
+                self._installed[digest] = name
+        return light
+
     def map_unordered(self, fn, tasks):
         from distributed import as_completed
         tasks = list(tasks)
         if not tasks:
             return
-        futures = self.client.map(fn, tasks, pure=False)
+        futures = self.client.map(fn, self._send_scenes(tasks), pure=False)
         finished = False
         try:
-            for future in as_completed(futures):
-                result = future.result()
+            # results are fetched in the background as tasks finish, not one
+            # round trip per result from this thread
+            for future, result in as_completed(futures, with_results=True):
                 future.release()
                 yield result
             finished = True
@@ -130,7 +180,7 @@ class DaskExecutor(Executor):
 
     def submit(self, fn, *args):
         """A Dask future of ``fn(*args)`` (``.result()`` waits for it)."""
-        return self.client.submit(fn, *args, pure=False)
+        return self.client.submit(fn, *self._send_scenes(list(args)), pure=False)
 
     def describe(self) -> str:
         where = self.scheduler or "a local cluster"
@@ -139,6 +189,14 @@ class DaskExecutor(Executor):
     def close(self) -> None:
         client, self.client = self.client, None
         cluster, self.cluster = self.cluster, None
+        installed, self._installed = self._installed, {}
+        if client is not None and cluster is None:
+            # a running cluster outlives us: take our scenes off its workers
+            for name in installed.values():
+                try:
+                    client.unregister_worker_plugin(name)
+                except Exception:  # noqa: BLE001 - the cluster may be gone already
+                    pass
         if client is not None:
             client.close()
         if cluster is not None:

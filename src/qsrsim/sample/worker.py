@@ -231,14 +231,74 @@ def _materialise(work: SceneWork) -> tuple[object, str]:
     return _replace_paths(work.scene, mapping), folder
 
 
+# ----------------------------------------------------------------------
+# scenes sent to a worker once (Dask: a worker plugin), tasks carry the digest
+
+#: digest -> payload of the scenes installed in this worker process
+_INSTALLED: dict[str, bytes] = {}
+#: digest -> names of the installers (plugins) holding it
+_HOLDERS: dict[str, set[str]] = {}
+_INSTALL_LOCK = threading.Lock()
+
+
+def install_scene(digest: str, payload: bytes, holder: str) -> None:
+    """Keep ``payload`` in this process for tasks that name only ``digest``."""
+    with _INSTALL_LOCK:
+        _INSTALLED[digest] = payload
+        _HOLDERS.setdefault(digest, set()).add(holder)
+
+
+def uninstall_scene(digest: str, holder: str) -> None:
+    """Forget ``holder``'s copy; the payload goes when no holder is left."""
+    with _INSTALL_LOCK:
+        holders = _HOLDERS.get(digest, set())
+        holders.discard(holder)
+        if not holders:
+            _HOLDERS.pop(digest, None)
+            _INSTALLED.pop(digest, None)
+
+
+def detach_scenes(task, found: dict[str, bytes], depth: int = 3):
+    """``task`` with every :class:`SceneRef` in it (inside dataclass fields,
+    tuples and lists, ``depth`` levels deep) replaced by its digest alone;
+    the payloads are added to ``found`` (digest -> payload)."""
+    if isinstance(task, SceneRef):
+        if not task.payload:
+            return task
+        found[task.digest] = task.payload
+        return SceneRef(task.digest, b"")
+    if depth <= 0:
+        return task
+    if dataclasses.is_dataclass(task) and not isinstance(task, type):
+        changes = {}
+        for f in dataclasses.fields(task):
+            if f.init:
+                old = getattr(task, f.name)
+                new = detach_scenes(old, found, depth - 1)
+                if new is not old:
+                    changes[f.name] = new
+        return dataclasses.replace(task, **changes) if changes else task
+    if isinstance(task, (tuple, list)) and type(task) in (tuple, list):
+        new = [detach_scenes(v, found, depth - 1) for v in task]
+        return task if all(a is b for a, b in zip(new, task)) else type(task)(new)
+    return task
+
+
 def worker_scene(ref: SceneRef) -> WorkerScene:
-    """This worker's world for ``ref``: built on first use, then cached."""
+    """This worker's world for ``ref``: built on first use, then cached.
+
+    A reference without payload (see :func:`detach_scenes`) is looked up
+    among the scenes installed in this process (:func:`install_scene`)."""
     scenes = _cache()
     found = scenes.get(ref.digest)
     if found is not None:
         scenes.move_to_end(ref.digest)
         return found
-    work: SceneWork = pickle.loads(ref.payload)
+    payload = ref.payload or _INSTALLED.get(ref.digest)
+    if not payload:
+        raise RuntimeError(f"scene {ref.digest[:12]} was not installed on worker "
+                           f"{socket.gethostname()} (pid {os.getpid()})")
+    work: SceneWork = pickle.loads(payload)
     mine = client_identity()
     if (work.version, work.vocabulary) != mine:
         raise WorkerMismatch(
