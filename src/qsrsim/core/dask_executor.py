@@ -35,10 +35,18 @@ def _identity():
     return client_identity()
 
 
-#: Dask settings of the local cluster: the workers' statistical profiler
-#: (a thread sampling every running task's stack every 10 ms) is off; it
-#: serves the dashboard, which the local cluster does not start
-LOCAL_CONFIG = {"distributed.worker.profile.enabled": False}
+#: Dask settings of the local cluster, whose scheduler and nannies share the
+#: client's process and the workers' cores.  Dask's defaults serve its
+#: dashboard, which the local cluster does not start: a profiler thread in
+#: each worker sampling the running task's stack every 10 ms, the event
+#: loops' watchdog every 20 ms, memory checks every 100 ms, system metrics
+#: every 500 ms.  Measured idle on 2 cores (10 s, a cluster of 2 workers):
+#: the client process used 0.67-0.79 s of CPU and the workers 0.94-1.02 s
+#: with the defaults, 0.13 s and 0.10-0.12 s with these (docs/decisions.md).
+LOCAL_CONFIG = {"distributed.worker.profile.enabled": False,
+                "distributed.admin.tick.interval": "1s",
+                "distributed.worker.memory.monitor-interval": "1s",
+                "distributed.admin.system-monitor.interval": "5s"}
 
 
 try:           # the optional extra: without it DaskExecutor says what to install
