@@ -88,3 +88,72 @@ def test_bad_scheduler_is_one_line(tmp_path):
                 tmp_path / "x.parquet")
     assert r.returncode == 2 and "--scheduler 'nowhere:1'" in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_scene_goes_to_each_worker_once_also_to_a_worker_joining_later(cluster):
+    """Tasks carry the scene's digest only; the payload is installed on every
+    worker (a worker plugin), including one that joins after the start."""
+    import operator
+
+    from qsrsim.core.dask_executor import DaskExecutor
+    from qsrsim.describe.example import describe
+    from qsrsim.sample.label import ChunkTask, process_chunk
+    from qsrsim.sample.worker import scene_ref
+    from qsrsim.world.scene import load_scene
+
+    scene = load_scene(DIE)
+    d = describe(scene)
+    ref = scene_ref(scene, d.model, d.label_base(), ship_files=True)
+    states = d.limits.sample(40, 5)
+    tasks = [ChunkTask(ref, k, states[k:k + 10]) for k in range(0, 40, 10)]
+
+    def installed():
+        from qsrsim.sample import worker
+        return sorted(worker._INSTALLED)
+
+    with DaskExecutor(scheduler=cluster.scheduler_address) as ex:
+        # what a worker receives: the reference without its payload
+        assert list(ex.map(operator.attrgetter("scene.payload"), tasks)) == [b""] * 4
+        assert all(v == [ref.digest] for v in ex.client.run(installed).values())
+        rows = [r for res in ex.map(process_chunk, tasks) for r in res.rows]
+        assert [r["instance"] for r in rows] == list(range(40))
+        cluster.scale(3)
+        try:
+            ex.client.wait_for_workers(3, timeout=120)
+            assert all(v == [ref.digest] for v in ex.client.run(installed).values())
+            assert len(ex.client.run(installed)) == 3
+        finally:
+            cluster.scale(2)
+            ex.client.wait_for_workers(2, timeout=60)
+    # closed: a running cluster keeps none of this client's scenes
+    with distributed.Client(cluster) as client:
+        deadline = time.time() + 30
+        while time.time() < deadline and any(client.run(installed).values()):
+            time.sleep(0.2)
+        assert not any(client.run(installed).values())
+
+
+def test_detach_scenes_and_install_by_hand(tmp_path):
+    """Hand-worked: a task in a tuple loses its scene's payload, which comes
+    back from what the process installed; without it, a clear error."""
+    from qsrsim.sample import worker
+    from qsrsim.sample.label import ChunkTask
+    from qsrsim.sample.worker import (SceneRef, detach_scenes, install_scene,
+                                      uninstall_scene, worker_scene)
+
+    ref = SceneRef("ab" * 32, b"payload-bytes")
+    task = ChunkTask(ref, 7, __import__("numpy").zeros((1, 12)))
+    found: dict = {}
+    light = detach_scenes((3, task), found)
+    assert found == {ref.digest: b"payload-bytes"}
+    assert light[0] == 3 and light[1].scene == SceneRef(ref.digest, b"")
+    assert light[1].start == 7 and task.scene is ref          # the original is untouched
+    assert detach_scenes(light, {}) == light                  # nothing left to detach
+    with pytest.raises(RuntimeError, match="was not installed"):
+        worker_scene(light[1].scene)
+    install_scene(ref.digest, b"x", "a")
+    install_scene(ref.digest, b"x", "b")
+    uninstall_scene(ref.digest, "a")
+    assert worker._INSTALLED[ref.digest] == b"x"              # still held by "b"
+    uninstall_scene(ref.digest, "b")
+    assert ref.digest not in worker._INSTALLED
