@@ -21,7 +21,11 @@ calling process (client; for the local cluster also the scheduler and the
 nannies, which run in it as threads) and of its child processes (the
 workers), and the 1-minute load average before and after.  That shows
 whether the scheduler competes with the workers for the cores, and how much
-CPU each instance costs on each executor.
+CPU each instance costs on each executor.  With other sessions busy the CPU
+figures are the ones to read: Linux (``kernel.sched_autogroup_enabled``)
+shares the cores between sessions, so this benchmark's workers together
+get its session's share whether they are 1 or 2, and wall-time efficiency
+falls towards 0.5 whatever the executor does.
 
 Printed: seconds and instances/s (median of --repeats), Dask's overhead
 against the local pool (2 workers each), the 2-worker efficiency of Dask
@@ -154,6 +158,19 @@ def main():
             share = client / (wall * (os.cpu_count() or 1))
             print(f"{n:>6}  {k:>8}  {client:>12.2f}  {share:>14.1%}  {workers:>13.2f}  "
                   f"{1000 * workers / n:>15.3f}")
+    print()
+    print("In CPU seconds (what the wall times become when other sessions take the "
+          "cores: Linux shares CPU between sessions, so a second worker then splits its "
+          "session's share instead of adding a core):")
+    for n in sizes:
+        cpu = {k: _med(runs[(k, n)], "client_cpu") + _med(runs[(k, n)], "workers_cpu")
+               for k in names}
+        w = {k: _med(runs[(k, n)], "workers_cpu") for k in names}
+        busy = {k: w[k] / _med(runs[(k, n)], "seconds") for k in names}
+        print(f"{n:>6}: Dask's CPU overhead (client + workers, 2 workers against the local "
+              f"pool of 2) {cpu['dask2'] / cpu['local2'] - 1:+.1%}; worker CPU per instance "
+              f"1 worker / 2 workers {w['dask1'] / w['dask2']:.2f}; cores the workers kept "
+              "busy: " + ", ".join(f"{k} {busy[k]:.2f}" for k in names))
 
 
 if __name__ == "__main__":
