@@ -140,11 +140,16 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
     assert "allowed" in str(release.precondition)
     problem = pddl.parse_problem(out / "problem.pddl")
     facts = {str(f) for f in problem.init}
-    # the problem lists (allowed o1 o2) for the pairs whose sVal the default
-    # allowed/3 allows; with 600 releases that is the die's at least
-    assert "(allowed die table)" in facts
-    assert {f for f in facts if f.startswith("(allowed ")} <= {
-        "(allowed die table)", "(allowed carton table)", "(allowed ball basket)"}
+    # the problem lists (allowed o1 o2) exactly for the pairs whose sVal the
+    # default allowed/3 allows, as plain clingo answers it from kb.lp (with
+    # 600 releases the default may allow no pair's sVal)
+    d = subprocess.run([sys.executable, "-m", "clingo", str(ROOT / "logic" / "allowed.lp"),
+                        str(out / "kb.lp"), str(tmp_path / "cand.lp")],
+                       capture_output=True, text=True)
+    assert "SATISFIABLE" in d.stdout, d.stderr
+    by_default = {f"(allowed {o1} {o2})"
+                  for _, o1, o2 in re.findall(r"\ballowed\((\w+),(\w+),(\w+)\)", d.stdout)}
+    assert {f for f in facts if f.startswith("(allowed ")} == by_default
     assert all(f"[{pair}]" in md for pair in PAIRS)
 
     # a third run: every pair is finished, nothing is touched
