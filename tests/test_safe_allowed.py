@@ -117,18 +117,24 @@ def python_allowed(result, X, mode):
     return (result.predict_safe(X) if mode == "safe" else result.predict_paper(X)).astype(bool)
 
 
-@pytest.mark.parametrize("mode", ["safe", "paper"])
-def test_plain_clingo_agrees_with_python_on_1200_states(results, tmp_path, mode):
-    _, result, lp = results
-    X = edge_states(result, np.random.default_rng(5), 1200)
-    cand = tmp_path / "candidates.lp"
-    cand.write_text("".join(f"candidate_state({k},{KEY},{p},{int(v)}).\n"
+def plain_clingo_allowed(lp, X, key, mode, folder) -> set[int]:
+    """Rows of ``X`` that ``python -m clingo logic/allowed.lp RESULTS.lp
+    candidates.lp -c allowed_mode=MODE`` allows (candidate_state/6 facts)."""
+    cand = folder / "candidates.lp"
+    cand.write_text("".join(f"candidate_state({k},{key},{p},{int(v)}).\n"
                             for k, row in enumerate(X) for p, v in zip(PARAMETERS, row)))
     proc = subprocess.run([sys.executable, "-m", "clingo", "logic/allowed.lp", str(lp),
                            str(cand), "-c", f"allowed_mode={mode}", "--outf=0", "-V0"],
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert proc.returncode in (0, 10, 30) and "SATISFIABLE" in proc.stdout, proc.stderr
-    got = {int(m) for m in re.findall(r"candidate_allowed\((\d+),", proc.stdout)}
+    return {int(m) for m in re.findall(r"candidate_allowed\((\d+),", proc.stdout)}
+
+
+@pytest.mark.parametrize("mode", ["safe", "paper"])
+def test_plain_clingo_agrees_with_python_on_1200_states(results, tmp_path, mode):
+    _, result, lp = results
+    X = edge_states(result, np.random.default_rng(5), 1200)
+    got = plain_clingo_allowed(lp, X, KEY, mode, tmp_path)
     expected = python_allowed(result, X, mode)
     assert 50 < expected.sum() < len(X) - 50          # both answers occur
     assert got == set(np.flatnonzero(expected).tolist())

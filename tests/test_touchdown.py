@@ -12,9 +12,6 @@ guard.
 from __future__ import annotations
 
 import math
-import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -29,7 +26,8 @@ from qsrsim.learn.nbins import NBinsClassifier
 from qsrsim.learn.results import ASP_VALUE_BOUND, UNIT_SCALE, write_results
 from qsrsim.learn.safe import fit_safe_boxes, int_limits, touchdown, touchdown_fits
 
-ROOT = logic_file("allowed.lp").parent.parent
+from test_safe_allowed import plain_clingo_allowed
+
 KEY = "release,ball,basket"
 RIM, G = 230, 9810                                   # mm, mm/s^2
 LIMITS = {
@@ -124,14 +122,7 @@ def edge_states(sb, rng, n):
 def test_plain_clingo_agrees_with_python(results, tmp_path, mode):
     result, lp, _ = results
     X = edge_states(result.safe_model(), np.random.default_rng(5), 1100)
-    cand = tmp_path / "candidates.lp"
-    cand.write_text("".join(f"candidate_state({k},{KEY},{p},{int(v)}).\n"
-                            for k, row in enumerate(X) for p, v in zip(PARAMETERS, row)))
-    proc = subprocess.run([sys.executable, "-m", "clingo", "logic/allowed.lp", str(lp),
-                           str(cand), "-c", f"allowed_mode={mode}", "--outf=0", "-V0"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert "SATISFIABLE" in proc.stdout, proc.stderr
-    got = {int(m) for m in re.findall(r"candidate_allowed\((\d+),", proc.stdout)}
+    got = plain_clingo_allowed(lp, X, KEY, mode, tmp_path)
     expected = (result.predict_safe(X) if mode == "safe" else result.predict_paper(X)).astype(bool)
     assert 50 < expected.sum() < len(X) - 50
     assert got == set(np.flatnonzero(expected).tolist())
