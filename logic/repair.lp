@@ -115,18 +115,16 @@ region_fall(A,O1,O2,R,VZ*VZ + 2*G*(Z-H)) :- region_inner(A,O1,O2,R,td_x,_,_),
     safe_touchdown(A,O1,O2,H,G), repair_projection(A,O1,O2,R,z,Z),
     repair_projection(A,O1,O2,R,vz,VZ), Z > H.
 
-%*! region_root(A,O1,O2,R,I,Q)
-Newton's iteration for isqrt(D) of region R (as td_root/6 of touchdown.lp).
+%*! isqrt_wanted(D)
+touchdown.lp's request for isqrt(D): here, a repair region's fall.
 *%
-region_root(A,O1,O2,R,0,46341) :- region_fall(A,O1,O2,R,_).
-region_root(A,O1,O2,R,I+1,Q2) :- region_root(A,O1,O2,R,I,Q), region_fall(A,O1,O2,R,D),
-    I < td_sqrt_steps, Q2 = (Q + D/Q) / 2, Q2 < Q.
+isqrt_wanted(D) :- region_fall(_,_,_,_,D).
 
 %*! region_time(A,O1,O2,R,T)
-Milliseconds of free flight of region R's projected release.
+Milliseconds of free flight of region R's projected release (the square
+root from touchdown.lp's isqrt/2).
 *%
-region_time(A,O1,O2,R,1000*(VZ+Q)/G) :- region_root(A,O1,O2,R,_,Q),
-    region_fall(A,O1,O2,R,D), (Q + D/Q) / 2 >= Q,
+region_time(A,O1,O2,R,1000*(VZ+Q)/G) :- region_fall(A,O1,O2,R,D), isqrt(D,Q),
     safe_touchdown(A,O1,O2,_,G), repair_projection(A,O1,O2,R,vz,VZ).
 region_time(A,O1,O2,R,0) :- region_inner(A,O1,O2,R,td_x,_,_),
     safe_touchdown(A,O1,O2,H,_), repair_projection(A,O1,O2,R,z,Z), Z <= H.

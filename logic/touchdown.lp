@@ -37,25 +37,30 @@ td_fall(K,A,O1,O2,VZ*VZ + 2*G*(Z-H)) :-
     not td_outside_limits(K,A,O1,O2),
     value(K,A,O1,O2,z,Z), value(K,A,O1,O2,vz,VZ), Z > H.
 
-%*! td_root(K,A,O1,O2,I,R)
+%*! isqrt_wanted(D)
+Some rule needs the integer square root of D (0 < D < 2^31): a candidate's
+fall here, a repair region's in repair.lp.
+*%
+isqrt_wanted(D) :- td_fall(_,_,_,_,D).
+
+%*! isqrt_step(D,I,R)
 Newton's iteration for isqrt(D): R after I steps from 46341 (above the
 root of any D < 2^31); it decreases until it reaches isqrt(D).
 *%
-td_root(K,A,O1,O2,0,46341) :- td_fall(K,A,O1,O2,_).
-td_root(K,A,O1,O2,I+1,R2) :- td_root(K,A,O1,O2,I,R), td_fall(K,A,O1,O2,D),
-    I < td_sqrt_steps, R2 = (R + D/R) / 2, R2 < R.
+isqrt_step(D,0,46341) :- isqrt_wanted(D).
+isqrt_step(D,I+1,R2) :- isqrt_step(D,I,R), I < td_sqrt_steps,
+    R2 = (R + D/R) / 2, R2 < R.
 
-%*! td_sqrt(K,A,O1,O2,R)
+%*! isqrt(D,R)
 R = isqrt(D): the step where Newton's iteration stops decreasing.
 *%
-td_sqrt(K,A,O1,O2,R) :- td_root(K,A,O1,O2,_,R), td_fall(K,A,O1,O2,D),
-    (R + D/R) / 2 >= R.
+isqrt(D,R) :- isqrt_step(D,_,R), (R + D/R) / 2 >= R.
 
 %*! td_time(K,A,O1,O2,T)
 Milliseconds of free flight of candidate K down to height H.
 *%
-td_time(K,A,O1,O2,1000*(VZ+R)/G) :- td_sqrt(K,A,O1,O2,R), safe_touchdown(A,O1,O2,_,G),
-    value(K,A,O1,O2,vz,VZ).
+td_time(K,A,O1,O2,1000*(VZ+R)/G) :- td_fall(K,A,O1,O2,D), isqrt(D,R),
+    safe_touchdown(A,O1,O2,_,G), value(K,A,O1,O2,vz,VZ).
 td_time(K,A,O1,O2,0) :- safe_touchdown(A,O1,O2,H,_), candidate(K,A,O1,O2),
     not td_outside_limits(K,A,O1,O2), value(K,A,O1,O2,z,Z), Z <= H.
 

@@ -148,10 +148,9 @@ def touchdown_fits(limits_int, height: int, gravity: int):
     vz = np.abs(lim[8]).max()
     dz = max(int(lim[2, 1]) - int(height), 0)
     d_max = int(vz) ** 2 + 2 * int(gravity) * dz
-    t_max = 1000 * (int(vz) + math.isqrt(d_max)) // int(gravity) if d_max >= 0 else 0
+    t_num = 1000 * (int(vz) + math.isqrt(d_max))       # numerator of the fall time
     v_max = int(max(np.abs(lim[6]).max(), np.abs(lim[7]).max()))
-    if d_max > ASP_INT_MAX // 2 or 1000 * (int(vz) + math.isqrt(d_max)) > ASP_INT_MAX // 2 \
-            or v_max * t_max > ASP_INT_MAX // 2:
+    if max(d_max, t_num, v_max * (t_num // int(gravity))) > ASP_INT_MAX // 2:
         return None
     c = _corners(lim, [0, 1, 2, 6, 7, 8])
     td = touchdown(c, height, gravity)
