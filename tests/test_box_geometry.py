@@ -3,7 +3,7 @@ markers, surfaces and hulls must be bit for bit those of the trimesh and
 qhull route, which these tests run next to them."""
 import numpy as np
 import shapely
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from qsrsim.world import geometry
@@ -31,13 +31,23 @@ def trimesh_markers(body, seed):
 @settings(max_examples=60, deadline=None)
 @given(st.lists(boxes, min_size=1, max_size=4), st.integers(0, 2**32 - 1),
        st.integers(1, 300))
+# a turn too small for trimesh to turn the normals (CI found it)
+@example([Shape("box", size=(1.0, 1.0, 1.0), rpy=(0.0, 0.0, 2.4722061401680948e-08))], 0, 1)
 def test_box_meshes_and_markers_equal_trimesh(shapes, seed, n):
     body = Body("b", tuple(shapes), mass=1.0, markers=n)
     ref = body_mesh(body)
     light = _boxes_mesh(body)
     assert np.array_equal(light.triangles, ref.triangles)
     assert np.array_equal(light.area_faces, ref.area_faces)
-    assert np.allclose(light.face_normals, ref.face_normals, atol=1e-12)
+    # for turns under about 1e-6 rad trimesh either keeps the axis normals or
+    # computes them again from the triangles, depending on its cache (CI found
+    # both); the two differ by about the angle, so compare at 1e-6 and check
+    # that the light normals are the triangles' own
+    tri = light.triangles
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    assert np.allclose(light.face_normals, cross / np.linalg.norm(cross, axis=1)[:, None],
+                       atol=1e-6)
+    assert np.allclose(light.face_normals, ref.face_normals, atol=1e-6)
     for s in shapes:
         assert np.array_equal(_box_mesh(s).vertices, shape_mesh(s).vertices)
     points, _ = trimesh_markers(body, seed)
