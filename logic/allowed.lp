@@ -351,8 +351,9 @@ refused_box_bound(A,O1,O2,F,Lo,Hi) :- refused_in_box(A,O1,O2,B,_,_,_),
 
 %*! touchdown_point(A,O1,O2,F,V)
 The given state comes down through object2's surface height at F = V (mm),
-F in td_x, td_y (only when the box model bounds the touchdown point and the
-state lies inside the step-2 limits; see touchdown.lp).
+F in td_x, td_y, and td_margin its distance inside the outline (only when
+the box model bounds them and the state lies inside the step-2 limits; see
+touchdown.lp).
 *%
 touchdown_point(A,O1,O2,F,V) :- feature_value(given,A,O1,O2,F,V),
     safe_feature_limit(A,O1,O2,F,_,_).

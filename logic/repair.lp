@@ -13,10 +13,17 @@
 % minimised.  Values outside the limits are first clamped to them, so the
 % scaled cost of a parameter never exceeds repair_scale (+ its range) and
 % the #minimize sum stays far inside 32-bit integers.
+% A region that bounds the touchdown margin (td_margin, touchdown.lp) may
+% move x and y further: the touchdown point goes straight towards the
+% centre of object2's outline (safe_outline_centre/5) until it lies far
+% enough inside every edge (the margin is concave, so it only grows on
+% that way).
 % =====================================================================
 
 #defined safe_limit/6.
 #defined safe_touchdown/5.
+#defined safe_outline_edge/7.
+#defined safe_outline_centre/5.
 
 %*! #const repair_margin_permille=100.
 Margin kept inside the target region, per side, in permille of its width
@@ -161,28 +168,118 @@ touchdown_window(A,O1,O2,R,P,L,U) :- touchdown_low(A,O1,O2,R,P,L),
 In region R, P is moved by its touchdown window, not by its projection.
 *%
 touchdown_moved(A,O1,O2,R,P) :- touchdown_window(A,O1,O2,R,P,_,_).
-%*! repair_target(A,O1,O2,R,P,T)
-In region R, P moves to T: its projection, or for x and y under touchdown
-bounds the nearest value of their window.
+%*! window_target(A,O1,O2,R,P,T)
+In region R, P would move to T: its projection, or for x and y under
+touchdown bounds the nearest value of their window.
 *%
-repair_target(A,O1,O2,R,P,T) :- repair_projection(A,O1,O2,R,P,T),
+window_target(A,O1,O2,R,P,T) :- repair_projection(A,O1,O2,R,P,T),
     not touchdown_moved(A,O1,O2,R,P).
-repair_target(A,O1,O2,R,P,L) :- touchdown_window(A,O1,O2,R,P,L,U), L <= U,
+window_target(A,O1,O2,R,P,L) :- touchdown_window(A,O1,O2,R,P,L,U), L <= U,
     repair_from(A,O1,O2,P,V), V < L.
-repair_target(A,O1,O2,R,P,U) :- touchdown_window(A,O1,O2,R,P,L,U), L <= U,
+window_target(A,O1,O2,R,P,U) :- touchdown_window(A,O1,O2,R,P,L,U), L <= U,
     repair_from(A,O1,O2,P,V), V > U.
-repair_target(A,O1,O2,R,P,V) :- touchdown_window(A,O1,O2,R,P,L,U),
+window_target(A,O1,O2,R,P,V) :- touchdown_window(A,O1,O2,R,P,L,U),
     repair_from(A,O1,O2,P,V), L <= V, V <= U.
+
+%*! margin_region(A,O1,O2,R)
+Region R bounds the touchdown margin (the model has object2's outline).
+*%
+margin_region(A,O1,O2,R) :- region_inner(A,O1,O2,R,td_margin,_,_).
+
+%*! margin_start(A,O1,O2,R,X,Y)
+In margin region R, the touchdown point X,Y of the window targets of x
+and y.
+*%
+margin_start(A,O1,O2,R,TX+OX,TY+OY) :- margin_region(A,O1,O2,R),
+    window_target(A,O1,O2,R,x,TX), window_target(A,O1,O2,R,y,TY),
+    touchdown_offset(A,O1,O2,R,x,OX), touchdown_offset(A,O1,O2,R,y,OY).
+
+%*! start_edge_distance(A,O1,O2,R,E,D)
+Region R's start point lies D mm inside edge E (as touchdown.lp measures a
+candidate's).
+*%
+start_edge_distance(A,O1,O2,R,E,(EA*X + EB*Y - EC)/1000) :-
+    margin_start(A,O1,O2,R,X,Y), safe_outline_edge(A,O1,O2,E,EA,EB,EC).
+
+%*! centre_edge_distance(A,O1,O2,E,D)
+The outline's centre lies D mm inside edge E.
+*%
+centre_edge_distance(A,O1,O2,E,(EA*CX + EB*CY - EC)/1000) :-
+    safe_outline_centre(A,O1,O2,CX,CY), safe_outline_edge(A,O1,O2,E,EA,EB,EC).
+
+%*! short_edge(A,O1,O2,R,E,D,DC)
+Region R's start point is not more than its lower margin bound L inside
+edge E (D mm; the centre DC mm).
+*%
+short_edge(A,O1,O2,R,E,D,DC) :- start_edge_distance(A,O1,O2,R,E,D),
+    region_inner(A,O1,O2,R,td_margin,L,_), D <= L, centre_edge_distance(A,O1,O2,E,DC).
+
+%*! margin_stuck(A,O1,O2,R)
+Even the centre is not far enough inside an edge region R needs.
+*%
+margin_stuck(A,O1,O2,R) :- short_edge(A,O1,O2,R,_,_,DC),
+    region_inner(A,O1,O2,R,td_margin,L,_), DC <= L.
+
+%*! edge_share(A,O1,O2,R,E,S)
+Moving region R's start point S permille of the way to the centre brings
+it L + 1 mm inside edge E (S rounded up).
+*%
+edge_share(A,O1,O2,R,E,(1000*(L+1-D) + DC-D-1) / (DC-D)) :-
+    short_edge(A,O1,O2,R,E,D,DC), region_inner(A,O1,O2,R,td_margin,L,_), DC > L.
+
+%*! margin_point(A,O1,O2,R,X,Y)
+In margin region R, the touchdown point moved towards the centre by the
+largest share an edge needs (not at all when none does).
+*%
+margin_point(A,O1,O2,R,X + S*(CX-X)/1000,Y + S*(CY-Y)/1000) :-
+    margin_start(A,O1,O2,R,X,Y), not margin_stuck(A,O1,O2,R),
+    safe_outline_centre(A,O1,O2,CX,CY),
+    S = #max{ 0; V,E : edge_share(A,O1,O2,R,E,V) }, S <= 1000.
+
+%*! point_edge_distance(A,O1,O2,R,E,D)
+Region R's margin point lies D mm inside edge E.
+*%
+point_edge_distance(A,O1,O2,R,E,(EA*X + EB*Y - EC)/1000) :-
+    margin_point(A,O1,O2,R,X,Y), safe_outline_edge(A,O1,O2,E,EA,EB,EC).
+
+%*! margin_final(A,O1,O2,R,X,Y,M)
+Region R's margin point X,Y and its margin M (mm inside the outline).
+*%
+margin_final(A,O1,O2,R,X,Y,M) :- margin_point(A,O1,O2,R,X,Y),
+    M = #min{ D,E : point_edge_distance(A,O1,O2,R,E,D) }.
+
+%*! repair_target(A,O1,O2,R,P,T)
+In region R, P moves to T: its window target, except x and y in a margin
+region, which follow the last margin point.
+*%
+repair_target(A,O1,O2,R,P,T) :- window_target(A,O1,O2,R,P,T), not margin_region(A,O1,O2,R).
+repair_target(A,O1,O2,R,P,T) :- window_target(A,O1,O2,R,P,T), margin_region(A,O1,O2,R),
+    P != x, P != y.
+repair_target(A,O1,O2,R,x,X-OX) :- margin_final(A,O1,O2,R,X,_,_),
+    touchdown_offset(A,O1,O2,R,x,OX).
+repair_target(A,O1,O2,R,y,Y-OY) :- margin_final(A,O1,O2,R,_,Y,_),
+    touchdown_offset(A,O1,O2,R,y,OY).
 
 %*! repair_infeasible(A,O1,O2,R)
 Region R cannot take the state: a parameter has no target in it (its
 window, or the region shrunk by the margin, is empty; or the touchdown
-time is unknown).
+time is unknown); or, in a margin region, the move towards the centre
+ends outside the margin's bounds or outside x's or y's window.
 *%
 repair_infeasible(A,O1,O2,R) :- repair_region(A,O1,O2,R), repair_from(A,O1,O2,P,_),
     region_bound(A,O1,O2,R,P,_,_), not repair_target(A,O1,O2,R,P,_).
 repair_infeasible(A,O1,O2,R) :- region_inner(A,O1,O2,R,td_x,_,_),
     not region_time(A,O1,O2,R,_).
+repair_infeasible(A,O1,O2,R) :- margin_region(A,O1,O2,R),
+    not margin_final(A,O1,O2,R,_,_,_).
+repair_infeasible(A,O1,O2,R) :- margin_final(A,O1,O2,R,_,_,M),
+    region_inner(A,O1,O2,R,td_margin,L,U), M < L.
+repair_infeasible(A,O1,O2,R) :- margin_final(A,O1,O2,R,_,_,M),
+    region_inner(A,O1,O2,R,td_margin,L,U), M > U.
+repair_infeasible(A,O1,O2,R) :- repair_target(A,O1,O2,R,P,T), margin_region(A,O1,O2,R),
+    touchdown_window(A,O1,O2,R,P,L,_), T < L.
+repair_infeasible(A,O1,O2,R) :- repair_target(A,O1,O2,R,P,T), margin_region(A,O1,O2,R),
+    touchdown_window(A,O1,O2,R,P,_,U), T > U.
 
 %*! repair_feasible(A,O1,O2,R)
 Region R can take the state.

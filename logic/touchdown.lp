@@ -7,17 +7,27 @@
 %   safe_touchdown(A,O1,O2,H,G).   object2's surface height H (mm) and the
 %                                  gravity G (mm/s^2, > 0)
 %   safe_feature_limit(A,O1,O2,F,Lo,Hi).  the range of feature F (td_x,
-%                                  td_y) over the step-2 limits
+%                                  td_y, td_margin) over the step-2 limits
+%   safe_outline_edge(A,O1,O2,E,EA,EB,EC).  edge E of the convex outline of
+%                                  object2's surface: inward unit normal
+%                                  (EA,EB) times 1000, EC = EA x0 + EB y0
+%                                  (mm) at a point of the edge
+%   safe_outline_centre(A,O1,O2,X,Y).  the outline's centroid (mm), which
+%                                  repair.lp moves touchdown points towards
 % For a candidate inside the step-2 limits (so every term fits 32 bits, as
 % `qsrsim fit` checks), with dz = z - H and D = vz^2 + 2 G dz:
 %   T  = 1000 (vz + isqrt(D)) / G    ms of free flight down to height H
 %                                    (0 when the release is not above H)
 %   td_x = x + vx T / 1000,  td_y = y + vy T / 1000     (mm)
-% Divisions truncate toward zero, as in qsrsim.learn.safe.touchdown.
+%   td_margin = min over the edges of (EA td_x + EB td_y - EC) / 1000
+%               (mm inside the outline, negative outside; only with edges)
+% Divisions truncate toward zero, as in qsrsim.learn.safe.touchdown and
+% touchdown_margin.
 % =====================================================================
 
 #defined safe_touchdown/5.
 #defined safe_feature_limit/6.
+#defined safe_outline_edge/7.
 
 % The number of Newton steps is the constant td_sqrt_steps of allowed.lp (a file
 % that others include defines no constant: loading logic/*.lp together
@@ -64,12 +74,27 @@ td_time(K,A,O1,O2,1000*(VZ+R)/G) :- td_fall(K,A,O1,O2,D), isqrt(D,R),
 td_time(K,A,O1,O2,0) :- safe_touchdown(A,O1,O2,H,_), candidate(K,A,O1,O2),
     not td_outside_limits(K,A,O1,O2), value(K,A,O1,O2,z,Z), Z <= H.
 
+%*! td_point(K,A,O1,O2,X,Y)
+Candidate K comes down through height H at X,Y (mm).
+*%
+td_point(K,A,O1,O2,X + VX*T/1000,Y + VY*T/1000) :- td_time(K,A,O1,O2,T),
+    value(K,A,O1,O2,x,X), value(K,A,O1,O2,vx,VX),
+    value(K,A,O1,O2,y,Y), value(K,A,O1,O2,vy,VY).
+
+%*! td_edge_distance(K,A,O1,O2,E,D)
+Candidate K's touchdown point lies D mm inside edge E of the outline
+(negative: outside it).
+*%
+td_edge_distance(K,A,O1,O2,E,(EA*X + EB*Y - EC)/1000) :- td_point(K,A,O1,O2,X,Y),
+    safe_outline_edge(A,O1,O2,E,EA,EB,EC).
+
 %*! feature_value(K,A,O1,O2,F,V)
 The features the boxes bound: every parameter's value, and for a candidate
-inside the limits its touchdown point td_x, td_y (mm).
+inside the limits its touchdown point td_x, td_y (mm) and, when the model
+has the outline, td_margin: how far inside its nearest edge (mm).
 *%
 feature_value(K,A,O1,O2,P,V) :- value(K,A,O1,O2,P,V).
-feature_value(K,A,O1,O2,td_x,X + VX*T/1000) :- td_time(K,A,O1,O2,T),
-    value(K,A,O1,O2,x,X), value(K,A,O1,O2,vx,VX).
-feature_value(K,A,O1,O2,td_y,Y + VY*T/1000) :- td_time(K,A,O1,O2,T),
-    value(K,A,O1,O2,y,Y), value(K,A,O1,O2,vy,VY).
+feature_value(K,A,O1,O2,td_x,X) :- td_point(K,A,O1,O2,X,_).
+feature_value(K,A,O1,O2,td_y,Y) :- td_point(K,A,O1,O2,_,Y).
+feature_value(K,A,O1,O2,td_margin,M) :- td_point(K,A,O1,O2,_,_),
+    safe_outline_edge(A,O1,O2,_,_,_,_), M = #min{ D,E : td_edge_distance(K,A,O1,O2,E,D) }.

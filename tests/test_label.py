@@ -41,7 +41,10 @@ def test_small_run_has_both_labels(tmp_path, die_scene, die_description):
     lim = meta["limits"]
     assert lim["yaw"] == pytest.approx([-0.785, 0.785])
     # the table top is 0.75 m high (0.73 + 0.02): the touchdown height of the safe default
-    assert meta["touchdown"] == {"height": 750, "gravity": 9810}
+    # and its outline, 1.0 x 0.6 m, as inward half-planes (counter-clockwise)
+    assert meta["touchdown"] == {"height": 750, "gravity": 9810,
+                                 "edges": [[0, 1000, -300000], [-1000, 0, -500000],
+                                           [0, -1000, -300000], [1000, 0, -500000]]}
     td = load_training(out)
     X = td.X
     for k, p in enumerate(["x", "y", "z"]):

@@ -133,7 +133,9 @@ def run(args) -> int:
           f"target precision {args.precision:g}; calibration ({c['source']}): "
           f"{c['allowed']} of {c['n']} in safe boxes, {c['desired']} desired, one-sided "
           f"95 % lower bound {c['lower']:.4f} (aim {c.get('aim', args.precision):g})"
-          + ("" if not safe.touchdown else ", boxes also bound the touchdown point")
+          + ("" if not safe.touchdown else ", boxes also bound the touchdown point"
+             + (" and its margin inside object2's outline" if safe.touchdown.get("edges")
+                else ""))
           + ("" if safe.threshold_permille is not None else
              " -- no box reached the aim: the default allowed/3 allows nothing"))
     print(f"wrote {lp} and {js}")

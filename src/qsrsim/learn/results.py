@@ -511,7 +511,12 @@ def fit_safe(data, calibration=None, target: float = 0.99, source=None,
     touchdown_at = None
     if isinstance(td, dict) and isinstance(td.get("height"), int) \
             and isinstance(td.get("gravity"), int) and td["gravity"] > 0:
-        touchdown_at = (td["height"], td["gravity"])
+        edges = td.get("edges")
+        ok = (isinstance(edges, list) and len(edges) >= 3
+              and all(isinstance(e, list) and len(e) == 3
+                      and all(isinstance(v, int) and not isinstance(v, bool) for v in e)
+                      for e in edges))
+        touchdown_at = (td["height"], td["gravity"], edges if ok else None)
     return select_safe_boxes(Xt, yt, lim, Xc, yc, target=target, source=where,
                              touchdown_at=touchdown_at)
 

@@ -22,9 +22,14 @@ down, a combination of position, velocity and height that axis-aligned boxes
 over the twelve parameters cut badly.  When the dataset names the height of
 object2's surface and the gravity (``touchdown`` metadata), the tree also
 splits on ``td_x`` and ``td_y``: where the release point, flying free, comes
-down through that height (:func:`touchdown`).  It is measured in integer
-arithmetic that ``logic/touchdown.lp`` repeats exactly, so a box may bound
-them like any parameter.
+down through that height (:func:`touchdown`).  When the dataset also holds
+the outline of that surface (its convex hull as integer half-planes), a
+third feature ``td_margin`` is how far inside the outline the touchdown
+point lies (:func:`touchdown_margin`, mm, negative outside): one split on it
+follows a round or slanted edge that boxes over ``td_x, td_y`` only
+approximate by steps.  Both are measured in integer arithmetic that
+``logic/touchdown.lp`` repeats exactly, so a box may bound them like any
+parameter.
 
 Integer boxes from the tree: a split ``v <= t`` (``t`` a float between two
 training values) sends an integer ``v`` left iff ``v <= floor(t)``, so the
@@ -42,6 +47,7 @@ import numpy as np
 
 __all__ = ["SafeBoxes", "wilson_interval", "fit_safe_boxes", "calibrate_threshold",
            "calibration_aim", "touchdown", "touchdown_fits", "TOUCHDOWN_FEATURES",
+           "MARGIN_FEATURE", "outline_edges", "outline_centre", "touchdown_margin",
            "select_safe_boxes", "LEAF_SIZES",
            "DEFAULT_PRECISION", "DEFAULT_MIN_LEAF", "DEFAULT_CALIBRATION_SHARE"]
 
@@ -61,7 +67,11 @@ DEFAULT_CALIBRATION_SHARE = 1 / 3
 calibration data are given (``qsrsim fit`` without ``--calibration``)."""
 
 TOUCHDOWN_FEATURES = ("td_x", "td_y")
-"""Names of the two derived features (mm), after the twelve parameters."""
+"""Names of the two touchdown features (mm), after the twelve parameters."""
+
+MARGIN_FEATURE = "td_margin"
+"""Name of the third derived feature (mm), after ``td_x, td_y``: how far
+inside object2's outline the touchdown point lies."""
 
 ASP_INT_MAX = 2 ** 31 - 1
 """clingo's integers are 32-bit: touchdown terms must stay below this."""
@@ -118,6 +128,90 @@ def touchdown(X, height: int, gravity: int) -> np.ndarray:
     t = np.where(above, (1000 * (X[:, 8] + r)) // g, 0)
     return np.column_stack([X[:, 0] + _tdiv(X[:, 6] * t, 1000),
                             X[:, 1] + _tdiv(X[:, 7] * t, 1000)])
+
+
+def outline_edges(vertices) -> np.ndarray:
+    """Integer half-planes of a convex outline, for :func:`touchdown_margin`.
+
+    vertices : (k, 2) float
+        The outline's vertices (mm) in counter-clockwise order, k >= 3, not
+        repeating the first.
+    returns : (k, 3) int64
+        Per edge ``a, b, c``: ``(a, b)`` its inward unit normal times 1000,
+        rounded, and ``c = a x0 + b y0`` at its first vertex rounded to the
+        mm, so that ``(a x + b y - c) / 1000`` is about the distance (mm) of
+        ``(x, y)`` inside that edge.  Edges shorter than 1 mm are dropped.
+    """
+    v = np.rint(np.asarray(vertices, dtype=np.float64)).astype(np.int64)
+    d = np.roll(v, -1, axis=0) - v
+    length = np.hypot(d[:, 0], d[:, 1])
+    keep = length >= 1.0
+    v, d, length = v[keep], d[keep], length[keep]
+    a = np.rint(-1000.0 * d[:, 1] / length).astype(np.int64)
+    b = np.rint(1000.0 * d[:, 0] / length).astype(np.int64)
+    return np.column_stack([a, b, a * v[:, 0] + b * v[:, 1]])
+
+
+def touchdown_margin(td, edges) -> np.ndarray:
+    """How far inside the outline each touchdown point lies (mm).
+
+    td : (n, 2) int
+        Touchdown points (:func:`touchdown`), mm.
+    edges : (m, 3) int
+        The outline's half-planes (:func:`outline_edges`).
+    returns : (n,) int64
+        ``min`` over the edges of ``trunc((a x + b y - c) / 1000)``: about
+        the distance to the nearest edge inside, negative outside.
+        ``logic/touchdown.lp`` computes the same integers.
+    """
+    td = np.atleast_2d(np.asarray(td, dtype=np.int64))
+    e = np.asarray(edges, dtype=np.int64)
+    f = td[:, :1] * e[None, :, 0] + td[:, 1:2] * e[None, :, 1] - e[None, :, 2]
+    return _tdiv(f, 1000).min(axis=1)
+
+
+def outline_centre(edges) -> list[int]:
+    """The centroid (mm, rounded) of the convex outline given by its half-planes.
+
+    edges : (m, 3) int, in the order of :func:`outline_edges`
+        (counter-clockwise).
+    returns : [x, y]: the area centroid of the polygon whose vertices are
+        where consecutive edges' lines meet.  ``logic/repair.lp`` moves a
+        touchdown point towards it to bring it inside the outline.
+    """
+    e = np.asarray(edges, dtype=np.float64)
+    prev = np.roll(e, 1, axis=0)
+    det = prev[:, 0] * e[:, 1] - e[:, 0] * prev[:, 1]
+    ok = np.abs(det) > 1e-9
+    prev, cur, det = prev[ok], e[ok], det[ok]
+    vx = (prev[:, 2] * cur[:, 1] - cur[:, 2] * prev[:, 1]) / det
+    vy = (prev[:, 0] * cur[:, 2] - cur[:, 0] * prev[:, 2]) / det
+    nx, ny = np.roll(vx, -1), np.roll(vy, -1)
+    cross = vx * ny - nx * vy
+    area = cross.sum() / 2.0
+    if abs(area) < 1e-9:
+        return [int(round(vx.mean())), int(round(vy.mean()))]
+    cx = ((vx + nx) * cross).sum() / (6.0 * area)
+    cy = ((vy + ny) * cross).sum() / (6.0 * area)
+    return [int(round(cx)), int(round(cy))]
+
+
+def margin_fits(td_ranges, edges):
+    """The range of ``td_margin`` over the touchdown box, or None on overflow.
+
+    The margin is the least of linear functions, so over the box of
+    ``td_x, td_y`` its minimum lies at a corner; ``min`` over the edges of
+    each edge's largest value at a corner bounds it from above.  None when
+    a term ``a x + b y - c`` could pass half of clingo's 32 bits.
+    """
+    r = np.asarray(td_ranges, dtype=np.int64)
+    corners = np.array([[x, y] for x in r[0] for y in r[1]], dtype=np.int64)
+    e = np.asarray(edges, dtype=np.int64)
+    f = corners[:, :1] * e[None, :, 0] + corners[:, 1:2] * e[None, :, 1] - e[None, :, 2]
+    if int(np.abs(f).max()) > ASP_INT_MAX // 2:
+        return None
+    m = _tdiv(f, 1000)
+    return [int(m.min(axis=1).min()), int(m.max(axis=0).min())]
 
 
 def _corners(limits_int: np.ndarray, cols) -> np.ndarray:
@@ -252,7 +346,8 @@ class SafeBoxes:
         Integer step-2 limits per parameter (``ceil(lo)``, ``floor(hi)``).
     boxes : list of list of [int, int]
         Per box, per feature, ``Lo .. Hi`` (inside ``limits``; then, with
-        ``touchdown``, the ``td_x`` and ``td_y`` bounds inside its ranges).
+        ``touchdown``, the ``td_x``, ``td_y`` (and ``td_margin``) bounds
+        inside its ranges).
     train_n, train_desired : list of int
         Training instances in each box, and how many were desired.
     score_permille : list of int
@@ -268,7 +363,9 @@ class SafeBoxes:
     touchdown : dict or None
         ``height`` (mm), ``gravity`` (mm/s²) and ``limits`` (the ranges of
         ``td_x``, ``td_y`` over the limits) when the boxes also bound the
-        touchdown point (:func:`touchdown`); None: the twelve parameters only.
+        touchdown point (:func:`touchdown`); with ``edges`` (the outline's
+        half-planes, :func:`outline_edges`) also ``td_margin``, its range the
+        third row of ``limits``.  None: the twelve parameters only.
     """
 
     limits: list
@@ -292,18 +389,29 @@ class SafeBoxes:
         return s >= self.threshold_permille
 
     @property
+    def derived(self) -> list[str]:
+        """Names of the features after the twelve parameters (maybe none)."""
+        if not self.touchdown:
+            return []
+        return list(TOUCHDOWN_FEATURES) + ([MARGIN_FEATURE] if self.touchdown.get("edges")
+                                           else [])
+
+    @property
     def n_features(self) -> int:
-        """Features the boxes bound: 12, or 14 with the touchdown point."""
-        return len(self.limits) + (len(TOUCHDOWN_FEATURES) if self.touchdown else 0)
+        """Features the boxes bound: 12, 14 with the touchdown point, 15 with its margin."""
+        return len(self.limits) + len(self.derived)
 
     def features(self, X) -> np.ndarray:
-        """(n, n_features) int64: the states, then their touchdown point if used."""
+        """(n, n_features) int64: the states, then their touchdown point
+        and its margin if used."""
         X = np.atleast_2d(np.asarray(X))
         Xi = np.rint(X).astype(np.int64)
         if not self.touchdown:
             return Xi
-        return np.column_stack([Xi, touchdown(Xi, self.touchdown["height"],
-                                              self.touchdown["gravity"])])
+        td = touchdown(Xi, self.touchdown["height"], self.touchdown["gravity"])
+        if not self.touchdown.get("edges"):
+            return np.column_stack([Xi, td])
+        return np.column_stack([Xi, td, touchdown_margin(td, self.touchdown["edges"])])
 
     def box_of(self, X) -> np.ndarray:
         """Index of the box holding each integer state (``-1``: none)."""
@@ -338,7 +446,10 @@ class SafeBoxes:
                                        else int(self.threshold_permille)),
                 "target": float(self.target), "calibration": dict(self.calibration),
                 "min_samples_leaf": int(self.min_samples_leaf),
-                "touchdown": None if not self.touchdown else dict(self.touchdown)}
+                "touchdown": None if not self.touchdown else {
+                    k: ([list(map(int, e)) for e in v] if k in ("limits", "edges")
+                        else list(map(int, v)) if k == "centre" else v)
+                    for k, v in self.touchdown.items()}}
 
     @classmethod
     def from_dict(cls, data: dict, n_features: int) -> "SafeBoxes":
@@ -354,14 +465,25 @@ class SafeBoxes:
             raise ValueError(f"'safe.limits' must be {n_features} integer pairs")
         if sb.touchdown is not None:
             td = sb.touchdown
-            ok = (isinstance(td, dict) and set(td) == {"height", "gravity", "limits"}
+            edges = np.asarray(td.get("edges") or [[0, 0, 0]] * 3) \
+                if isinstance(td, dict) else None
+            rows = 3 if isinstance(td, dict) and td.get("edges") else 2
+            ok = (isinstance(td, dict)
+                  and set(td) in ({"height", "gravity", "limits"},
+                                  {"height", "gravity", "limits", "edges", "centre"})
+                  and np.asarray(td.get("centre", [0, 0])).shape == (2,)
+                  and np.asarray(td.get("centre", [0, 0])).dtype.kind in "iu"
                   and all(isinstance(td[k], int) and not isinstance(td[k], bool)
                           for k in ("height", "gravity")) and td["gravity"] > 0
-                  and np.asarray(td["limits"]).shape == (2, 2)
-                  and np.asarray(td["limits"]).dtype.kind in "iu")
+                  and np.asarray(td["limits"]).shape == (rows, 2)
+                  and np.asarray(td["limits"]).dtype.kind in "iu"
+                  and edges.ndim == 2 and edges.shape[1] == 3 and len(edges) >= 3
+                  and edges.dtype.kind in "iu")
             if not ok:
-                raise ValueError("'safe.touchdown' must hold integer height, gravity > 0 "
-                                 "and two integer [lo, hi] limits")
+                raise ValueError("'safe.touchdown' must hold integer height, gravity > 0, "
+                                 "integer [lo, hi] limits (two, or three with edges) and "
+                                 "optionally at least three integer [a, b, c] edges with "
+                                 "their integer [x, y] centre")
         nf = sb.n_features
         boxes = np.asarray(sb.boxes)
         if boxes.size and (boxes.ndim != 3 or boxes.shape[1:] != (nf, 2)
@@ -396,9 +518,13 @@ class SafeBoxes:
         if self.touchdown:
             td = self.touchdown
             lines.append(f"safe_touchdown({key},{td['height']},{td['gravity']}).")
-            for f, (lo, hi) in zip(TOUCHDOWN_FEATURES, td["limits"]):
+            for f, (lo, hi) in zip(self.derived, td["limits"]):
                 lines.append(f"safe_feature_limit({key},{f},{lo},{hi}).")
-            features += list(TOUCHDOWN_FEATURES)
+            for k, (a, b, c) in enumerate(td.get("edges") or [], start=1):
+                lines.append(f"safe_outline_edge({key},{k},{a},{b},{c}).")
+            if td.get("centre"):
+                lines.append(f"safe_outline_centre({key},{td['centre'][0]},{td['centre'][1]}).")
+            features += self.derived
         for b, box in enumerate(self.boxes, start=1):
             lines.append(f"box_score({key},{b},{self.score_permille[b - 1]},"
                          f"{self.train_desired[b - 1]},{self.train_n[b - 1]}).")
@@ -414,8 +540,9 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
 
     All states in integer units; ``limits_int`` from :func:`int_limits`.
     ``touchdown_at`` = ``(height mm, gravity mm/s²)`` adds the touchdown
-    features (unless they could overflow clingo's integers, see
-    :func:`touchdown_fits`).  The threshold is the lowest box score whose
+    features, and ``(height, gravity, edges)`` also ``td_margin`` (each
+    unless it could overflow clingo's integers, see :func:`touchdown_fits`,
+    :func:`margin_fits`).  The threshold is the lowest box score whose
     safe boxes hold calibration releases with a one-sided 95 % Wilson lower
     bound of at least :func:`calibration_aim` of the target.
     """
@@ -432,6 +559,12 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
         ranges = touchdown_fits(limits_int, height, gravity)
         if ranges is not None:
             td = {"height": height, "gravity": gravity, "limits": ranges}
+            edges = touchdown_at[2] if len(touchdown_at) > 2 else None
+            margin = None if edges is None else margin_fits(ranges, edges)
+            if margin is not None:
+                td["limits"] = ranges + [margin]
+                td["edges"] = [list(map(int, e)) for e in edges]
+                td["centre"] = outline_centre(edges)
     model = SafeBoxes(limits=limits_int.tolist(), boxes=[],
                       train_n=[], train_desired=[], score_permille=[],
                       threshold_permille=None, target=float(target),
@@ -469,8 +602,9 @@ def select_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PR
     """The box model of the default rule: the best of a small family of trees.
 
     One tree per ``min_samples_leaf`` in ``leaf_sizes``, each with the
-    touchdown features (when ``touchdown_at`` is given and they fit 32 bits)
-    and without, is grown on ``X, y`` and calibrated on ``X_cal, y_cal`` as
+    touchdown point and its margin (when ``touchdown_at`` holds the outline's
+    edges), with the touchdown point only (when ``touchdown_at`` is given),
+    and without (each derived set only when it fits 32 bits), is grown on ``X, y`` and calibrated on ``X_cal, y_cal`` as
     :func:`fit_safe_boxes` does.  The one whose safe boxes hold the most
     calibration releases wins (ties: fewer boxes, then the order tried).  The
     calibration data thus also choose the tree, which makes their lower
@@ -479,16 +613,22 @@ def select_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PR
     candidate's figures are kept in ``calibration["candidates"]``.
     """
     tried, best, best_key = [], None, None
-    variants = [None] if touchdown_at is None else [touchdown_at, None]
+    variants = [None]
+    if touchdown_at is not None:
+        variants = [tuple(touchdown_at[:2]), None]
+        if len(touchdown_at) > 2 and touchdown_at[2] is not None:
+            variants.insert(0, tuple(touchdown_at))
     for td_at in variants:
         for msl in leaf_sizes:
             sb = fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target=target,
                                 min_samples_leaf=msl, source=source,
                                 random_state=random_state, touchdown_at=td_at)
-            if td_at is not None and sb.touchdown is None:
-                break                          # would overflow: the plain trees follow
+            if td_at is not None and (sb.touchdown is None or (
+                    len(td_at) > 2 and not sb.touchdown.get("edges"))):
+                break                          # would overflow: the next variant follows
             c = sb.calibration
             tried.append({"min_samples_leaf": int(msl), "touchdown": bool(sb.touchdown),
+                          "margin": bool(sb.touchdown and sb.touchdown.get("edges")),
                           "boxes": len(sb.boxes), "safe_boxes": int(sb.safe.sum()),
                           "allowed": int(c["allowed"]), "lower": float(c["lower"])})
             key = (int(c["allowed"]) if sb.threshold_permille is not None else -1,

@@ -69,7 +69,8 @@ TERMS = [
     "predicts desired).",
     "- **safe_box**: the default rule of allowed/3: the state lies inside the step-2 "
     "limits and in a box (a decision-tree leaf, over the parameters and the touchdown "
-    "point td_x, td_y where the release comes down through object2's surface height) "
+    "point td_x, td_y where the release comes down through object2's surface height, and "
+    "td_margin, how far inside the outline of that surface it comes down) "
     "whose success, calibrated on releases the model was not fitted on, reaches the aim "
     "1 - (1 - target)/2 as a one-sided 95 % lower bound.",
     "- **precision / coverage**: on fresh releases, the share of allowed ones that landed "

@@ -343,10 +343,20 @@ def run_meta(scene: Scene, n: int, seed: int, limits: Limits) -> dict:
             "object1": scene.object1.name, "object2": scene.object2.name,
             "label_aspects": list(scene.label_aspects), "limits": limits.as_dict(),
             "consts": scene.consts,
-            **({"touchdown": {"height": limits.surface_height,
-                              "gravity": int(round(abs(scene.physics.gravity) * UNIT_SCALE))}}
+            **({"touchdown": _touchdown_meta(scene, limits)}
                if limits.surface_height is not None and scene.physics.gravity < 0 else {}),
             **({"uncertainty": scene.uncertainty.as_dict()} if scene.uncertainty else {})}
+
+
+def _touchdown_meta(scene: Scene, limits: Limits) -> dict:
+    """What the safe default's touchdown features need: object2's surface
+    height and the gravity, and the half-planes of the surface's outline."""
+    from qsrsim.learn.safe import outline_edges
+    out = {"height": limits.surface_height,
+           "gravity": int(round(abs(scene.physics.gravity) * UNIT_SCALE))}
+    if limits.surface_outline is not None and len(limits.surface_outline) >= 3:
+        out["edges"] = outline_edges(limits.surface_outline).tolist()
+    return out
 
 
 _IDENTITY = ("scene_hash", "seed", "vocabulary_hash", "label_aspects", "consts")

@@ -32,6 +32,10 @@ class Limits:
     surface_height : mm, object2's surface height (a support's top, a
         container's rim), or None; stored with datasets for the touchdown
         features of the safe default (:func:`qsrsim.learn.safe.touchdown`)
+    surface_outline : (k, 2) float, mm: the convex hull of that surface's xy
+        outline, counter-clockwise (simplified to 1 mm), or None; its edges
+        give the safe default's ``td_margin``
+        (:func:`qsrsim.learn.safe.outline_edges`)
     """
 
     lo: np.ndarray
@@ -41,6 +45,7 @@ class Limits:
     outline: object = None
     points: np.ndarray | None = None
     surface_height: int | None = None
+    surface_outline: np.ndarray | None = None
 
     def sample(self, n: int, seed: int) -> np.ndarray:
         """``n`` release states inside the limits: see :func:`sample_states`."""
@@ -99,7 +104,20 @@ def compute_limits(description) -> Limits:
         hi[2] = int(np.ceil(lowest[1] + d.max())) + 1
     return Limits(lo=lo, hi=hi, why={p: sorted(v) for p, v in why.items()},
                   lowest=lowest, outline=outline, points=points,
-                  surface_height=int(round(model.surface.height * UNIT_SCALE)))
+                  surface_height=int(round(model.surface.height * UNIT_SCALE)),
+                  surface_outline=_convex_outline_mm(model.surface.outline
+                                                     or model.surface.hull))
+
+
+def _convex_outline_mm(polygon) -> np.ndarray | None:
+    """(k, 2) mm: counter-clockwise vertices of ``polygon``'s convex hull,
+    simplified to 1 mm (None when it has no area)."""
+    from shapely.geometry.polygon import orient
+    hull = polygon.convex_hull
+    if hull.geom_type != "Polygon" or hull.area <= 0:
+        return None
+    ring = orient(hull.simplify(0.001), sign=1.0).exterior.coords
+    return np.asarray(ring, dtype=float)[:-1] * UNIT_SCALE
 
 
 def _angle_grid(lo, hi, k: int = 101) -> np.ndarray:
