@@ -78,6 +78,12 @@ def main(argv=None) -> int:
                             touchdown_at=td_at)
         name = f"tree boxes{' + touchdown' if sb.touchdown else ''}, min_samples_leaf {msl}"
         rules[name] = sb.predict(Xte).astype(bool)
+        if td and td.get("edges"):
+            sbm = fit_safe_boxes(Xtr, tr.y, lim, Xca, ca.y, target=target, min_samples_leaf=msl,
+                                 touchdown_at=(td["height"], td["gravity"], td["edges"]))
+            if sbm.touchdown and sbm.touchdown.get("edges"):
+                rules[f"tree boxes + touchdown + margin, min_samples_leaf {msl}"] = \
+                    sbm.predict(Xte).astype(bool)
         if msl == 25 and sb.touchdown:
             sb12 = fit_safe_boxes(Xtr, tr.y, lim, Xca, ca.y, target=target)
             rules["tree boxes, twelve parameters only, min_samples_leaf 25"] = \
@@ -94,7 +100,9 @@ def main(argv=None) -> int:
     best = fit_safe(tr, ca, target)
     rules[f"default: the best of {len(best.calibration['candidates'])} trees (chose "
           f"min_samples_leaf {best.min_samples_leaf}"
-          f"{', touchdown' if best.touchdown else ''})"] = best.predict(Xte).astype(bool)
+          f"{', touchdown' if best.touchdown else ''}"
+          f"{' + margin' if best.touchdown and best.touchdown.get('edges') else ''})"] = \
+        best.predict(Xte).astype(bool)
     rf = RandomForestClassifier(200, min_samples_leaf=5, random_state=0).fit(Xtr, tr.y)
     p = lambda X: rf.predict_proba(X)[:, 1]         # noqa: E731
     rules["random forest, calibrated (reference; not in ASP)"] = \
