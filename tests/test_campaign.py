@@ -2,6 +2,7 @@
 kill (training, calibration and fresh datasets alike), the precision columns
 from each pair's fresh releases, duplicate pairs refused."""
 
+import json
 import os
 import re
 import signal
@@ -82,7 +83,14 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
     assert all(finished[k] < total[k] for k in total), finished
 
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
+    # at 600 releases the carton's default allows nothing (issue 12): its
+    # check fails, and so the campaign exits 3 and names it
+    failed = {pair for pair in PAIRS
+              if json.loads((out / pair / "pair.json").read_text())["problems"]}
+    assert "release-carton-table" in failed
+    assert r.returncode == 3, r.stderr
+    assert r.stdout.splitlines()[-1].startswith("CHECK FAILED (exit 3): ")
+    assert all(pair in r.stdout.splitlines()[-1] for pair in failed)
     left = {k: total[k] - finished[k] for k in total}
     # nothing finished is redone, in any of the three datasets
     assert (f"[2] {sum(left.values())} instances of 3 pair(s)" in r.stdout
@@ -117,6 +125,8 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
         assert cells[6] == f"{f['allowed_desired'] / f['desired']:.3f} " \
                            f"({f['allowed_desired']}/{f['desired']})"
         assert cells[8] == f"{len(test.y)} ({int((test.y == 1).sum())} desired)"
+        assert cells[9] == ("passed" if pair not in failed else "FAILED: " + "; ".join(
+            json.loads((out / pair / "pair.json").read_text())["problems"]))
         assert res.safety["rules"]["paper"] == got["paper"]
 
     # kb.lp: one plain clingo call answers allowed/3 for the sVal of every pair
@@ -157,6 +167,6 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
               for f in (out / pair / "dataset.parquet", out / pair / "calibration.parquet",
                         out / pair / "fresh.parquet", out / pair / "nbins.lp")}
     r = run_cli("campaign", cat, "--out", out, "--jobs", 2)
-    assert r.returncode == 0 and "3 pair(s), 0 run now" in r.stdout, r.stderr
+    assert r.returncode == 3 and "3 pair(s), 0 run now" in r.stdout, r.stderr
     assert r.stdout.count("already done") == 3
     assert {f: f.stat().st_mtime_ns for f in stamps} == stamps

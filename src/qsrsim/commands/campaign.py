@@ -39,7 +39,15 @@ def run(args) -> int:
     with executor_from_args(args) as executor:
         res = run_campaign(catalog, args.out, executor, record=args.record,
                            progress=args.progress, fresh=args.fresh)
+    from qsrsim.pipeline.safety import EXIT_CHECK_FAILED
+
     print(f"{len(res.pairs)} pair(s), {len(res.redone)} run now; wrote "
           f"{', '.join(res.files)} to {res.out}/ in {res.seconds:.1f} s "
           f"(open campaign.md first)")
+    failed = [p.pair for p in res.pairs if p.problems]
+    if failed:
+        print(f"CHECK FAILED (exit {EXIT_CHECK_FAILED}): {len(failed)} of {len(res.pairs)} "
+              f"pair(s) failed their own check: {', '.join(failed)} (see campaign.md)")
+        return EXIT_CHECK_FAILED
+    print(f"check passed: all {len(res.pairs)} pair(s)")
     return 0

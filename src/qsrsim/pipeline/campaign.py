@@ -28,7 +28,7 @@ from __future__ import annotations
 import json
 import time
 import tomllib
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from qsrsim.core.errors import InputError
@@ -111,6 +111,9 @@ class PairOutcome:
     safety: dict | None
     """The pair's fresh-release figures (:func:`safety_figures`), None if not measured."""
     seconds: float
+    problems: list = field(default_factory=list)
+    """Why the pair's run failed its own check (``qsrsim run`` would exit 3);
+    empty when it passed."""
 
 
 @dataclass
@@ -303,7 +306,8 @@ def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcome
             s_init=conjunction(d.s_init), s_goal=conjunction(d.s_goal),
             desired=lab.desired, undesired=lab.undesired, unusable=lab.unusable,
             sval_label=rr.validation.sval_label, sval_allowed=bool(rr.answers["sval"]["allowed"]),
-            safety=safety_figures(rr.safety), seconds=round(seconds, 1))
+            safety=safety_figures(rr.safety), seconds=round(seconds, 1),
+            problems=list(rr.problems))
         write_text_atomic(folder / "pair.json", json.dumps(asdict(outcome), indent=1) + "\n")
         outcomes[name] = outcome
 
@@ -381,8 +385,8 @@ def campaign_md(catalog: Catalog, pairs: list[PairOutcome]) -> str:
          "`allowed(A,O1,O2)` for every pair.", "",
          "| pair | S_init → S_goal | desired share | sVal landed | sVal allowed | "
          "precision of allowed/3 [Wilson 95 %] | coverage | paper mode precision "
-         "[Wilson 95 %] | fresh releases | time (s) |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
+         "[Wilson 95 %] | fresh releases | check | time (s) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in pairs:
         usable = p.desired + p.undesired
         share = f"{p.desired / usable:.1%}" if usable else "-"
@@ -392,7 +396,8 @@ def campaign_md(catalog: Catalog, pairs: list[PairOutcome]) -> str:
                  f"({p.desired}/{usable}) | {lab[p.sval_label]} | "
                  f"{'yes' if p.sval_allowed else 'no'} | {precision_cell(s.get('default'))} | "
                  f"{coverage_cell(s.get('default'))} | {precision_cell(s.get('paper'))} | "
-                 f"{fresh} | {p.seconds:.1f} |")
+                 f"{fresh} | {'FAILED: ' + '; '.join(p.problems) if p.problems else 'passed'} | "
+                 f"{p.seconds:.1f} |")
     targets = sorted({p.safety["target"] for p in pairs
                       if p.safety and p.safety.get("target") is not None})
     L += ["", "Precision: the share of each pair's fresh releases (`fresh.parquet`, a seed "
@@ -404,6 +409,9 @@ def campaign_md(catalog: Catalog, pairs: list[PairOutcome]) -> str:
                  if targets else "")
               + "\"none allowed\": no safe box reached the target on the calibration "
               "releases, so the default refuses every release of that pair.", "",
+          "Check: the pair's own check, as `qsrsim run` makes it (sVal landed desired, "
+          "every Condition-2 state desired, precision of the default at least the "
+          "target); `qsrsim campaign` exits 3 when a pair failed it.", "",
           "Time per pair: description, fit, validation and report, plus its share of "
           "the simulation (all pairs' training, calibration and fresh chunks ran "
           "together)."]
