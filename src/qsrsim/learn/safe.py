@@ -164,10 +164,14 @@ def touchdown_margin(td, edges) -> np.ndarray:
         the distance to the nearest edge inside, negative outside.
         ``logic/touchdown.lp`` computes the same integers.
     """
-    td = np.atleast_2d(np.asarray(td, dtype=np.int64))
+    return _tdiv(_edge_values(td, edges), 1000).min(axis=1)
+
+
+def _edge_values(points, edges) -> np.ndarray:
+    """(n, m) int64 ``a x + b y - c`` of each point (n, 2) for each edge (m, 3)."""
+    p = np.atleast_2d(np.asarray(points, dtype=np.int64))
     e = np.asarray(edges, dtype=np.int64)
-    f = td[:, :1] * e[None, :, 0] + td[:, 1:2] * e[None, :, 1] - e[None, :, 2]
-    return _tdiv(f, 1000).min(axis=1)
+    return p[:, :1] * e[None, :, 0] + p[:, 1:2] * e[None, :, 1] - e[None, :, 2]
 
 
 def outline_centre(edges) -> list[int]:
@@ -205,9 +209,7 @@ def margin_fits(td_ranges, edges):
     a term ``a x + b y - c`` could pass half of clingo's 32 bits.
     """
     r = np.asarray(td_ranges, dtype=np.int64)
-    corners = np.array([[x, y] for x in r[0] for y in r[1]], dtype=np.int64)
-    e = np.asarray(edges, dtype=np.int64)
-    f = corners[:, :1] * e[None, :, 0] + corners[:, 1:2] * e[None, :, 1] - e[None, :, 2]
+    f = _edge_values([[x, y] for x in r[0] for y in r[1]], edges)
     if int(np.abs(f).max()) > ASP_INT_MAX // 2:
         return None
     m = _tdiv(f, 1000)
