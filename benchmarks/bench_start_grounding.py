@@ -2,9 +2,9 @@
 with and without their start states.
 
 Simulates N releases once in process (``simulate_chunk``, the workers'
-code: final and start facts as the workers write them), then times
+code: final and start measurements as the workers give them), then times
 ``label_batch`` on them as they are, and on the same results with the
-start facts removed (final states only).  Prints medians in ms and the
+start measurements removed (final states only).  Prints medians in ms and the
 ratio.  Not a test: the figures depend on the machine.
 
 Run:  python benchmarks/bench_start_grounding.py [-n 3000] [--repeats 5]
@@ -38,14 +38,12 @@ def main() -> None:
     with_starts = label.simulate_chunk(label.ChunkTask(scene_ref(scene, d.model, base), 0, states))
     close_worker_scenes()
 
-    def final_only(r):
-        if r.facts is None:
+    def final_only(r):      # the workers' compact measurements without the start
+        if r.compact is None:
             return r
-        keep = "".join(line + "\n" for line in r.facts.splitlines()
-                       if "initial(" not in line)
-        return dataclasses.replace(r, facts=keep)
+        return dataclasses.replace(r, compact=(r.compact[0], None))
     without = [final_only(r) for r in with_starts]
-    chars = [sum(len(r.facts or "") for r in rs) for rs in (with_starts, without)]
+    facts = [len(label.label_symbols(rs)) for rs in (with_starts, without)]
     times = {"with starts": [], "final only": []}
     for _ in range(args.repeats):
         for name, rs in (("with starts", with_starts), ("final only", without)):
@@ -54,8 +52,8 @@ def main() -> None:
             times[name].append(time.perf_counter() - t0)
     w, f = (statistics.median(times[k]) * 1000 for k in ("with starts", "final only"))
     print(f"label_batch, {args.n} die/table instances, median of {args.repeats}")
-    print(f"  with starts  {w:7.0f} ms  ({chars[0] / 1e6:.2f} MB of state facts)")
-    print(f"  final only   {f:7.0f} ms  ({chars[1] / 1e6:.2f} MB of state facts)")
+    print(f"  with starts  {w:7.0f} ms  ({facts[0]} measured/23 facts)")
+    print(f"  final only   {f:7.0f} ms  ({facts[1]} measured/23 facts)")
     print(f"  ratio        {w / f:7.2f}")
 
 

@@ -44,6 +44,19 @@ ang_sign(S,O1,Sx,Sy,Sz) :- spin(S,O1,Wx,Wy,Wz), spin_tol < 0,
     spin_band(Sx,X1,X2), X1 <= Wx, Wx <= X2,
     spin_band(Sy,Y1,Y2), Y1 <= Wy, Wy <= Y2,
     spin_band(Sz,Z1,Z2), Z1 <= Wz, Wz <= Z2.
+% the compact form, read without the spin/5 atom (state_input.lp)
+ang_sign(S,O1,Sx,Sy,Sz) :- object1(O1),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,Q7,Q8,Q9,Q10,Q11,Q12,Q13,Q14,Q15,Wx,Wy,Wz,Q19,Q20,Q21,Q22),
+    spin_tol >= 0,
+    Sx = (|Wx-spin_tol|-|Wx-spin_tol-1|-|Wx+spin_tol|+|Wx+spin_tol+1|)/2,
+    Sy = (|Wy-spin_tol|-|Wy-spin_tol-1|-|Wy+spin_tol|+|Wy+spin_tol+1|)/2,
+    Sz = (|Wz-spin_tol|-|Wz-spin_tol-1|-|Wz+spin_tol|+|Wz+spin_tol+1|)/2.
+ang_sign(S,O1,Sx,Sy,Sz) :- object1(O1),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,Q7,Q8,Q9,Q10,Q11,Q12,Q13,Q14,Q15,Wx,Wy,Wz,Q19,Q20,Q21,Q22),
+    spin_tol < 0,
+    spin_band(Sx,X1,X2), X1 <= Wx, Wx <= X2,
+    spin_band(Sy,Y1,Y2), Y1 <= Wy, Wy <= Y2,
+    spin_band(Sz,Z1,Z2), Z1 <= Wz, Wz <= Z2.
 
 %*! holds(S,p5,P)
 P is the angular-velocity predicate of state S (exactly one per state).

@@ -2,7 +2,8 @@
 % connectedness.lp -- aspect P1: how object1 is connected to object2.
 %
 % Input: object2/2, top_height/2, floor_height/2 (containers),
-% ground_height/1 (schema.lp), heights/4 of state_input.lp, and the
+% ground_height/1 (schema.lp), heights/4 of state_input.lp (a full-form
+% state) or measured/23 (a compact one), and the
 % rcc8/4 relation and footprint/4 class of rcc8.lp.
 %
 % A predicate combines a vertical band of object1's lowest point L (and
@@ -82,11 +83,19 @@ Decided for every state with heights/4.
 *%
 vband(S,O1,O2,B) :- heights(S,O1,L,U),
     vband_range(O2,B,L1,L2,U1,U2), L1 <= L, L <= L2, U1 <= U, U <= U2.
+% the compact form, read without the heights/4 atom (state_input.lp)
+vband(S,O1,O2,B) :- object1(O1),
+    measured(S,Q1,Q2,L,U,Q5,Q6,Q7,Q8,Q9,Q10,Q11,Q12,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
+    vband_range(O2,B,L1,L2,U1,U2), L1 <= L, L <= L2, U1 <= U, U <= U2.
 
 %*! on_ground(S,O1)
 Object1's lowest point is at most contact_tol above the ground.
 *%
 on_ground(S,O1) :- heights(S,O1,L,_), ground(G), L <= G + contact_tol.
+on_ground(S,O1) :- object1(O1),
+    measured(S,Q1,Q2,L,U,Q5,Q6,Q7,Q8,Q9,Q10,Q11,Q12,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
+    ground(G),
+    L <= G + contact_tol.
 
 %*! holds(S,p1,P)
 P is the connectedness predicate of state S (exactly one per state).

@@ -3,7 +3,7 @@
 % object2 (world x is east, world y is north).
 %
 % Input: object2/2, surface_extent/5 (schema.lp), origin_xy/4 of
-% state_input.lp.
+% state_input.lp (a full-form state) or measured/23 (a compact one).
 %
 % Object1's origin X,Y is placed in one tile of the 3 x 3 grid that
 % object2's surface extent Xmin..Xmax, Ymin..Ymax cuts out of the plane:
@@ -45,6 +45,11 @@ row_range(O2,north,Ymin,#sup) :- object2(O2,_),
 Object1 lies in column C and row R of object2's direction grid.
 *%
 tile(S,O1,O2,C,R) :- origin_xy(S,O1,X,Y),
+    column_range(O2,C,X1,X2), X1 <= X, X <= X2,
+    row_range(O2,R,Y1,Y2), Y1 <= Y, Y <= Y2.
+% the compact form, read without the origin_xy/4 atom (state_input.lp)
+tile(S,O1,O2,C,R) :- object1(O1),
+    measured(S,X,Y,Q3,Q4,Q5,Q6,Q7,Q8,Q9,Q10,Q11,Q12,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
     column_range(O2,C,X1,X2), X1 <= X, X <= X2,
     row_range(O2,R,Y1,Y2), Y1 <= Y, Y <= Y2.
 

@@ -45,6 +45,19 @@ lin_sign(S,O1,Sx,Sy,Sz) :- velocity(S,O1,Vx,Vy,Vz), move_tol < 0,
     move_band(Sx,X1,X2), X1 <= Vx, Vx <= X2,
     move_band(Sy,Y1,Y2), Y1 <= Vy, Vy <= Y2,
     move_band(Sz,Z1,Z2), Z1 <= Vz, Vz <= Z2.
+% the compact form, read without the velocity/5 atom (state_input.lp)
+lin_sign(S,O1,Sx,Sy,Sz) :- object1(O1),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,Q7,Q8,Q9,Q10,Q11,Q12,Vx,Vy,Vz,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
+    move_tol >= 0,
+    Sx = (|Vx-move_tol|-|Vx-move_tol-1|-|Vx+move_tol|+|Vx+move_tol+1|)/2,
+    Sy = (|Vy-move_tol|-|Vy-move_tol-1|-|Vy+move_tol|+|Vy+move_tol+1|)/2,
+    Sz = (|Vz-move_tol|-|Vz-move_tol-1|-|Vz+move_tol|+|Vz+move_tol+1|)/2.
+lin_sign(S,O1,Sx,Sy,Sz) :- object1(O1),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,Q7,Q8,Q9,Q10,Q11,Q12,Vx,Vy,Vz,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
+    move_tol < 0,
+    move_band(Sx,X1,X2), X1 <= Vx, Vx <= X2,
+    move_band(Sy,Y1,Y2), Y1 <= Vy, Vy <= Y2,
+    move_band(Sz,Z1,Z2), Z1 <= Vz, Vz <= Z2.
 
 %*! holds(S,p4,P)
 P is the linear-velocity predicate of state S (exactly one per state).

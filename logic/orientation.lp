@@ -1,9 +1,10 @@
 % =====================================================================
 % orientation.lp -- aspect P3: orientation of object1.
 %
-% Input: has_face/2 and radius_spread/2 (schema.lp), and state/1 with
-% face_angle/4 (schema.lp) or face_angles/8 (state_input.lp); tilt_pose/4
-% and origin_xy/4 of state_input.lp.
+% Input: has_face/2 and radius_spread/2 (schema.lp), and a full-form
+% state (state/1 with face_angle/4 of schema.lp, tilt_pose/4 and
+% origin_xy/4 of state_input.lp) or a compact one (measured/23, read
+% directly: its six axis angles, tilt and tilt heading).
 %
 % Orientation is read from object1's own frame: which local axis points
 % up, and how far the top axis tilts.  The axes that count are the
@@ -181,27 +182,27 @@ A_J+M_J >= A_K+M_K for the higher ones.
 *%
 up_face(S,O1,F) :- up_candidate(S,O1,F,_,_), not beaten(S,O1,F).
 up_face(S,O1,top) :-
-    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,A1,A2,A3,A4,A5,A6,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B1 = A1+M1, B1 <= T,
     A2+M2 >= B1, A3+M3 >= B1, A4+M4 >= B1, A5+M5 >= B1, A6+M6 >= B1.
 up_face(S,O1,bottom) :-
-    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,A1,A2,A3,A4,A5,A6,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B2 = A2+M2, B2 <= T,
     A1+M1 > B2, A3+M3 >= B2, A4+M4 >= B2, A5+M5 >= B2, A6+M6 >= B2.
 up_face(S,O1,front) :-
-    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,A1,A2,A3,A4,A5,A6,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B3 = A3+M3, B3 <= T,
     A1+M1 > B3, A2+M2 > B3, A4+M4 >= B3, A5+M5 >= B3, A6+M6 >= B3.
 up_face(S,O1,back) :-
-    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,A1,A2,A3,A4,A5,A6,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B4 = A4+M4, B4 <= T,
     A1+M1 > B4, A2+M2 > B4, A3+M3 > B4, A5+M5 >= B4, A6+M6 >= B4.
 up_face(S,O1,left) :-
-    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,A1,A2,A3,A4,A5,A6,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B5 = A5+M5, B5 <= T,
     A1+M1 > B5, A2+M2 > B5, A3+M3 > B5, A4+M4 > B5, A6+M6 >= B5.
 up_face(S,O1,right) :-
-    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,A1,A2,A3,A4,A5,A6,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,T), B6 = A6+M6, B6 <= T,
     A1+M1 > B6, A2+M2 > B6, A3+M3 > B6, A4+M4 > B6, A5+M5 > B6.
 
@@ -216,8 +217,8 @@ heading H.
 *%
 no_face_up(S,O1,T,H) :- state(S), faced(O1), tilt_pose(S,O1,T,H),
     not some_face_up(S,O1).
-no_face_up(S,O1,T,H) :- tilt_pose(S,O1,T,H),
-    face_angles(S,O1,A1,A2,A3,A4,A5,A6),
+no_face_up(S,O1,T,H) :- object1(O1),
+    measured(S,Q1,Q2,Q3,Q4,T,H,A1,A2,A3,A4,A5,A6,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
     axis_pads(O1,M1,M2,M3,M4,M5,M6), axis_tol(O1,Tol),
     A1+M1 > Tol, A2+M2 > Tol, A3+M3 > Tol,
     A4+M4 > Tol, A5+M5 > Tol, A6+M6 > Tol.
@@ -237,6 +238,9 @@ vocabulary; Meaning says what it means (listed by qsrsim vocabulary).
 *%
 vocabulary(p3,orientation_free,1,"object1 has no orientation axis (round, a sphere): any pose is the same orientation").
 holds(S,p3,orientation_free(O1)) :- origin_xy(S,O1,_,_), not faced(O1).
+holds(S,p3,orientation_free(O1)) :- object1(O1),
+    measured(S,Q1,Q2,Q3,Q4,Q5,Q6,Q7,Q8,Q9,Q10,Q11,Q12,Q13,Q14,Q15,Q16,Q17,Q18,Q19,Q20,Q21,Q22),
+    not faced(O1).
 vocabulary(p3,straight_along_z,1,"object1 stands straight along z: its top axis (+z) points up").
 holds(S,p3,straight_along_z(O1)) :- up_face(S,O1,top).
 vocabulary(p3,upside_down,1,"object1 is upside down: its bottom face points up").

@@ -15,17 +15,34 @@
 
 #defined instance/1.
 
-%*! start_described(I,A)
-The start of instance I holds some predicate of aspect A.
+%*! init_several(A)
+S_init holds more than one predicate of aspect A (possible only with odd
+constants).
 *%
-start_described(I,A) :- instance(I), holds(initial(I),A,_).
+init_several(A) :- holds(init,A,P), holds(init,A,Q), P != Q.
+
+%*! init_single(A,P)
+P is the one predicate S_init holds in aspect A (the usual case).
+*%
+init_single(A,P) :- holds(init,A,P), not init_several(A).
+
+%*! start_described(I,A)
+The start of instance I holds some predicate of aspect A, for the aspects
+in which S_init holds several (init_several/1; elsewhere
+start_differs/2 needs no such atom).
+*%
+start_described(I,A) :- init_several(A), instance(I), holds(initial(I),A,_).
 
 %*! start_differs(I,A)
 Aspect A of instance I's start differs from S_init's (or one of the two
 is not described).
 *%
 start_differs(I,A) :- instance(I), holds(initial(I),A,P), not holds(init,A,P).
-start_differs(I,A) :- instance(I), state_given(initial(I)), holds(init,A,_),
+% S_init holds the one predicate P: a start without P holds none of A or
+% another one, which differs either way
+start_differs(I,A) :- instance(I), state_given(initial(I)), init_single(A,P),
+    not holds(initial(I),A,P).
+start_differs(I,A) :- instance(I), state_given(initial(I)), init_several(A),
     not start_described(I,A).
 
 %*! start_match(I,M)

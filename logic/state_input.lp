@@ -5,16 +5,25 @@
 % A state comes as the full form (state(S) plus one fact per
 % measurement, schema.lp) or, for the final state final(I) and the start
 % initial(I) of a sampled instance, as the one compact fact measured/23
-% declared here.  This file is the only one that reads measured/23
-% (orientation.lp reads its face_angles/8).  It derives,
-% for every state S of either form, the tuples below; rcc8.lp and the
-% aspect files read these (orientation.lp also reads face_angle/4 of a
-% full-form state, whose faces are given by name).  A user's own rules,
-% e.g. a stricter label_mismatch/2, can read them too, for any state:
+% declared here.  For a full-form state this file derives the tuples
+% below; rcc8.lp and the aspect files read these (orientation.lp also
+% reads face_angle/4 of a full-form state, whose faces are given by
+% name).  The aspect files read a compact state's measured/23 directly,
+% one thin rule per reading next to the full-form one, so that a batch
+% grounds no tuple atoms for its thousands of compact states; this file
+% derives only xy_pair/8 and state_given/1 of them, and
+% compact_tuples.lp the other tuples, for a user's own rules (e.g. a
+% stricter label_mismatch/2), which can read them for any state:
 %   label_mismatch(I,p1) :- instance(I), heights(final(I),_,L,_), L > 800.
 %
+% The thin rules name every argument of measured/23 they do not read
+% (Q1, Q2, ...) instead of writing _: the grounder would project the
+% anonymous ones away into an auxiliary atom per state and rule, which
+% costs about as much as the tuple atom saved.
+%
 % Grounding cost: one atom per tuple and state; measured with
-% benchmarks/bench_asp.py (docs/decisions.md, "Architecture (issue 10)").
+% benchmarks/bench_asp.py (docs/decisions.md, "Architecture (issue 10)",
+% and "Speed, third pass (issue 16)").
 % =====================================================================
 
 % optional inputs (no warning when absent)
@@ -67,44 +76,26 @@ state_given(S) :- measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,
 Object1's lowest marker z is L and its highest U (mm) in state S.
 *%
 heights(S,O1,L,U) :- state(S), object1(O1), lowest(S,O1,L), highest(S,O1,U).
-heights(S,O1,L,U) :- object1(O1),
-    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! origin_xy(S,O1,X,Y)
 Object1's origin lies at X,Y (mm) in state S.
 *%
 origin_xy(S,O1,X,Y) :- state(S), object1(O1), position(S,O1,X,Y,_).
-origin_xy(S,O1,X,Y) :- object1(O1),
-    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! tilt_pose(S,O1,T,H)
 Object1's tilt is T and its tilt heading H (mrad) in state S.
 *%
 tilt_pose(S,O1,T,H) :- state(S), object1(O1), tilt(S,O1,T), tilt_heading(S,O1,H).
-tilt_pose(S,O1,T,H) :- object1(O1),
-    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
-
-%*! face_angles(S,O1,Ftop,Fbottom,Ffront,Fback,Fleft,Fright)
-The angles (mrad) of object1's six local axes to +z in the compact state
-S (measured/23), in this order.  A full-form state gives face_angle/4
-per face instead.
-*%
-face_angles(S,O1,Ft,Fb,Ff,Fk,Fl,Fr) :- object1(O1),
-    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! velocity(S,O1,Vx,Vy,Vz)
 Object1's linear velocity (mm/s) in state S.
 *%
 velocity(S,O1,Vx,Vy,Vz) :- state(S), object1(O1), lin_vel(S,O1,Vx,Vy,Vz).
-velocity(S,O1,Vx,Vy,Vz) :- object1(O1),
-    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! spin(S,O1,Wx,Wy,Wz)
 Object1's angular velocity (mrad/s, about the world axes) in state S.
 *%
 spin(S,O1,Wx,Wy,Wz) :- state(S), object1(O1), ang_vel(S,O1,Wx,Wy,Wz).
-spin(S,O1,Wx,Wy,Wz) :- object1(O1),
-    measured(S,X,Y,L,U,T,H,Ft,Fb,Ff,Fk,Fl,Fr,Vx,Vy,Vz,Wx,Wy,Wz,A1,Ov,G,B).
 
 %*! xy_pair(S,O1,O2,A1,A2,Ov,G,B)
 All measurements of the xy hulls of object1 (area A1) and object2

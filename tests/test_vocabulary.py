@@ -557,7 +557,8 @@ def _check_documented(name):
 # the vocabulary: loaded together, no #show of their own
 VOCABULARY_LP = ["schema.lp", "state_input.lp", "params.lp", "rcc8.lp", "connectedness.lp",
                  "direction.lp", "orientation.lp", "linear_velocity.lp",
-                 "angular_velocity.lp", "labels.lp", "limits.lp", "start.lp"]
+                 "angular_velocity.lp", "labels.lp", "limits.lp", "start.lp",
+                 "compact_tuples.lp"]
 # the output interfaces of the vocabulary (show.lp) and of the Python calls
 SHOW_LP = ["show.lp", "show/batch_rows.lp", "show/bounds.lp", "show/vocabulary.lp"]
 # loaded directly by users (`python -m clingo logic/allowed.lp RESULTS.lp ...`)

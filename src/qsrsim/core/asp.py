@@ -155,7 +155,8 @@ def encoding_paths(names: Iterable[str], extra: Iterable[Path] = ()) -> list[Pat
 def solve(programs: Sequence[Path | str],
           facts: str | Iterable[clingo.Symbol] = "",
           consts: Mapping[str, int | str] | None = None,
-          extra_text: str = "", sort: bool = True) -> list[clingo.Symbol]:
+          extra_text: str = "", sort: bool = True,
+          symbols: Iterable[clingo.Symbol] = ()) -> list[clingo.Symbol]:
     """Ground and solve ``programs`` with ``facts``; return the shown atoms.
 
     Parameters
@@ -172,6 +173,9 @@ def solve(programs: Sequence[Path | str],
         Sort the shown atoms (default).  ``False`` returns them in the
         model's order, which saves a Python comparison per pair for a
         large model.
+    symbols : iterable of clingo.Symbol
+        More facts, added through the backend (with text ``facts`` too):
+        no parsing, and the grounder sees them as facts like the text's.
 
     Returns
     -------
@@ -203,10 +207,12 @@ def solve(programs: Sequence[Path | str],
             if facts:
                 ctl.add("base", [], facts)
         else:
+            symbols = [*facts, *symbols]
+        if symbols:
             with ctl.backend() as backend:
-                for sym in facts:
-                    atom = backend.add_atom(sym)
-                    backend.add_rule([atom])
+                add_atom, add_rule = backend.add_atom, backend.add_rule
+                for sym in symbols:
+                    add_rule([add_atom(sym)])
         if extra_text:
             ctl.add("base", [], extra_text)
         ctl.ground([("base", [])])

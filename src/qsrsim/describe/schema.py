@@ -130,6 +130,24 @@ def _check_measured(term: str, m: dict) -> None:
                      zip(("xy_area", "xy_area", "xy_overlap"), m["xy"][:3]))
 
 
+def measured_values(term: str, m: dict) -> tuple:
+    """The 22 integers after the state term of the compact fact
+    ``measured/23`` of state ``term`` (logic/state_input.lp), range-checked
+    as :func:`measurement_facts` does; a face object1 does not have is None
+    (``#sup`` in the fact).  :func:`measured_symbol` makes the fact of them."""
+    _check_measured(term, m)
+    return _compact_values(m)
+
+
+def _compact_values(m: dict) -> tuple:
+    x, y, _ = m["position"]
+    fa = m["face_angle"]
+    a1, _, ov, gap, bgap = m["xy"]
+    return (x, y, m["lowest"], m["highest"], m["tilt"], m["tilt_heading"],
+            *(fa.get(f) for f in COMPACT_FACES),
+            *m["lin_vel"], *m["ang_vel"], a1, ov, gap, bgap)
+
+
 def measured_fact(term: str, m: dict) -> str:
     """The compact fact ``measured/23`` of state ``term`` (logic/state_input.lp).
 
@@ -137,13 +155,30 @@ def measured_fact(term: str, m: dict) -> str:
     ``surface_area/2``.  A face object1 does not have gets the angle
     ``#sup`` (it can neither point up nor beat another face).
     """
-    x, y, _ = m["position"]
-    fa = m["face_angle"]
-    a1, _, ov, gap, bgap = m["xy"]
-    values = [x, y, m["lowest"], m["highest"], m["tilt"], m["tilt_heading"],
-              *(fa.get(f, "#sup") for f in COMPACT_FACES),
-              *m["lin_vel"], *m["ang_vel"], a1, ov, gap, bgap]
+    values = ["#sup" if v is None else v for v in _compact_values(m)]
     return f"measured({term},{','.join(map(str, values))}).\n"
+
+
+def measured_symbols(states) -> list:
+    """The facts ``measured/23`` as clingo symbols, for the backend: one per
+    ``(kind, i, values)`` of ``states``, the state term ``kind(i)`` (kind
+    ``"final"`` or ``"initial"``) and the 22 :func:`measured_values`.
+    The same atoms as :func:`measured_fact`'s text, without clingo parsing
+    it (each number symbol is made once per call)."""
+    import clingo
+    number, function = clingo.Number, clingo.Function
+    cache: dict = {None: clingo.Supremum}
+    get = cache.get
+    out = []
+    for kind, i, values in states:
+        args = [function(kind, [number(i)])]
+        for v in values:
+            s = get(v)
+            if s is None:
+                s = cache[v] = number(v)
+            args.append(s)
+        out.append(function("measured", args))
+    return out
 
 
 def state_facts(term: str, model: SceneModel, state: BodyState) -> str:

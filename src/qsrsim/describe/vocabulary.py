@@ -19,7 +19,8 @@ job reads:
     reasons of the limits.
 ``BATCH_FILES``
     the labelling rules with ``show/batch_rows.lp`` instead of
-    ``show.lp``: one row term per instance (``label_batch``).
+    ``show.lp``: one row term per instance (``label_batch``), without
+    ``compact_tuples.lp`` (loaded again when a scene has its own files).
 ``VOCABULARY_FILES``
     ``DESCRIPTION_FILES`` plus ``show/vocabulary.lp``: the
     ``vocabulary/4`` facts.
@@ -44,7 +45,11 @@ ASPECT_FILES = ("connectedness.lp", "direction.lp", "orientation.lp",
 #: the input schema, what is read of a state, and the rules deciding
 #: holds/3 (no #show)
 _RULES = ["schema.lp", "state_input.lp", "params.lp", "rcc8.lp", *ASPECT_FILES]
-DESCRIPTION_FILES = _RULES + ["show.lp"]
+#: the tuples of the compact states for a user's own rules (the rules of
+#: _RULES read measured/23 directly); the batch loads them only with a
+#: scene's own logic files
+COMPACT_TUPLE_FILES = ["compact_tuples.lp"]
+DESCRIPTION_FILES = _RULES + COMPACT_TUPLE_FILES + ["show.lp"]
 LABEL_FILES = DESCRIPTION_FILES + ["labels.lp", "start.lp"]
 LIMIT_FILES = DESCRIPTION_FILES + ["limits.lp"]
 BOUND_FILES = LIMIT_FILES + ["show/bounds.lp"]

@@ -66,8 +66,12 @@ MIN_CHUNK = 25
 class Simulated:
     """One release simulated in a worker.
 
-    facts : the final state's measurement facts (compact form), None when
-        the simulation went wrong (``reason`` says how)
+    facts : measurement facts of the final state (and the start) as ASP
+        text, or None
+    compact : the compact measurements (``schema.measured_values``) of the
+        final state and of the start, ``(final, initial)``, or None; the
+        workers give these (labelled through clingo's backend, no text)
+    Both None when the simulation went wrong (``reason`` says how).
     """
 
     instance: int
@@ -75,6 +79,7 @@ class Simulated:
     steps: int
     settled: bool
     facts: str | None = None
+    compact: tuple | None = None
 
 
 @dataclass
@@ -132,11 +137,11 @@ def simulate_chunk(task: ChunkTask) -> list[Simulated]:
     out = []
     for k, r in enumerate(rollouts):
         i = task.start + k
-        facts = None
+        compact = None
         if r.ok:   # the final state and the start, both compact (measured/23)
-            facts = (schema.measurement_facts(schema.term_final(i), w.model, next(measured))
-                     + schema.measurement_facts(schema.term_initial(i), w.model, next(started)))
-        out.append(Simulated(i, r.reason, r.steps, r.settled, facts))
+            compact = (schema.measured_values(schema.term_final(i), next(measured)),
+                       schema.measured_values(schema.term_initial(i), next(started)))
+        out.append(Simulated(i, r.reason, r.steps, r.settled, compact=compact))
     return out
 
 
@@ -163,16 +168,28 @@ def label_facts(scene: Scene, results: list[Simulated]) -> str:
     """The ASP input of one batch: instances and their final states.
 
     The instances are written as ranges (``instance(0..24;26..499).``);
-    the final states are the workers' text (the compact form
-    ``measured/23`` of final(I) and initial(I), see
-    :func:`qsrsim.describe.schema.measurement_facts`).
+    the states are the results' text (:func:`label_symbols` gives those
+    of the results' compact measurements).
     """
     done = [(r.instance, r.facts) for r in results if not r.reason]
     parts = [_instance_ranges([i for i, _ in done])]
-    parts += [facts for _, facts in done]
+    parts += [facts for _, facts in done if facts]
     if tuple(scene.label_aspects) != DEFAULT_LABEL_ASPECTS:  # the scene's own replace the defaults
         parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
     return "".join(parts)
+
+
+def label_symbols(results: list[Simulated]) -> list:
+    """The facts ``measured/23`` of final(I) and initial(I) of the results
+    with compact measurements, as clingo symbols (see :func:`label_facts`)."""
+    states = []
+    for r in results:
+        if not r.reason and r.compact is not None:
+            final, initial = r.compact
+            states.append(("final", r.instance, final))
+            if initial is not None:
+                states.append(("initial", r.instance, initial))
+    return schema.measured_symbols(states)
 
 
 def _runs(indices: list[int]) -> list[tuple[int, int]]:
@@ -202,42 +219,47 @@ def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict
     reports the greatest in clingo's symbol order, as a sorted listing of
     the holds/3 atoms would last.
     """
-    from qsrsim.describe.vocabulary import BATCH_FILES
-    # the output is that of logic/show/batch_rows.lp: (I, (L, P1..P5)) per
-    # instance, else (I, L, 0) and (I, A, P)
-    symbols = asp.solve(asp.encoding_paths(BATCH_FILES, scene.logic),
+    from qsrsim.describe.vocabulary import BATCH_FILES, COMPACT_TUPLE_FILES
+    # a scene's own rules may read the tuples of the compact states too
+    files = BATCH_FILES + (COMPACT_TUPLE_FILES if scene.logic else [])
+    # the output is that of logic/show/batch_rows.lp: (I, (L, P1..P5), M)
+    # per instance, else (I, L, 0), (I, A, P) and (I, start, M)
+    symbols = asp.solve(asp.encoding_paths(files, scene.logic),
                         base_facts + label_facts(scene, results), scene.consts,
-                        sort=False)
+                        sort=False, symbols=label_symbols(results))
     out: dict[int, dict] = {}
-    decoded: dict = {}              # row symbol -> {"label": L, "p1": ..., "p5": ...}
+    decoded: dict = {}              # (row, M) -> {"label": L, "p1": ..., "p5": ...[, start]}
     rows: dict[int, object] = {}    # instance -> its (first) row symbol
     others: list[tuple[int, list]] = []
-    starts: dict[int, int] = {}     # instance -> start_match (1 | 0)
+    starts: dict[int, int] = {}     # instance -> start_match (1 | 0), shown apart
     for sym in symbols:
         if sym.name or not sym.arguments:  # shown by a scene's own logic file
             continue
         args = sym.arguments
         i = args[0].number
-        if len(args) == 3 and args[1].type == clingo.SymbolType.Function \
-                and args[1].name == "start":
-            starts[i] = min(starts.get(i, 1), args[2].number)
-            continue
-        if len(args) == 2 and i not in rows:
-            row = args[1]
-            rows[i] = row
-            template = decoded.get(row)
-            if template is None:
-                template = decoded[row] = _decode_row(row)
-            out[i] = dict(template)
-        else:
-            others.append((i, args))
+        if len(args) == 3:
+            key = (args[1], args[2])
+            template = decoded.get(key)
+            if template is None and _is_row(args[1]):
+                template = decoded[key] = _decode_row(*key)
+            if template is not None:
+                if i not in rows:
+                    rows[i] = args[1]
+                    out[i] = dict(template)
+                else:               # a further row of the same instance
+                    others.append((i, args))
+                continue
+            if args[1].type == clingo.SymbolType.Function and args[1].name == "start":
+                starts[i] = min(starts.get(i, 1), args[2].number)
+                continue
+        others.append((i, args))
     if others:                      # several rows of one state, or no row
         best: dict[tuple[int, str], object] = {}
         for i, row in rows.items():
             best.update(((i, a), p) for a, p in zip(ASPECTS, row.arguments[1:]))
         for i, args in others:
             entry = out.setdefault(i, {})
-            if len(args) == 2:       # a further row
+            if _is_row(args[1]):     # a further row
                 label_, *preds = args[1].arguments
                 entry["label"] = label_.number
                 pairs = list(zip(ASPECTS, preds))
@@ -257,9 +279,18 @@ def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict
     return out
 
 
-def _decode_row(row) -> dict:
+def _is_row(sym) -> bool:
+    """Whether a shown term's second argument is a row (L, P1, ..., P5)."""
+    return (sym.type == clingo.SymbolType.Function and sym.name == ""
+            and len(sym.arguments) == 1 + len(ASPECTS))
+
+
+def _decode_row(row, match) -> dict:
     label_, *preds = row.arguments
-    return {"label": label_.number, **{a: str(p) for a, p in zip(ASPECTS, preds)}}
+    out = {"label": label_.number, **{a: str(p) for a, p in zip(ASPECTS, preds)}}
+    if match.type == clingo.SymbolType.Number:      # else none: no start given
+        out["start_match"] = bool(match.number)
+    return out
 
 
 def chunk_table(states: np.ndarray, results: list[Simulated], labels: dict[int, dict],
