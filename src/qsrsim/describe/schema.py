@@ -166,19 +166,21 @@ def measured_symbols(states) -> list:
     The same atoms as :func:`measured_fact`'s text, without clingo parsing
     it (each number symbol is made once per call)."""
     import clingo
-    number, function = clingo.Number, clingo.Function
-    cache: dict = {None: clingo.Supremum}
-    get = cache.get
-    out = []
-    for kind, i, values in states:
-        args = [function(kind, [number(i)])]
-        for v in values:
-            s = get(v)
-            if s is None:
-                s = cache[v] = number(v)
-            args.append(s)
-        out.append(function("measured", args))
-    return out
+    function = clingo.Function
+    numbers = _Numbers()
+    numbers[None] = clingo.Supremum
+    number = numbers.__getitem__
+    return [function("measured", [function(kind, [number(i)]), *map(number, values)])
+            for kind, i, values in states]
+
+
+class _Numbers(dict):
+    """int -> clingo.Number, each made on first use."""
+
+    def __missing__(self, value):
+        import clingo
+        sym = self[value] = clingo.Number(value)
+        return sym
 
 
 def state_facts(term: str, model: SceneModel, state: BodyState) -> str:

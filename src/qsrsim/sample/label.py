@@ -228,25 +228,38 @@ def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict
                         base_facts + label_facts(scene, results), scene.consts,
                         sort=False, symbols=label_symbols(results))
     out: dict[int, dict] = {}
-    decoded: dict = {}              # (row, M) -> {"label": L, "p1": ..., "p5": ...[, start]}
+    # the text "(L,P1,..,P5),M" of a row and its start -> {"label": L,
+    # "p1": ..., "p5": ...[, "start_match"]}: one clingo call (str) per
+    # shown term, the row decoded once per outcome
+    decoded: dict[str, dict] = {}
     rows: dict[int, object] = {}    # instance -> its (first) row symbol
     others: list[tuple[int, list]] = []
     starts: dict[int, int] = {}     # instance -> start_match (1 | 0), shown apart
     for sym in symbols:
-        if sym.name or not sym.arguments:  # shown by a scene's own logic file
+        text = str(sym)
+        if not text.startswith("("):    # shown by a scene's own logic file
+            continue
+        comma = text.find(",")
+        template = decoded.get(text[comma + 1:-1]) if comma > 0 else None
+        if template is not None:
+            i = int(text[1:comma])
+            if i not in rows:
+                rows[i] = sym.arguments[1]
+                out[i] = dict(template)
+            else:                       # a further row of the same instance
+                others.append((i, sym.arguments))
             continue
         args = sym.arguments
+        if not args or args[0].type != clingo.SymbolType.Number:
+            continue                    # a scene's own tuple
         i = args[0].number
         if len(args) == 3:
-            key = (args[1], args[2])
-            template = decoded.get(key)
-            if template is None and _is_row(args[1]):
-                template = decoded[key] = _decode_row(*key)
-            if template is not None:
+            if _is_row(args[1]):
+                decoded[text[comma + 1:-1]] = template = _decode_row(args[1], args[2])
                 if i not in rows:
                     rows[i] = args[1]
                     out[i] = dict(template)
-                else:               # a further row of the same instance
+                else:
                     others.append((i, args))
                 continue
             if args[1].type == clingo.SymbolType.Function and args[1].name == "start":
