@@ -18,6 +18,7 @@ import pytest
 from qsrsim.core import asp
 from qsrsim.sample import label
 from qsrsim.describe import schema
+from qsrsim.core.paths import logic_file
 from qsrsim.describe.vocabulary import LABEL_FILES, LIMIT_FILES
 
 OLD = Path(__file__).parent / "data" / "old_logic"
@@ -208,6 +209,74 @@ def test_compact_start_decides_as_the_full_form(seed):
         assert old == new, (w, consts, sorted(old ^ new)[:8])
         matched += sum(s.startswith("start_match") and s.endswith(",1)") for s in new)
     assert matched > 0
+
+
+# start.lp before issue 16's third pass (a start_described/2 atom per
+# instance and aspect), renamed: the reference of the start match
+OLD_START = """
+ref_described(I,A) :- instance(I), holds(initial(I),A,_).
+ref_differs(I,A) :- instance(I), holds(initial(I),A,P), not holds(init,A,P).
+ref_differs(I,A) :- instance(I), state_given(initial(I)), holds(init,A,_),
+    not ref_described(I,A).
+ref_match(I,0) :- ref_differs(I,_).
+ref_match(I,1) :- instance(I), state_given(initial(I)), not ref_differs(I,_).
+#show ref_match/2.
+"""
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_batch_from_symbols_as_from_text(seed):
+    """label_batch of the workers' compact measurements (clingo's backend)
+    gives what the same states as measured/23 text give, and its start
+    match is the one of start.lp before the third pass, also where S_init
+    holds several predicates of an aspect (negative tolerances)."""
+    for rng, w, consts in worlds(400 + seed, 6):
+        m_init = random_measurement(rng, w, consts)
+        base = (scene_text(w) + full_facts("init", m_init)
+                + full_facts("goal", random_measurement(rng, w, consts)))
+        as_text, as_values = [], []
+        for i in range(40):
+            if rng.random() < 0.1:
+                for out in (as_text, as_values):
+                    out.append(label.Simulated(i, "fell_through", 10, False))
+                continue
+            m, m0 = random_measurement(rng, w, consts), random_measurement(rng, w, consts)
+            if rng.random() < 0.3:
+                m0 = m_init
+            fin, ini = schema.term_final(i), schema.term_initial(i)
+            as_text.append(label.Simulated(
+                i, "", 100, True, schema.measured_fact(fin, m) + schema.measured_fact(ini, m0)))
+            as_values.append(label.Simulated(
+                i, "", 100, True, compact=(schema.measured_values(fin, m),
+                                           schema.measured_values(ini, m0))))
+        scene = SimpleNamespace(label_aspects=("p1", "p3"), consts=consts, logic=())
+        got = label.label_batch(scene, base, as_values)
+        assert got == label.label_batch(scene, base, as_text), (w, consts)
+        ref = asp.solve(asp.encoding_paths(LABEL_FILES), base + label.label_facts(scene, as_text),
+                        consts, OLD_START)
+        want = {s.arguments[0].number: bool(s.arguments[1].number)
+                for s in asp.atoms(ref, "ref_match", 2)}
+        assert {i: row["start_match"] for i, row in got.items()} == want, (w, consts)
+
+
+def test_start_match_hand_worked_with_several_init_predicates():
+    """S_init holding two predicates of p1 (odd constants can do that): a
+    start holding one of them in p1, S_init's in p2, matches, as before."""
+    text = """instance(1..5). state(init). state(initial(1..5)).
+    holds(init,p1,a). holds(init,p1,b). holds(init,p2,c).
+    holds(initial(1),p1,a). holds(initial(1),p2,c).
+    holds(initial(2),p1,d). holds(initial(2),p2,c).
+    holds(initial(3),p2,c).
+    holds(initial(4),p1,a). holds(initial(4),p1,b). holds(initial(4),p2,c).
+    holds(initial(5),p1,b). holds(initial(5),p2,a).
+    #show start_match/2."""
+    files = [logic_file("state_input.lp"), logic_file("start.lp")]
+    got = {str(x) for x in asp.solve(files, text, extra_text=OLD_START)}
+    assert {x for x in got if x.startswith("start_match")} == {
+        "start_match(1,1)", "start_match(2,0)", "start_match(3,0)", "start_match(4,1)",
+        "start_match(5,0)"}
+    assert {x.replace("ref_", "start_") for x in got if x.startswith("ref_match")} == \
+        {x for x in got if x.startswith("start_match")}
 
 
 def reference_label_batch(base, results, consts, aspects):
