@@ -231,7 +231,7 @@ def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict
     # the text "(L,P1,..,P5),M" of a row and its start -> {"label": L,
     # "p1": ..., "p5": ...[, "start_match"]}: one clingo call (str) per
     # shown term, the row decoded once per outcome
-    decoded: dict[str, dict] = {}
+    decoded: dict[str, tuple[dict, object]] = {}   # ... and the row symbol
     rows: dict[int, object] = {}    # instance -> its (first) row symbol
     others: list[tuple[int, list]] = []
     starts: dict[int, int] = {}     # instance -> start_match (1 | 0), shown apart
@@ -240,12 +240,11 @@ def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict
         if not text.startswith("("):    # shown by a scene's own logic file
             continue
         comma = text.find(",")
-        template = decoded.get(text[comma + 1:-1]) if comma > 0 else None
-        if template is not None:
+        known = decoded.get(text[comma + 1:-1]) if comma > 0 else None
+        if known is not None:
             i = int(text[1:comma])
             if i not in rows:
-                rows[i] = sym.arguments[1]
-                out[i] = dict(template)
+                out[i], rows[i] = dict(known[0]), known[1]
             else:                       # a further row of the same instance
                 others.append((i, sym.arguments))
             continue
@@ -255,10 +254,9 @@ def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict
         i = args[0].number
         if len(args) == 3:
             if _is_row(args[1]):
-                decoded[text[comma + 1:-1]] = template = _decode_row(args[1], args[2])
+                decoded[text[comma + 1:-1]] = known = (_decode_row(args[1], args[2]), args[1])
                 if i not in rows:
-                    rows[i] = args[1]
-                    out[i] = dict(template)
+                    out[i], rows[i] = dict(known[0]), known[1]
                 else:
                     others.append((i, args))
                 continue
