@@ -25,7 +25,10 @@
 %   2. an axis is up (the nearest to +z, within the tolerance) -> that
 %      axis decides: top straight_along_z, bottom upside_down, front
 %      front_up, back back_up, left left_up, right right_up
-%   3. |tilt - half_pi| <= side_tol              -> lying_on_side
+%   3. tilt <= upright_tol                       -> straight_along_z (the
+%      top axis points up though it is no orientation axis: an object
+%      whose only flat faces are on its sides, standing)
+%   3b. |tilt - half_pi| <= side_tol             -> lying_on_side
 %   4. tilt < half_pi                            -> tilted_east/north/
 %      west/south by the quadrant of tilt_heading (the direction the
 %      local +z axis leans towards)
@@ -223,6 +226,13 @@ no_face_up(S,O1,T,H) :- object1(O1),
     A1+M1 > Tol, A2+M2 > Tol, A3+M3 > Tol,
     A4+M4 > Tol, A5+M5 > Tol, A6+M6 > Tol.
 
+%*! top_up(S,O1)
+No orientation axis of object1 is up in state S, but its top axis is
+within upright_tol of +z (object1's flat faces are all on its sides), and
+it does not lie on a side (with odd constants both could hold).
+*%
+top_up(S,O1) :- no_face_up(S,O1,T,_), T <= upright_tol, not lying(S,O1).
+
 %*! lying(S,O1)
 Object1 (no axis up) lies on a side: tilt within side_tol of pi/2.
 *%
@@ -243,6 +253,7 @@ holds(S,p3,orientation_free(O1)) :- object1(O1),
     not faced(O1).
 vocabulary(p3,straight_along_z,1,"object1 stands straight along z: its top axis (+z) points up").
 holds(S,p3,straight_along_z(O1)) :- up_face(S,O1,top).
+holds(S,p3,straight_along_z(O1)) :- top_up(S,O1).
 vocabulary(p3,upside_down,1,"object1 is upside down: its bottom face points up").
 holds(S,p3,upside_down(O1)) :- up_face(S,O1,bottom).
 vocabulary(p3,front_up,1,"object1 lies with its front face (+x) up").
@@ -256,19 +267,19 @@ holds(S,p3,right_up(O1)) :- up_face(S,O1,right).
 vocabulary(p3,lying_on_side,1,"no face up and the top axis about horizontal (tilt within side_tol of pi/2)").
 holds(S,p3,lying_on_side(O1)) :- lying(S,O1).
 vocabulary(p3,tilted_east,1,"tilted, top axis leaning east (heading in (-pi/4, pi/4])").
-holds(S,p3,tilted_east(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+holds(S,p3,tilted_east(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1), not top_up(S,O1),
     T < half_pi, H > -quarter_pi, H <= quarter_pi.
 vocabulary(p3,tilted_north,1,"tilted, top axis leaning north (heading in (pi/4, 3pi/4])").
-holds(S,p3,tilted_north(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+holds(S,p3,tilted_north(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1), not top_up(S,O1),
     T < half_pi, H > quarter_pi, H <= three_quarter_pi.
 vocabulary(p3,tilted_west,1,"tilted, top axis leaning west (heading beyond 3pi/4 or at most -3pi/4)").
-holds(S,p3,tilted_west(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+holds(S,p3,tilted_west(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1), not top_up(S,O1),
     T < half_pi, H > three_quarter_pi.
-holds(S,p3,tilted_west(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+holds(S,p3,tilted_west(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1), not top_up(S,O1),
     T < half_pi, H <= -three_quarter_pi.
 vocabulary(p3,tilted_south,1,"tilted, top axis leaning south (heading in (-3pi/4, -pi/4])").
-holds(S,p3,tilted_south(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1),
+holds(S,p3,tilted_south(O1)) :- no_face_up(S,O1,T,H), not lying(S,O1), not top_up(S,O1),
     T < half_pi, H > -three_quarter_pi, H <= -quarter_pi.
 vocabulary(p3,tilted_inverted,1,"no face up, top axis pointing below the horizon but not lying on a side").
-holds(S,p3,tilted_inverted(O1)) :- no_face_up(S,O1,T,_), not lying(S,O1),
+holds(S,p3,tilted_inverted(O1)) :- no_face_up(S,O1,T,_), not lying(S,O1), not top_up(S,O1),
     T >= half_pi.

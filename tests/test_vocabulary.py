@@ -110,6 +110,7 @@ def describe(text: str, consts=None, extra="") -> list[clingo.Symbol]:
 # ------------------------------------------------------- table of cases
 
 LEVEL_FACES = {f: 1000 for f in FACES}   # no face up (tilted poses)
+SIDE_FACES = {"front": 1571, "back": 1571}   # a slab's faces, level when it stands
 DIRS = {(1, 0): "east", (-1, 0): "west", (0, 1): "north", (0, -1): "south",
         (1, 1): "northeast", (-1, 1): "northwest", (1, -1): "southeast",
         (-1, -1): "southwest"}
@@ -224,6 +225,11 @@ CASES = [
     ("die", TABLE, "p3", "tilted_inverted", dict(faces=LEVEL_FACES, tilt=2800, heading=-3141)),
     ("ball", TABLE, "p3", "orientation_free", dict(faces={})),
     ("ball", BASKET, "p3", "orientation_free", dict(faces={}, tilt=3142, heading=1000)),
+    # a slab whose only flat faces are front and back (a mesh with one flat
+    # side): standing, its top axis up though no face is; leaning, tilted
+    ("slab", TABLE, "p3", "straight_along_z", dict(faces=SIDE_FACES, tilt=0, heading=0)),
+    ("slab", TABLE, "p3", "straight_along_z", dict(faces=SIDE_FACES, tilt=262, heading=900)),
+    ("slab", TABLE, "p3", "tilted_east", dict(faces=SIDE_FACES, tilt=500, heading=0)),
     *linear_cases(),
     *angular_cases(),
 ]
@@ -240,7 +246,7 @@ def run_cases(cases):
     results = [None] * len(cases)
     for (o1, _), members in groups.items():
         o2 = members[0][1][1]
-        faces = () if o1 == "ball" else FACES
+        faces = () if o1 == "ball" else tuple(SIDE_FACES) if o1 == "slab" else FACES
         text = scene_text(o1, o2, faces=faces)
         for k, (_, _, _, _, kw) in members:
             text += state_text(f"s{k}", o1, o2, face_list=faces, **kw)

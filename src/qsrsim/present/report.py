@@ -100,7 +100,9 @@ def run_report_md(run) -> str:
     if getattr(lab, "start_match", None) is not None:
         L += [f"Starts whose description matches S_init in all five aspects "
               f"(column `start_match`, decided in ASP): {lab.start_match:.1%}. The others "
-              "differ in P1 or P2 only: their position limits reach object2's edge.", ""]
+              "differ from S_init in at least one aspect: the limits are a box around "
+              "S_init's predicates (for instance, x and y reach object2's edge, where "
+              "central_to gives way to a direction).", ""]
     L += ["## Step 3: N-Bins", ""]
     rows = []
     for f, p in enumerate(result.parameters):
