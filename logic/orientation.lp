@@ -25,9 +25,10 @@
 %   2. an axis is up (the nearest to +z, within the tolerance) -> that
 %      axis decides: top straight_along_z, bottom upside_down, front
 %      front_up, back back_up, left left_up, right right_up
-%   3. tilt <= upright_tol                       -> straight_along_z (the
+%   3. tilt <= free_form_tol                     -> straight_along_z (the
 %      top axis points up though it is no orientation axis: an object
-%      whose only flat faces are on its sides, standing)
+%      whose only flat faces are on its sides, standing; like a free-form
+%      object it rests on a curved end anywhere up to tens of degrees off)
 %   3b. |tilt - half_pi| <= side_tol             -> lying_on_side
 %   4. tilt < half_pi                            -> tilted_east/north/
 %      west/south by the quadrant of tilt_heading (the direction the
@@ -228,10 +229,13 @@ no_face_up(S,O1,T,H) :- object1(O1),
 
 %*! top_up(S,O1)
 No orientation axis of object1 is up in state S, but its top axis is
-within upright_tol of +z (object1's flat faces are all on its sides), and
-it does not lie on a side (with odd constants both could hold).
+within free_form_tol of +z, and the top axis is no orientation axis
+(object1's flat faces are all on its sides, so its top is curved and it
+rests as a free-form object does); and it does not lie on a side (with
+odd constants both could hold).
 *%
-top_up(S,O1) :- no_face_up(S,O1,T,_), T <= upright_tol, not lying(S,O1).
+top_up(S,O1) :- no_face_up(S,O1,T,_), T <= free_form_tol, not lying(S,O1),
+    not orientation_axis(O1,top).
 
 %*! lying(S,O1)
 Object1 (no axis up) lies on a side: tilt within side_tol of pi/2.

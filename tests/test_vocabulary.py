@@ -226,10 +226,11 @@ CASES = [
     ("ball", TABLE, "p3", "orientation_free", dict(faces={})),
     ("ball", BASKET, "p3", "orientation_free", dict(faces={}, tilt=3142, heading=1000)),
     # a slab whose only flat faces are front and back (a mesh with one flat
-    # side): standing, its top axis up though no face is; leaning, tilted
+    # side): standing, its top axis up (within free_form_tol) though no face
+    # is; leaning further, tilted
     ("slab", TABLE, "p3", "straight_along_z", dict(faces=SIDE_FACES, tilt=0, heading=0)),
-    ("slab", TABLE, "p3", "straight_along_z", dict(faces=SIDE_FACES, tilt=262, heading=900)),
-    ("slab", TABLE, "p3", "tilted_east", dict(faces=SIDE_FACES, tilt=500, heading=0)),
+    ("slab", TABLE, "p3", "straight_along_z", dict(faces=SIDE_FACES, tilt=785, heading=900)),
+    ("slab", TABLE, "p3", "tilted_east", dict(faces=SIDE_FACES, tilt=786, heading=0)),
     *linear_cases(),
     *angular_cases(),
 ]

@@ -193,10 +193,11 @@ no_face_up(S,O1,T,H) :- state(S), faced(O1), tilt(S,O1,T),
     tilt_heading(S,O1,H), not some_face_up(S,O1).
 
 %*! top_up(S,O1)
-No face of object1 is up, but its top axis is within upright_tol of +z,
+No face of object1 is up, but its top axis is within free_form_tol of +z,
 and it does not lie on a side.
 *%
-top_up(S,O1) :- no_face_up(S,O1,T,_), T <= upright_tol, not lying(S,O1).
+top_up(S,O1) :- no_face_up(S,O1,T,_), T <= free_form_tol, not lying(S,O1),
+    not orientation_axis(O1,top).
 
 %*! lying(S,O1)
 Object1 (no axis up) lies on a side: tilt within side_tol of pi/2.
