@@ -130,6 +130,15 @@ def plain_clingo_allowed(lp, X, key, mode, folder) -> set[int]:
     return {int(m) for m in re.findall(r"candidate_allowed\((\d+),", proc.stdout)}
 
 
+def assert_plain_clingo_agrees(result, lp, X, key, mode, folder) -> None:
+    """Plain clingo on ``lp`` allows exactly the rows of ``X`` that the
+    Python model allows in ``mode``, and both answers occur."""
+    got = plain_clingo_allowed(lp, X, key, mode, folder)
+    expected = (result.predict_safe(X) if mode == "safe" else result.predict_paper(X)).astype(bool)
+    assert 50 < expected.sum() < len(X) - 50
+    assert got == set(np.flatnonzero(expected).tolist())
+
+
 @pytest.mark.parametrize("mode", ["safe", "paper"])
 def test_plain_clingo_agrees_with_python_on_1200_states(results, tmp_path, mode):
     _, result, lp = results

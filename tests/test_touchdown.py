@@ -26,7 +26,7 @@ from qsrsim.learn.nbins import NBinsClassifier
 from qsrsim.learn.results import ASP_VALUE_BOUND, UNIT_SCALE, write_results
 from qsrsim.learn.safe import fit_safe_boxes, int_limits, touchdown, touchdown_fits
 
-from test_safe_allowed import plain_clingo_allowed
+from test_safe_allowed import assert_plain_clingo_agrees
 
 KEY = "release,ball,basket"
 RIM, G = 230, 9810                                   # mm, mm/s^2
@@ -122,10 +122,7 @@ def edge_states(sb, rng, n):
 def test_plain_clingo_agrees_with_python(results, tmp_path, mode):
     result, lp, _ = results
     X = edge_states(result.safe_model(), np.random.default_rng(5), 1100)
-    got = plain_clingo_allowed(lp, X, KEY, mode, tmp_path)
-    expected = (result.predict_safe(X) if mode == "safe" else result.predict_paper(X)).astype(bool)
-    assert 50 < expected.sum() < len(X) - 50
-    assert got == set(np.flatnonzero(expected).tolist())
+    assert_plain_clingo_agrees(result, lp, X, KEY, mode, tmp_path)
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[

@@ -30,7 +30,7 @@ from qsrsim.learn.safe import (SafeBoxes, fit_safe_boxes, int_limits, margin_fit
                                outline_centre, outline_edges, select_safe_boxes, touchdown,
                                touchdown_fits, touchdown_margin)
 
-from test_safe_allowed import plain_clingo_allowed
+from test_safe_allowed import assert_plain_clingo_agrees
 
 KEY = "release,die,table"
 TOP, G, RADIUS, NEED = 750, 9810, 300.0, 25
@@ -163,10 +163,7 @@ def margin_edge_states(sb, rng, n):
 def test_plain_clingo_agrees_with_python(results, tmp_path, mode):
     result, lp, _ = results
     X = margin_edge_states(result.safe_model(), np.random.default_rng(5), 1100)
-    got = plain_clingo_allowed(lp, X, KEY, mode, tmp_path)
-    expected = (result.predict_safe(X) if mode == "safe" else result.predict_paper(X)).astype(bool)
-    assert 50 < expected.sum() < len(X) - 50
-    assert got == set(np.flatnonzero(expected).tolist())
+    assert_plain_clingo_agrees(result, lp, X, KEY, mode, tmp_path)
 
 
 def test_repairs_come_down_far_enough_inside(results):
