@@ -134,8 +134,8 @@ def assert_plain_clingo_agrees(result, lp, X, key, mode, folder) -> None:
     """Plain clingo on ``lp`` allows exactly the rows of ``X`` that the
     Python model allows in ``mode``, and both answers occur."""
     got = plain_clingo_allowed(lp, X, key, mode, folder)
-    expected = (result.predict_safe(X) if mode == "safe" else result.predict_paper(X)).astype(bool)
-    assert 50 < expected.sum() < len(X) - 50
+    expected = python_allowed(result, X, mode)
+    assert 50 < expected.sum() < len(X) - 50          # both answers occur
     assert got == set(np.flatnonzero(expected).tolist())
 
 
@@ -143,10 +143,7 @@ def assert_plain_clingo_agrees(result, lp, X, key, mode, folder) -> None:
 def test_plain_clingo_agrees_with_python_on_1200_states(results, tmp_path, mode):
     _, result, lp = results
     X = edge_states(result, np.random.default_rng(5), 1200)
-    got = plain_clingo_allowed(lp, X, KEY, mode, tmp_path)
-    expected = python_allowed(result, X, mode)
-    assert 50 < expected.sum() < len(X) - 50          # both answers occur
-    assert got == set(np.flatnonzero(expected).tolist())
+    assert_plain_clingo_agrees(result, lp, X, KEY, mode, tmp_path)
 
 
 states_strategy = st.lists(st.tuples(*[st.one_of(

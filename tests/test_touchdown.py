@@ -106,11 +106,13 @@ def test_asp_touchdown_equals_python(states, height, gravity):
     assert got == want
 
 
-def edge_states(sb, rng, n):
-    out = rng.integers(LIM_INT[:, 0], LIM_INT[:, 1] + 1, size=(n, 12))
+def edge_states(sb, rng, n, limits=LIM_INT, edge_share=0.5):
+    """States inside ``limits``, a share of them on a box edge of some
+    parameter, a tenth with a value far outside."""
+    out = rng.integers(limits[:, 0], limits[:, 1] + 1, size=(n, 12))
     B = np.asarray(sb.boxes)
     for row in out:
-        if rng.random() < 0.5:                        # on a box edge in some parameter
+        if rng.random() < edge_share:                 # on a box edge in some parameter
             b, f = rng.integers(len(B)), rng.integers(12)
             row[f] = B[b, f, rng.integers(2)] + rng.integers(-1, 2)
         if rng.random() < 0.1:

@@ -25,12 +25,13 @@ from qsrsim.allow.query import query
 from qsrsim.core.asp import atoms, solve
 from qsrsim.core.paths import logic_file
 from qsrsim.learn.nbins import NBinsClassifier
-from qsrsim.learn.results import ASP_VALUE_BOUND, UNIT_SCALE, write_results
+from qsrsim.learn.results import UNIT_SCALE, write_results
 from qsrsim.learn.safe import (SafeBoxes, fit_safe_boxes, int_limits, margin_fits,
                                outline_centre, outline_edges, select_safe_boxes, touchdown,
                                touchdown_fits, touchdown_margin)
 
 from test_safe_allowed import assert_plain_clingo_agrees
+from test_touchdown import edge_states
 
 KEY = "release,die,table"
 TOP, G, RADIUS, NEED = 750, 9810, 300.0, 25
@@ -133,16 +134,13 @@ def test_margin_boxes_cover_more_of_the_round_table(results):
 
 
 def margin_edge_states(sb, rng, n):
-    """States in the limits, half of them on a box edge (the margin's
-    included), some with a value far outside."""
-    out = rng.integers(LIM_INT[:, 0], LIM_INT[:, 1] + 1, size=(n, 12))
+    """The states of test_touchdown.edge_states in these limits (a third on
+    a parameter's box edge), and a third of all moved onto a box's margin
+    bound."""
+    out = edge_states(sb, rng, n, LIM_INT, edge_share=1 / 3)
     B = np.asarray(sb.boxes)
     for row in out:
-        r = rng.random()
-        if r < 0.3:                                   # a box edge of a parameter
-            b, f = rng.integers(len(B)), rng.integers(12)
-            row[f] = B[b, f, rng.integers(2)] + rng.integers(-1, 2)
-        elif r < 0.6:                                 # on a margin bound of a box
+        if rng.random() < 1 / 3:                      # on a margin bound of a box
             want = B[rng.integers(len(B)), 14, rng.integers(2)] + rng.integers(-1, 2)
             row[[6, 7, 8]] = 0                        # no drift: td = (x, y)
             row[2] = LIM_INT[2, 0]
@@ -154,8 +152,6 @@ def margin_edge_states(sb, rng, n):
                 step = m - want
                 row[0] += int(round(step * math.cos(ang))) or 1
                 row[1] += int(round(step * math.sin(ang)))
-        if rng.random() < 0.1:
-            row[rng.integers(12)] = rng.choice([-1, 1]) * rng.integers(1, ASP_VALUE_BOUND)
     return out
 
 
