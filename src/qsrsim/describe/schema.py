@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from qsrsim.core.asp import AREA_BOUND, INT_BOUND, check_int
 from qsrsim.core.params import AREA_SCALE, UNIT_SCALE
-from qsrsim.world.measure import BodyState, SceneModel, measure
+from qsrsim.world.measure import (MEASURE_COLUMNS, BodyState, SceneModel, measure,
+                                  row_measurement)
 
 
 def _check_range(where: str, linear, areas=()) -> None:
@@ -146,6 +147,42 @@ def _compact_values(m: dict) -> tuple:
     return (x, y, m["lowest"], m["highest"], m["tilt"], m["tilt_heading"],
             *(fa.get(f) for f in COMPACT_FACES),
             *m["lin_vel"], *m["ang_vel"], a1, ov, gap, bgap)
+
+
+def _columns(*names) -> list[int]:
+    return [MEASURE_COLUMNS.index(n) for n in names]
+
+
+#: the columns of measure_table that measured/23 takes, in its order
+_COMPACT_COLUMNS = _columns("x", "y", "lowest", "highest", "tilt", "tilt_heading",
+                            *(f"angle_{f}" for f in COMPACT_FACES),
+                            "vx", "vy", "vz", "wx", "wy", "wz",
+                            "area1", "overlap", "gap", "boundary_gap")
+#: the columns bounded by INT_BOUND and by AREA_BOUND (as _check_measured)
+_LINEAR_COLUMNS = _columns("x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "speed",
+                           "ang_speed", "lowest", "highest", "gap", "boundary_gap")
+_AREA_COLUMNS = _columns("area1", "area2", "overlap")
+
+
+def measured_rows(table, term) -> list[list[int]]:
+    """:func:`measured_values` of every row of a measurement table at once.
+
+    table : (k, len(MEASURE_COLUMNS)) int64, from
+        :func:`qsrsim.world.measure.measure_table`
+    term : callable, row index -> the state term (for the error message)
+    returns : k lists of the 22 integers after the state term
+
+    The range check is vectorised; the first row out of range raises the
+    InputError :func:`measured_values` gives for it.
+    """
+    import numpy as np
+    table = np.asarray(table, dtype=np.int64)
+    bad = ((np.abs(table[:, _LINEAR_COLUMNS]) > INT_BOUND).any(axis=1)
+           | (np.abs(table[:, _AREA_COLUMNS]) > AREA_BOUND).any(axis=1))
+    if bad.any():
+        k = int(np.argmax(bad))
+        _check_measured(term(k), row_measurement(table[k]))
+    return table[:, _COMPACT_COLUMNS].tolist()
 
 
 def measured_fact(term: str, m: dict) -> str:

@@ -40,7 +40,7 @@ from qsrsim.core.executor import Executor, LocalExecutor, check_jobs
 from qsrsim.core.util import write_text_atomic
 from qsrsim.sample.limits import Limits
 from qsrsim.sample.uncertainty import draw_factors, factor_column, factor_names
-from qsrsim.world.measure import measure_batch
+from qsrsim.world.measure import measure_table
 from qsrsim.sample.worker import SceneRef, scene_ref, worker_scene
 from qsrsim.world.scene import Scene
 
@@ -131,18 +131,18 @@ def simulate_chunk(task: ChunkTask) -> list[Simulated]:
             w.sim.set_physics(dict(zip(names, f.tolist())))
             rollouts.append(w.sim.release(params))
         w.sim.set_physics(None)
-    ok = [r for r in rollouts if r.ok]
-    measured = iter(measure_batch(w.model, [r.final for r in ok]))
-    started = iter(measure_batch(w.model, [r.initial for r in ok]))
-    out = []
-    for k, r in enumerate(rollouts):
-        i = task.start + k
-        compact = None
-        if r.ok:   # the final state and the start, both compact (measured/23)
-            compact = (schema.measured_values(schema.term_final(i), next(measured)),
-                       schema.measured_values(schema.term_initial(i), next(started)))
-        out.append(Simulated(i, r.reason, r.steps, r.settled, compact=compact))
-    return out
+    ok = [task.start + k for k, r in enumerate(rollouts) if r.ok]
+    # the final states and the starts, both compact (measured/23), one
+    # measurement table each
+    finals = iter(schema.measured_rows(
+        measure_table(w.model, [r.final for r in rollouts if r.ok]),
+        lambda j: schema.term_final(ok[j])))
+    starts = iter(schema.measured_rows(
+        measure_table(w.model, [r.initial for r in rollouts if r.ok]),
+        lambda j: schema.term_initial(ok[j])))
+    return [Simulated(task.start + k, r.reason, r.steps, r.settled,
+                      compact=(next(finals), next(starts)) if r.ok else None)
+            for k, r in enumerate(rollouts)]
 
 
 def process_chunk(task: ChunkTask) -> ChunkResult:

@@ -132,21 +132,27 @@ def _face_axes(faces: tuple[str, ...]) -> np.ndarray:
     return np.array([FACE_NORMALS[f] for f in faces], dtype=float).reshape(-1, 3)
 
 
-def measure_batch(model: SceneModel, states) -> list[dict]:
+#: the columns of :func:`measure_table`, in order: mm, mrad, mm/s, mrad/s,
+#: and mm^2 for the three areas (``angle_<face>``: each local axis, named
+#: by its face, to world +z)
+MEASURE_COLUMNS = ("x", "y", "z", "roll", "pitch", "yaw", "lowest", "highest", "tilt",
+                   "tilt_heading", *(f"angle_{f}" for f in AXIS_FACES),
+                   "vx", "vy", "vz", "speed", "wx", "wy", "wz", "ang_speed",
+                   "area1", "area2", "overlap", "gap", "boundary_gap")
+
+
+def measure_table(model: SceneModel, states) -> np.ndarray:
     """Integer measurements of many states at once (see ``logic/schema.lp``).
 
     Vectorised over the states: numpy for the poses, shapely's array
-    functions for the xy hulls.  Each dict has ``position`` (3,),
-    ``euler`` (3,), ``lowest``, ``highest``, ``tilt``, ``tilt_heading``,
-    ``face_angle`` {face: mrad} (the angle of each of the six local axes,
-    named by its face, to world +z, whether or not a flat face lies
-    there), ``lin_vel`` (3,), ``speed``, ``ang_vel``
-    (3,), ``ang_speed`` and ``xy`` (area1, area2, overlap, gap,
-    boundary_gap) in mm^2 / mm.
+    functions for the xy hulls.
+
+    states : sequence of BodyState (k of them)
+    returns : (k, len(MEASURE_COLUMNS)) int64, columns :data:`MEASURE_COLUMNS`
     """
     states = list(states)
     if not states:
-        return []
+        return np.zeros((0, len(MEASURE_COLUMNS)), dtype=np.int64)
     pos = np.array([s.position for s in states], dtype=float)
     R = quat_to_matrices(np.array([s.orientation for s in states], dtype=float))
     lin = np.array([s.linear for s in states], dtype=float)
@@ -162,18 +168,40 @@ def measure_batch(model: SceneModel, states) -> list[dict]:
         np.arccos(np.clip(face_cos, -1.0, 1.0)),
         lin, np.linalg.norm(lin, axis=1), ang, np.linalg.norm(ang, axis=1),
     ])
-    iv = np.rint(v * UNIT_SCALE).astype(np.int64).tolist()
     hull_xy = (np.einsum("nj,kij->kni", model.hull_points, R) + pos[:, None, :])[:, :, :2]
-    xy = np.rint(xy_relations(hull_xy, model.surface.hull)
-                 * np.array([AREA_SCALE, AREA_SCALE, AREA_SCALE, UNIT_SCALE, UNIT_SCALE])).astype(np.int64).tolist()
-    faces = AXIS_FACES
-    f = 10 + len(faces)
-    return [{
+    xy = xy_relations(hull_xy, model.surface.hull) * _XY_SCALE
+    return np.rint(np.column_stack([v * UNIT_SCALE, xy])).astype(np.int64)
+
+
+#: scale of xy_relations' columns to integers: mm^2 for areas, mm for gaps
+_XY_SCALE = np.array([AREA_SCALE, AREA_SCALE, AREA_SCALE, UNIT_SCALE, UNIT_SCALE])
+
+
+def row_measurement(row) -> dict:
+    """One row of :func:`measure_table` as the dict of :func:`measure_batch`."""
+    row = [int(v) for v in row]
+    f = 10 + len(AXIS_FACES)
+    return {
         "position": row[0:3], "euler": row[3:6], "lowest": row[6], "highest": row[7],
-        "tilt": row[8], "tilt_heading": row[9], "face_angle": dict(zip(faces, row[10:f])),
+        "tilt": row[8], "tilt_heading": row[9],
+        "face_angle": dict(zip(AXIS_FACES, row[10:f])),
         "lin_vel": row[f:f + 3], "speed": row[f + 3], "ang_vel": row[f + 4:f + 7],
-        "ang_speed": row[f + 7], "xy": tuple(rel),
-    } for row, rel in zip(iv, xy)]
+        "ang_speed": row[f + 7], "xy": tuple(row[f + 8:f + 13]),
+    }
+
+
+def measure_batch(model: SceneModel, states) -> list[dict]:
+    """Integer measurements of many states at once, a dict per state.
+
+    Each dict has ``position`` (3,), ``euler`` (3,), ``lowest``,
+    ``highest``, ``tilt``, ``tilt_heading``, ``face_angle`` {face: mrad}
+    (the angle of each of the six local axes, named by its face, to world
+    +z, whether or not a flat face lies there), ``lin_vel`` (3,),
+    ``speed``, ``ang_vel`` (3,), ``ang_speed`` and ``xy`` (area1, area2,
+    overlap, gap, boundary_gap) in mm^2 / mm: the columns of
+    :func:`measure_table`.
+    """
+    return [row_measurement(row) for row in measure_table(model, states).tolist()]
 
 
 def measure(model: SceneModel, state: BodyState) -> dict:
