@@ -17,7 +17,7 @@ from qsrsim.describe.vocabulary import DESCRIPTION_FILES
 from qsrsim.core.errors import InputError, SceneError
 from qsrsim.world.measure import SceneModel
 from qsrsim.world.scene import Scene
-from qsrsim.world.sim import Rollout, Simulator
+from qsrsim.world.sim import Rollout, Simulator, keep_spare
 
 
 @dataclass
@@ -84,11 +84,17 @@ def run_example(scene: Scene, record: bool = False) -> Rollout:
     The rollout's ``end_penetration`` is object1's deepest interpenetration
     (m) with anything at the end.
     """
-    with Simulator(scene, updated=False) as sim:
+    sim = Simulator(scene, updated=False)
+    try:
         rollout = sim.release(scene.example.vector, duration=scene.example.duration,
                               record=record)
         rollout.end_penetration = sim.penetration() if rollout.ok else 0.0
-        return rollout
+    except BaseException:
+        sim.close()
+        raise
+    if not keep_spare(sim):     # the first chunks of the same scene may use it
+        sim.close()
+    return rollout
 
 
 _HINT = ("check the model's scale, friction and restitution and the release height "

@@ -333,15 +333,24 @@ def chunk_table(states: np.ndarray, results: list[Simulated], labels: dict[int, 
             match.append(got.get("start_match"))
             for a in ASPECTS:
                 preds[a].append(got.get(a))
-    cols = {"instance": ids}
-    cols.update((p, st[:, j]) for j, p in enumerate(PARAMETERS))
+    cols = {"instance": _numeric(ids, pa.int64())}
+    cols.update((p, _numeric(st[:, j], pa.float64())) for j, p in enumerate(PARAMETERS))
     cols.update(label=label_, reason=reason, steps=[r.steps for r in results],
                 settled=[r.settled for r in results], **preds, start_match=match)
     if factors is not None:
         f = np.asarray(factors, dtype=float)[rows]
-        cols.update((factor_column(n), f[:, k]) for k, n in enumerate(names))
+        cols.update((factor_column(n), _numeric(f[:, k], pa.float64()))
+                    for k, n in enumerate(names))
     sch = table_schema(names if factors is not None else ())
     return pa.Table.from_pydict({f.name: cols[f.name] for f in sch}, schema=sch)
+
+
+def _numeric(values: np.ndarray, type_: pa.DataType) -> pa.Array:
+    """A numpy column (no nulls) as an Arrow array of ``type_``, sharing a
+    contiguous copy's buffer.  (``pa.array`` of an ndarray would first import
+    numpy.ma, some 20 ms in every worker process.)"""
+    v = np.ascontiguousarray(values, dtype=type_.to_pandas_dtype())
+    return pa.Array.from_buffers(type_, len(v), [None, pa.py_buffer(v)])
 
 
 # ----------------------------------------------------------------------

@@ -305,12 +305,13 @@ def worker_scene(ref: SceneRef) -> WorkerScene:
             f"worker {socket.gethostname()} (pid {os.getpid()}) runs qsrsim {mine[0]} with "
             f"vocabulary {mine[1][:12]}, the client qsrsim {work.version} with vocabulary "
             f"{work.vocabulary[:12]}; refusing it (install the same qsrsim on every worker)")
-    from qsrsim.world.sim import Simulator
+    from qsrsim.world.sim import Simulator, take_spare
     scene, folder = work.scene, None
     if work.files:
         scene, folder = _materialise(work)
     try:
-        sim = Simulator(scene, updated=work.updated)
+        sim = (work.updated and not folder and take_spare(scene)) or Simulator(
+            scene, updated=work.updated)
     except BaseException:
         if folder:
             shutil.rmtree(folder, ignore_errors=True)
@@ -323,11 +324,13 @@ def worker_scene(ref: SceneRef) -> WorkerScene:
 
 
 def close_worker_scenes() -> None:
-    """Close every simulator this thread holds."""
+    """Close every simulator this thread holds (a spare world too)."""
+    from qsrsim.world.sim import close_spare
     scenes = _cache()
     while scenes:
         _, old = scenes.popitem()
         old.close()
+    close_spare()
 
 
 on_close_in_process(close_worker_scenes)

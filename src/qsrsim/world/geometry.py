@@ -558,20 +558,27 @@ def hull_vertices(points: np.ndarray) -> np.ndarray:
 def xy_relations(points: np.ndarray, other: "shapely.Polygon") -> np.ndarray:
     """Areas and distances between the xy hull of each point set and ``other``.
 
-    Vectorised with shapely's array functions.
+    Vectorised with shapely's array functions.  A hull strictly inside
+    ``other`` (``contains_properly``, on ``other`` prepared) overlaps it by
+    its own area: shapely's intersection would return the same polygon,
+    whose area differs from the hull's by rounding only (below 1e-18 m^2
+    on the die's starts), so only the other hulls are intersected.
 
     points : (k, n, 2) float  x, y of object1's hull points, per state
     other : shapely Polygon  object2's xy hull
     returns : (k, 5) float  area of the hull, area of ``other``, overlap
         area, gap between the hulls, gap between their boundaries (m, m^2)
     """
-    k, n, _ = points.shape
-    hulls = shapely.convex_hull(shapely.multipoints(
-        points.reshape(-1, 2), indices=np.repeat(np.arange(k), n)))
+    k = points.shape[0]
+    hulls = shapely.convex_hull(shapely.multipoints(points))
     out = np.empty((k, 5))
     out[:, 0] = shapely.area(hulls)
     out[:, 1] = other.area
-    out[:, 2] = shapely.area(shapely.intersection(hulls, other))
+    shapely.prepare(other)
+    inside = shapely.contains_properly(other, hulls)
+    out[:, 2] = out[:, 0]
+    if not inside.all():
+        out[~inside, 2] = shapely.area(shapely.intersection(hulls[~inside], other))
     out[:, 3] = shapely.distance(hulls, other)
     polygon = shapely.get_type_id(hulls) == 3
     rims = np.where(polygon, shapely.boundary(hulls), hulls)  # a flat hull is its own rim

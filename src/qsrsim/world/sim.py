@@ -11,7 +11,10 @@ simulated before (checked by the tests).
 
 from __future__ import annotations
 
+import hashlib
 import math
+import pickle
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +29,9 @@ from qsrsim.world.scene import FACTORS, Body, Scene, Shape
 ESCAPE_DISTANCE = 20.0
 #: interpenetration deeper than this (m) at the start makes a state unusable
 PENETRATION = 1e-3
+
+#: this thread's spare world (see keep_spare): (key of its scene, Simulator)
+_SPARE = threading.local()
 
 
 def _matrix_quat(R: np.ndarray) -> np.ndarray:
@@ -353,3 +359,53 @@ class Simulator(Client):
         if record:
             traj = (np.array(times), np.array(poses), np.array(orns))
         return Rollout(initial, final, steps, settled, reason, traj)
+
+
+# ----------------------------------------------------------------------
+# a world built for one job handed on to the next (the example's world to
+# the first chunks of the same scene): building one costs some 80 ms of
+# pybullet (client, ground plane), a large share of a short command
+
+def _scene_key(scene: Scene) -> str:
+    return hashlib.sha256(pickle.dumps(scene, protocol=5)).hexdigest()
+
+
+def keep_spare(sim: Simulator) -> bool:
+    """Keep ``sim`` open as this thread's spare world, for :func:`take_spare`.
+
+    Only a world with the scene's own physics and without clutter (the
+    example's world then equals the sampling one) is kept; the spare kept
+    before is closed.  A forked worker inherits the spare with the rest of
+    the process.  Returns whether ``sim`` was kept (else the caller closes
+    it).
+    """
+    if sim.scene.clutter or sim._physics_now or sim.client is None:
+        return False
+    old = getattr(_SPARE, "world", None)
+    _SPARE.world = (_scene_key(sim.scene), sim)
+    if old is not None and old[1] is not sim:
+        old[1].close()
+    return True
+
+
+def take_spare(scene: Scene) -> Simulator | None:
+    """This thread's spare world if it is one of ``scene`` (with ``scene``'s
+    clutter, none), else None.  The world is handed over: the caller owns
+    it.  Releases do not depend on what the world simulated before."""
+    spare = getattr(_SPARE, "world", None)
+    if spare is None or scene.clutter or spare[1].client is None:
+        return None
+    if spare[0] != _scene_key(scene):
+        return None
+    _SPARE.world = None
+    sim = spare[1]
+    sim.updated = True
+    return sim
+
+
+def close_spare() -> None:
+    """Close this thread's spare world, if any."""
+    spare = getattr(_SPARE, "world", None)
+    _SPARE.world = None
+    if spare is not None:
+        spare[1].close()
