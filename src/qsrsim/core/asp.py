@@ -76,6 +76,9 @@ def defined_constants(paths: Iterable[Path | str]) -> dict[str, Constant]:
     does not parse is an :class:`InputError` with clingo's message.
     The first definition of a name wins, as in clingo without ``[override]``.
     """
+    paths = list(paths)
+    if not paths:            # (clingo.ast takes some 10 ms to import)
+        return {}
     import clingo.ast
 
     found: dict[str, Constant] = {}

@@ -26,7 +26,6 @@ SIGINT; the parent terminates them), so the command prints one
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import signal
 from abc import ABC, abstractmethod
@@ -210,6 +209,7 @@ class LocalExecutor(Executor):
 
     def _start(self):
         if self._pool is None:
+            import multiprocessing as mp   # not needed (nor imported) with jobs == 1
             method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
             # children inherit SIGINT ignored from the moment they exist (no
             # window before the initializer runs); the parent's handler is back

@@ -32,7 +32,6 @@ import hashlib
 from dataclasses import dataclass
 
 import clingo
-from clingo import ast
 
 from qsrsim.core import asp
 from qsrsim.core.paths import logic_dir, logic_file
@@ -80,6 +79,7 @@ class Predicate:
 
 def _fact_positions() -> dict[tuple[str, str], tuple[int, int]]:
     """(aspect, name) -> (file index, line) of each vocabulary/4 fact."""
+    from clingo import ast     # some 10 ms to import; only listings need it
     positions: dict[tuple[str, str], tuple[int, int]] = {}
     for index, name in enumerate(ASPECT_FILES):
         def on_statement(stm, index=index):

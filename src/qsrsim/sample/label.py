@@ -751,15 +751,19 @@ def check_sampling(n: int, seed: int, jobs: int | None = None) -> None:
 def _guided_chunks(indices: list[int], workers: int) -> list[tuple[int, int]]:
     """Runs of consecutive indices cut into tasks: (start, length).
 
-    Guided sizes: each task takes a third of the remaining instances'
-    share per worker, between :data:`MIN_CHUNK` and :data:`CHUNK`.  Large
-    tasks first (few groundings, each mostly instances), then smaller and
-    smaller ones, so that the workers finish at about the same time.  The
-    rows do not depend on the cut (a release does not depend on what its
-    world simulated before).
+    Guided sizes: each task takes half of the remaining instances' share
+    per worker, between :data:`MIN_CHUNK` and :data:`CHUNK`.  Large tasks
+    first (few groundings, each mostly instances), then smaller and
+    smaller ones, so that the workers finish at about the same time.  Each
+    task costs one grounding's fixed part (parsing the vocabulary and
+    grounding its scene rules, some 25 ms), so the halving (16 tasks for
+    3000 instances on 2 workers; a third gave 23) is a compromise between
+    that cost and the workers' idle time at the end.  The rows do not
+    depend on the cut (a release does not depend on what its world
+    simulated before).
     """
     remaining = len(indices)
-    per = 3 * max(1, workers)
+    per = 2 * max(1, workers)
     out = []
     for first, last in _runs(indices):
         start = first
