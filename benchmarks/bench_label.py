@@ -15,8 +15,13 @@ and in process:
   * pipeline: ``qsrsim.sample.label.label_dataset`` (simulate, measure,
     describe and label in ASP, Parquet);
   * grounding: one ``label_batch`` of the N instances as the workers
-    write them (final state and start, ``measured/23``).
-Prints the medians, min and max, and the ratios to bare; for the whole
+    write them (final state and start, ``measured/23``), and of their N
+    final states alone (the issue's measure, from before starts were
+    described).
+Prints the medians, min and max, and the ratios to bare; as this
+machine's speed drifts from minute to minute, also the median of the
+ratios of each repeat's command to the bare run just before it (paired);
+for the whole
 processes also the CPU seconds (user + system, the process and its
 workers: less sensitive than wall time to others using the machine) and,
 for the command, the peak resident memory of its parent process and of
@@ -33,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import compileall
+import dataclasses
 import os
 import resource
 import statistics
@@ -119,7 +125,8 @@ def main() -> None:
     scene = load_scene(SCENE)
     d = describe(scene)
     states = np.asarray(compute_limits(d).sample(args.n, 0), dtype=float)  # as the command
-    times = {k: [] for k in ("bare", "command", "startup", "pipeline", "grounding")}
+    times = {k: [] for k in ("bare", "command", "startup", "pipeline", "grounding",
+                             "grounding_final")}
     cpu = {k: [] for k in ("bare", "command", "startup", "floor")}
     times["floor"] = []
     memory = []
@@ -158,10 +165,15 @@ def main() -> None:
     results = label.simulate_chunk(label.ChunkTask(scene_ref(scene, d.model, base), 0,
                                                    list(states)))
     close_worker_scenes()
+    finals = [dataclasses.replace(r, compact=(r.compact[0], None)) if r.compact else r
+              for r in results]
     for _ in range(args.repeats):
         t0 = time.perf_counter()
         label.label_batch(scene, base, results)
         times["grounding"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        label.label_batch(scene, base, finals)
+        times["grounding_final"].append(time.perf_counter() - t0)
 
     loads.append(os.getloadavg())
     b = statistics.median(times["bare"])
@@ -176,6 +188,11 @@ def main() -> None:
           + " ".join(f"{a[0]:.1f}" for a in loads) + f" ({os.cpu_count()} cores)")
     print(line("bare_release.py (process)", times["bare"]))
     print(line(f"qsrsim label -n {args.n} (process)", times["command"], b))
+    paired = [c / r for c, r in zip(times["command"], times["bare"])]
+    paired_cpu = [c / r for c, r in zip(cpu["command"], cpu["bare"])]
+    print(f"{'command / bare, paired by repeat':<34} median {statistics.median(paired):.2f} "
+          f"(min {min(paired):.2f}, max {max(paired):.2f}); CPU median "
+          f"{statistics.median(paired_cpu):.2f}")
     print(line("start-up, qsrsim label -n 2", times["startup"], b))
     print(line("import floor (numpy, pyarrow, ...)", times["floor"], b))
     print(line("CPU s, bare_release.py", cpu["bare"]))
@@ -186,6 +203,7 @@ def main() -> None:
           f"{max(m[0] for m in memory):.0f} MB, largest worker {max(m[1] for m in memory):.0f} MB")
     print(line("label_dataset pipeline (in process)", times["pipeline"], b))
     print(line(f"one grounding, {args.n} instances", times["grounding"], b))
+    print(line(f"one grounding, {args.n} final states", times["grounding_final"], b))
 
 
 if __name__ == "__main__":

@@ -126,3 +126,25 @@ def test_a_label_run_builds_one_world_in_process(die_scene, tmp_path, monkeypatc
     res = label.label_dataset(die_scene, 30, 0, 1, tmp_path / "d.parquet", progress=False)
     assert res.desired + res.undesired == 30
     assert len(built) == 1      # the example's world labelled the chunks too
+
+
+def _has_spare(scene):
+    import os
+    sim = take_spare(scene)
+    found = sim is not None and sim.client is not None
+    if sim is not None:
+        sim.close()
+    return os.getpid(), found
+
+
+def test_forked_workers_inherit_the_spare_world_and_the_parent_drops_it(die_scene):
+    from qsrsim.core.executor import LocalExecutor
+    from qsrsim.describe.example import describe
+    import os
+    close_spare()
+    describe(die_scene)                       # keeps the example's world
+    with LocalExecutor(2) as ex:
+        got = list(ex.map_unordered(_has_spare, [die_scene] * 2))
+        assert take_spare(die_scene) is None  # the parent closed its copy
+    assert all(pid != os.getpid() for pid, _ in got)
+    assert any(found for _, found in got)     # a worker took its inherited copy

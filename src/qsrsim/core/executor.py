@@ -176,6 +176,17 @@ def on_close_in_process(fn: Callable[[], None]) -> None:
         _IN_PROCESS_CLEANUP.append(fn)
 
 
+#: called in the parent once a local pool has forked its workers: what the
+#: workers took with them (a spare simulator, some 38 MB) is released here
+_AFTER_FORK: list[Callable[[], None]] = []
+
+
+def after_workers_forked(fn: Callable[[], None]) -> None:
+    """Register ``fn`` to run in the parent after a pool forked its workers."""
+    if fn not in _AFTER_FORK:
+        _AFTER_FORK.append(fn)
+
+
 def _quiet_worker() -> None:
     """Pool initializer: the parent alone answers Ctrl-C (it terminates us).
 
@@ -219,6 +230,9 @@ class LocalExecutor(Executor):
                 self._pool = mp.get_context(method).Pool(self.jobs, initializer=_quiet_worker)
             finally:
                 signal.signal(signal.SIGINT, previous)
+            if method == "fork":
+                for fn in _AFTER_FORK:
+                    fn()
         return self._pool
 
     def map_unordered(self, fn, tasks):

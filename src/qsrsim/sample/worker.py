@@ -34,7 +34,7 @@ from functools import cache
 from pathlib import Path
 
 from qsrsim.core.errors import InputError
-from qsrsim.core.executor import on_close_in_process
+from qsrsim.core.executor import after_workers_forked, on_close_in_process
 
 #: simulators a worker keeps at most (least recently used ones are closed)
 MAX_SCENES = 8
@@ -334,3 +334,12 @@ def close_worker_scenes() -> None:
 
 
 on_close_in_process(close_worker_scenes)
+
+
+def _close_spare() -> None:
+    from qsrsim.world.sim import close_spare
+    close_spare()
+
+
+# the forked workers have their copies of the spare world; the parent's goes
+after_workers_forked(_close_spare)
