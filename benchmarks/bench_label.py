@@ -18,6 +18,10 @@ and in process:
     write them (final state and start, ``measured/23``), and of their N
     final states alone (the issue's measure, from before starts were
     described).
+and, since this machine's speed drifts, the two side by side: bare and
+command with one worker each started together, so that both run on
+their own core under the same conditions (``--jobs 1``; the ratio of
+their wall times is the command's cost per release, start-up included).
 Prints the medians, min and max, and the ratios to bare; as this
 machine's speed drifts from minute to minute, also the median of the
 ratios of each repeat's command to the bare run just before it (paired);
@@ -92,6 +96,22 @@ def label_cmd(n, jobs, out):
             "--seed", "0", "--jobs", str(jobs), "--fresh", "--no-progress", "-o", str(out)]
 
 
+def side_by_side(a, b) -> tuple[float, float]:
+    """Wall seconds of two commands started at the same moment."""
+    t0 = time.perf_counter()
+    pa_ = subprocess.Popen(a, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT)
+    pb_ = subprocess.Popen(b, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT)
+    done = {}
+    while len(done) < 2:
+        for name, proc in (("a", pa_), ("b", pb_)):
+            if name not in done and proc.poll() is not None:
+                done[name] = time.perf_counter() - t0
+                if proc.returncode:
+                    sys.exit(f"{a if name == 'a' else b} failed: {proc.stderr.read().decode()}")
+        time.sleep(0.01)
+    return done["a"], done["b"]
+
+
 def maxrss(text: str) -> tuple[float, float]:
     """(parent, largest worker) peak resident memory in MB from MEASURED_MAIN."""
     me, kids = next(ln for ln in text.splitlines() if ln.startswith("maxrss")).split()[1:]
@@ -129,6 +149,7 @@ def main() -> None:
                              "grounding_final")}
     cpu = {k: [] for k in ("bare", "command", "startup", "floor")}
     times["floor"] = []
+    side: list[float] = []
     memory = []
     loads = [os.getloadavg()]
     with tempfile.TemporaryDirectory() as tmp:
@@ -151,6 +172,9 @@ def main() -> None:
             t, _, c = timed([sys.executable, "-c", FLOOR])
             times["floor"].append(t)
             cpu["floor"].append(c)
+            tb, tc = side_by_side([sys.executable, str(BARE), str(npy), "--jobs", "1"],
+                                  label_cmd(args.n, 1, tmp / "side.parquet"))
+            side.append(tc / tb)
             loads.append(os.getloadavg())
             t0 = time.perf_counter()
             res = label.label_dataset(scene, args.n, 0, args.jobs, tmp / f"p{r}.parquet",
@@ -193,6 +217,8 @@ def main() -> None:
     print(f"{'command / bare, paired by repeat':<34} median {statistics.median(paired):.2f} "
           f"(min {min(paired):.2f}, max {max(paired):.2f}); CPU median "
           f"{statistics.median(paired_cpu):.2f}")
+    print(f"{'side by side, one worker each':<34} command / bare median "
+          f"{statistics.median(side):.2f} (min {min(side):.2f}, max {max(side):.2f})")
     print(line("start-up, qsrsim label -n 2", times["startup"], b))
     print(line("import floor (numpy, pyarrow, ...)", times["floor"], b))
     print(line("CPU s, bare_release.py", cpu["bare"]))
