@@ -337,6 +337,8 @@ on_close_in_process(close_worker_scenes)
 
 
 def _close_spare() -> None:
+    """:func:`qsrsim.world.sim.close_spare`, imported on call (that module
+    loads pybullet, which a Dask client need not have)."""
     from qsrsim.world.sim import close_spare
     close_spare()
 
