@@ -28,11 +28,17 @@ from test_allowed import KEY, LIM, ROOT, cli
 LIM_INT = int_limits(LIM * UNIT_SCALE)
 
 
+def uniform_mm(lim, n, seed):
+    """(n, 12) int64: states drawn uniformly inside ``lim`` ((12, 2) SI),
+    in the integer units of the safe boxes (mm, mrad, mm/s, mrad/s)."""
+    rng = np.random.default_rng(seed)
+    return np.rint(rng.uniform(lim[:, 0], lim[:, 1], size=(n, 12)) * UNIT_SCALE).astype(np.int64)
+
+
 def world(n, seed):
     """Releases of a die-like scene: failures near the edges, or high and tilted
     (deterministic outcomes, so boxes of pure success exist)."""
-    rng = np.random.default_rng(seed)
-    X = np.rint(rng.uniform(LIM[:, 0], LIM[:, 1], size=(n, 12)) * UNIT_SCALE)
+    X = uniform_mm(LIM, n, seed)
     fail = (np.abs(X[:, 0]) > 380) | (np.abs(X[:, 1]) > 200) \
         | ((X[:, 2] > 880) & (np.abs(X[:, 3]) > 120))
     return X, np.where(fail, 0, 1)

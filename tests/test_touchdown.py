@@ -26,7 +26,7 @@ from qsrsim.learn.nbins import NBinsClassifier
 from qsrsim.learn.results import ASP_VALUE_BOUND, UNIT_SCALE, write_results
 from qsrsim.learn.safe import fit_safe_boxes, int_limits, touchdown, touchdown_fits
 
-from test_safe_allowed import assert_plain_clingo_agrees
+from test_safe_allowed import assert_plain_clingo_agrees, uniform_mm
 
 KEY = "release,ball,basket"
 RIM, G = 230, 9810                                   # mm, mm/s^2
@@ -41,8 +41,7 @@ LIM_INT = int_limits(LIM * UNIT_SCALE)
 
 
 def thrown(n, seed):
-    rng = np.random.default_rng(seed)
-    X = np.rint(rng.uniform(LIM[:, 0], LIM[:, 1], size=(n, 12)) * UNIT_SCALE).astype(np.int64)
+    X = uniform_mm(LIM, n, seed)
     td = touchdown(X, RIM, G)
     return X, ((td[:, 0] >= -110) & (td[:, 0] <= -5)).astype(int)
 

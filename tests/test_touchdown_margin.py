@@ -30,7 +30,7 @@ from qsrsim.learn.safe import (SafeBoxes, fit_safe_boxes, int_limits, margin_fit
                                outline_centre, outline_edges, select_safe_boxes, touchdown,
                                touchdown_fits, touchdown_margin)
 
-from test_safe_allowed import assert_plain_clingo_agrees
+from test_safe_allowed import assert_plain_clingo_agrees, uniform_mm
 from test_touchdown import edge_states
 
 KEY = "release,die,table"
@@ -49,8 +49,7 @@ LIM_INT = int_limits(LIM * UNIT_SCALE)
 
 
 def dropped(n, seed):
-    rng = np.random.default_rng(seed)
-    X = np.rint(rng.uniform(LIM[:, 0], LIM[:, 1], size=(n, 12)) * UNIT_SCALE).astype(np.int64)
+    X = uniform_mm(LIM, n, seed)
     m = touchdown_margin(touchdown(X, TOP, G), EDGES)
     return X, (m >= NEED).astype(int)
 
