@@ -57,16 +57,27 @@ def test_touchdown_hand_worked():
     assert touchdown(X, RIM, G).tolist() == [[-1000, 5]]
 
 
+def fit_and_write(draw, lim, touchdown_at, other_touchdown_at, objects, lp):
+    """N-Bins and safe boxes fitted on ``draw(3000, 1)`` (calibrated on
+    ``draw(3000, 2)``) within ``lim`` ((12, 2) SI), the boxes with
+    ``touchdown_at``, written to ``lp`` for the (object1, object2) pair
+    ``objects``; also the boxes fitted with ``other_touchdown_at`` (None:
+    no touchdown features), to compare with.  (result, lp, other boxes)."""
+    X, y = draw(3000, 1)
+    Xc, yc = draw(3000, 2)
+    lim_int = int_limits(lim * UNIT_SCALE)
+    model = NBinsClassifier(limits=lim * UNIT_SCALE, moment_scale=1e-3).fit(X, y)
+    safe = fit_safe_boxes(X, y, lim_int, Xc, yc, target=0.99, touchdown_at=touchdown_at)
+    other = fit_safe_boxes(X, y, lim_int, Xc, yc, target=0.99,
+                           touchdown_at=other_touchdown_at)
+    result = write_results(model, PARAMETERS, "release", *objects, lp, safe=safe)
+    return result, lp, other
+
+
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    X, y = thrown(3000, 1)
-    Xc, yc = thrown(3000, 2)
-    model = NBinsClassifier(limits=LIM * UNIT_SCALE, moment_scale=1e-3).fit(X, y)
-    safe = fit_safe_boxes(X, y, LIM_INT, Xc, yc, target=0.99, touchdown_at=(RIM, G))
-    plain = fit_safe_boxes(X, y, LIM_INT, Xc, yc, target=0.99)
-    lp = tmp_path_factory.mktemp("td") / "nbins.lp"
-    result = write_results(model, PARAMETERS, "release", "ball", "basket", lp, safe=safe)
-    return result, lp, plain
+    return fit_and_write(thrown, LIM, (RIM, G), None, ("ball", "basket"),
+                         tmp_path_factory.mktemp("td") / "nbins.lp")
 
 
 def test_touchdown_boxes_are_precise_and_cover_where_parameter_boxes_fail(results):

@@ -24,14 +24,13 @@ from qsrsim import PARAMETERS
 from qsrsim.allow.query import query
 from qsrsim.core.asp import atoms, solve
 from qsrsim.core.paths import logic_file
-from qsrsim.learn.nbins import NBinsClassifier
-from qsrsim.learn.results import UNIT_SCALE, write_results
+from qsrsim.learn.results import UNIT_SCALE
 from qsrsim.learn.safe import (SafeBoxes, fit_safe_boxes, int_limits, margin_fits,
                                outline_centre, outline_edges, select_safe_boxes, touchdown,
                                touchdown_fits, touchdown_margin)
 
 from test_safe_allowed import assert_plain_clingo_agrees, uniform_mm
-from test_touchdown import edge_states
+from test_touchdown import edge_states, fit_and_write
 
 KEY = "release,die,table"
 TOP, G, RADIUS, NEED = 750, 9810, 300.0, 25
@@ -104,15 +103,8 @@ def test_asp_margin_equals_python(states, turn, scale):
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    X, y = dropped(3000, 1)
-    Xc, yc = dropped(3000, 2)
-    model = NBinsClassifier(limits=LIM * UNIT_SCALE, moment_scale=1e-3).fit(X, y)
-    safe = fit_safe_boxes(X, y, LIM_INT, Xc, yc, target=0.99,
-                          touchdown_at=(TOP, G, EDGES.tolist()))
-    point_only = fit_safe_boxes(X, y, LIM_INT, Xc, yc, target=0.99, touchdown_at=(TOP, G))
-    lp = tmp_path_factory.mktemp("margin") / "nbins.lp"
-    result = write_results(model, PARAMETERS, "release", "die", "table", lp, safe=safe)
-    return result, lp, point_only
+    return fit_and_write(dropped, LIM, (TOP, G, EDGES.tolist()), (TOP, G), ("die", "table"),
+                         tmp_path_factory.mktemp("margin") / "nbins.lp")
 
 
 def test_margin_boxes_cover_more_of_the_round_table(results):
