@@ -537,7 +537,8 @@ class SafeBoxes:
 
 def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECISION,
                    min_samples_leaf: int = DEFAULT_MIN_LEAF, source: str = "",
-                   random_state: int = 0, touchdown_at: tuple | None = None) -> SafeBoxes:
+                   random_state: int = 0, touchdown_at: tuple | None = None,
+                   failure_weight: float = 1.0) -> SafeBoxes:
     """Grow the tree on ``X, y`` and calibrate the threshold on ``X_cal, y_cal``.
 
     All states in integer units; ``limits_int`` from :func:`int_limits`.
@@ -547,6 +548,9 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     :func:`margin_fits`).  The threshold is the lowest box score whose
     safe boxes hold calibration releases with a one-sided 95 % Wilson lower
     bound of at least :func:`calibration_aim` of the target.
+    ``failure_weight`` weighs the undesired releases in the tree's splits
+    (the certification's proposals use more than 1, so that splits cut
+    failures away from the pure parts).
     """
     from sklearn.tree import DecisionTreeClassifier
 
@@ -573,8 +577,9 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
                       min_samples_leaf=int(min_samples_leaf), touchdown=td)
     F = model.features(X).astype(np.float64)
     root = limits_int if td is None else np.vstack([limits_int, np.asarray(td["limits"])])
+    weight = None if failure_weight == 1.0 else {0: float(failure_weight), 1: 1.0}
     tree = DecisionTreeClassifier(min_samples_leaf=int(min_samples_leaf),
-                                  random_state=random_state).fit(F, y)
+                                  random_state=random_state, class_weight=weight).fit(F, y)
     _, boxes = tree_boxes(tree, root)
     model.boxes = boxes.tolist()
     # counts from the integer boxes themselves (the rule that ASP applies)

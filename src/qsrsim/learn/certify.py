@@ -1,0 +1,556 @@
+"""Certify the safe default inside its candidate region (issue 21).
+
+The box model of :mod:`qsrsim.learn.safe` tiles the step-2 limits with the
+leaves of one decision tree.  Here the work is split in three stages, each
+with releases of its own:
+
+1. *Exploration* (rounds of releases drawn by the run's sampler, the later
+   rounds only inside boxes that could be safe) grows the trees and
+   *proposes* the candidate region: an ordered list of boxes
+   (:func:`propose`).  Nothing of the certification is seen.
+2. *Certification* draws releases from the same sampler conditioned on the
+   candidate region by rejection (:func:`draw_in_region`: candidates whose
+   rounded integer features fall in a candidate box are kept, exactly as
+   ``logic/safe_boxes.lp`` decides it), simulates them and counts, per box,
+   how many landed desired.
+3. *The test* (:func:`fixed_sequence`): the hypotheses "the union of the
+   first k candidate boxes has precision below the target" are tested in
+   the proposal's order, from the first prefix that the exploration
+   predicts can pass, each with the exact one-sided Clopper-Pearson lower
+   bound at level ``alpha``.  The certified region is the last prefix
+   rejected before the first that is not.  Nested hypotheses tested in a
+   fixed order need no multiplicity correction, so the family-wise error
+   is at most ``alpha``: with probability at least 1 - alpha the certified
+   region's precision under the sampler (P(desired | allowed)) is at least
+   the target.
+
+Every state here is in integer units (mm, mrad, mm/s, mrad/s), the
+features those of :meth:`SafeBoxes.features`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from qsrsim.learn.safe import (LEAF_SIZES, SafeBoxes, fit_safe_boxes, wilson_interval,
+                               Z_LOWER)
+
+__all__ = ["ALPHA", "SAMPLER_VERSION", "cp_lower", "cp_upper", "draws_needed",
+           "propose", "straddle_region", "fixed_sequence", "certify_boxes",
+           "region_digest", "draw_in_region", "block_seed", "Region",
+           "DEFAULT_SHARES", "split_budget", "nothing_certified_line"]
+
+ALPHA = 0.05
+"""Level of every certification: one-sided 95 % bounds."""
+
+SAMPLER_VERSION = 2
+"""Version of the release sampler (stored in every dataset's identity).
+
+1: the uniform sampler of issue 11 (no redraws; rows written before the
+key existed).  2: the same rows, plus in-region datasets drawn by
+rejection (:func:`draw_in_region`) and redraws of penetrating starts."""
+
+DEFAULT_SHARES = (1 / 3, 1 / 6)
+"""Shares of the budget for the uniform first round and the adaptive
+second round of exploration; the rest certifies."""
+
+MC_DRAWS = 20000
+"""Sampler draws (no physics) that estimate each box's mass."""
+
+BLOCK = 4096
+"""Candidates drawn per block by :func:`draw_in_region`."""
+
+MAX_CANDIDATES = 4_000_000
+"""Candidates :func:`draw_in_region` tries at most (rejection costs no
+simulation, but a region of tiny mass would spin forever)."""
+
+
+# ----------------------------------------------------------------------
+# exact binomial bounds
+
+def cp_lower(k, n, alpha: float = ALPHA) -> float:
+    """One-sided exact (Clopper-Pearson) lower bound of ``k / n`` at ``alpha``.
+
+    The largest p with P(Bin(n, p) >= k) <= alpha, i.e. the alpha quantile
+    of Beta(k, n - k + 1); 0 when ``k`` is 0 or ``n`` is 0.
+    """
+    from scipy.stats import beta
+    k, n = int(k), int(n)
+    if n <= 0 or k <= 0:
+        return 0.0
+    return float(beta.ppf(alpha, k, n - k + 1))
+
+
+def cp_upper(k, n, alpha: float = ALPHA) -> float:
+    """One-sided exact (Clopper-Pearson) upper bound of ``k / n`` at ``alpha``
+    (1 when ``k == n`` or ``n`` is 0)."""
+    from scipy.stats import beta
+    k, n = int(k), int(n)
+    if n <= 0 or k >= n:
+        return 1.0
+    return float(beta.ppf(1 - alpha, k + 1, n - k))
+
+
+def draws_needed(target: float, alpha: float = ALPHA, failures: int = 0) -> int:
+    """The least number of draws with ``failures`` failures whose
+    :func:`cp_lower` reaches ``target`` (299 at 0.99 with none)."""
+    if failures == 0:          # the bound is target**n = alpha: closed form
+        n = max(1, math.ceil(math.log(alpha) / math.log(target)))
+        while cp_lower(n, n, alpha) < target:
+            n += 1
+        return n
+    n = draws_needed(target, alpha, 0) + failures
+    while cp_lower(n - failures, n, alpha) < target:
+        n += max(1, n // 200)
+    while n > failures + 1 and cp_lower(n - 1 - failures, n - 1, alpha) >= target:
+        n -= 1
+    return n
+
+
+# ----------------------------------------------------------------------
+# the candidate region
+
+@dataclass
+class Region:
+    """A candidate region: boxes of a :class:`SafeBoxes` in test order.
+
+    ``rank[b]`` is box b's place in the order (1 first), 0 for a box
+    outside the region.
+    """
+
+    model: SafeBoxes
+    rank: np.ndarray
+
+    def contains(self, X) -> np.ndarray:
+        """Mask of the integer states whose features lie in a ranked box."""
+        box = self.model.box_of(X)
+        r = np.asarray(self.rank)
+        return (box >= 0) & (r[np.maximum(box, 0)] > 0)
+
+    @property
+    def order(self) -> np.ndarray:
+        """Indices of the ranked boxes, first first."""
+        r = np.asarray(self.rank)
+        idx = np.flatnonzero(r > 0)
+        return idx[np.argsort(r[idx], kind="stable")]
+
+
+def region_digest(model: SafeBoxes, rank) -> str:
+    """Digest of a candidate region: its boxes, their order, the limits and
+    the derived features' definition (what a dataset drawn for it records)."""
+    r = [int(v) for v in rank]
+    body = {"limits": [list(map(int, lh)) for lh in model.limits],
+            "boxes": [[list(map(int, lh)) for lh in b] for b, k in zip(model.boxes, r) if k],
+            "rank": [k for k in r if k],
+            "touchdown": model.to_dict()["touchdown"]}
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _leaf_counts(sb: SafeBoxes, X, y) -> tuple[np.ndarray, np.ndarray]:
+    box = sb.box_of(X)
+    L = len(sb.boxes)
+    ok = box >= 0
+    n = np.bincount(box[ok], minlength=L)
+    k = np.bincount(box[ok], weights=(np.asarray(y)[ok] == 1), minlength=L)
+    return n.astype(np.int64), k.astype(np.int64)
+
+
+def honest_split(n: int) -> np.ndarray:
+    """Mask of the exploration rows that grow the trees (rows ``i % 3 != 0``);
+    the others score the leaves."""
+    return (np.arange(n) % 3) != 0
+
+
+def box_mass(sb: SafeBoxes, mc_X) -> np.ndarray:
+    """Share of the sampler's draws ``mc_X`` (integer states) in each box."""
+    box = sb.box_of(mc_X)
+    ok = box >= 0
+    return np.bincount(box[ok], minlength=len(sb.boxes)) / max(len(mc_X), 1)
+
+
+def _variants(touchdown_at):
+    """The feature sets tried: touchdown point and margin, the point alone, none."""
+    out = [None]
+    if touchdown_at is not None:
+        out = [tuple(touchdown_at[:2]), None]
+        if len(touchdown_at) > 2 and touchdown_at[2] is not None:
+            out.insert(0, tuple(touchdown_at))
+    return out
+
+
+FAILURE_WEIGHTS = (1.0, 10.0)
+"""Weights of an undesired release in the proposal trees' splits: 1 (the
+tree of today's box model) and 10, which cuts failures away from the
+boxes' faces (a split placed where one class is ten times dearer)."""
+
+
+def _trees(X, y, limits_int, touchdown_at, leaf_sizes, random_state=0,
+           weights=FAILURE_WEIGHTS):
+    """Fitted box models of every variant (no calibration)."""
+    for td_at, msl, w in ((t, m, w) for t in _variants(touchdown_at)
+                          for w in weights for m in leaf_sizes):
+            sb = fit_safe_boxes(X, y, limits_int, X[:0], y[:0], min_samples_leaf=msl,
+                                random_state=random_state, touchdown_at=td_at,
+                                failure_weight=w)
+            if td_at is not None and (sb.touchdown is None or (
+                    len(td_at) > 2 and not sb.touchdown.get("edges"))):
+                continue                       # would overflow: the next variant follows
+            sb.failure_weight = w
+            yield sb
+
+
+def _plan(n, k, mass, n_cert, target, alpha):
+    """Order the boxes and pick how many the region takes.
+
+    Boxes are ordered by the one-sided Wilson lower bound of their
+    exploration share (ties: more mass first).  ``p_i = (k_i + 1) / (n_i +
+    2)`` predicts each box's success.  For each prefix j, were it the
+    region, all ``n_cert`` draws fall in it and the prefix is predicted to
+    pass when the Clopper-Pearson bound of its predicted successes reaches
+    the target.  The region is the prefix of the most predicted desired
+    mass that is predicted to pass (at least the first box).  Returns
+    ``(order, j, predicted desired mass, predicted precision)``.
+    """
+    lower, _ = wilson_interval(k, n, Z_LOWER)
+    lower = np.where(n > 0, lower, 0.0)
+    p = (k + 1.0) / (n + 2.0)
+    live = np.flatnonzero((mass > 0) & (n > 0))
+    order = live[np.lexsort((-mass[live], -lower[live]))]
+    if order.size == 0:
+        return order, 0, 0.0, 0.0
+    m = mass[order]
+    good = np.cumsum(m * p[order])
+    share = good / np.cumsum(m)
+    best_j, best_val = 1, -1.0
+    for j in range(1, len(order) + 1):
+        kk = int(math.floor(n_cert * share[j - 1]))
+        if cp_lower(kk, n_cert, alpha) >= target and good[j - 1] > best_val:
+            best_j, best_val = j, float(good[j - 1])
+    if best_val < 0:
+        best_val = float(good[0])
+    return order, best_j, best_val, float(share[best_j - 1])
+
+
+def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
+            alpha: float = ALPHA, touchdown_at=None, leaf_sizes=LEAF_SIZES,
+            source: str = "") -> tuple[SafeBoxes, np.ndarray, dict]:
+    """The candidate region from exploration data alone.
+
+    X : (n, 12) int, y : (n,) 0/1
+        Exploration releases (every round).
+    mc_X : (m, 12) int
+        Releases drawn by the sampler, not simulated: they measure each
+        box's mass under the sampler.
+    n_cert : int
+        Certification draws to come (they decide how large a region can
+        pass).
+
+    One tree per leaf size and feature set (:func:`qsrsim.learn.safe.
+    fit_safe_boxes`) is grown on two thirds of the exploration rows
+    (:func:`honest_split`) and its leaves are scored on the other third:
+    a tree's purest leaves are optimistic on the rows that grew them (a
+    leaf carved out of noise can look pure), so the order and the
+    predictions use rows the tree never saw.  Each tree is planned by
+    :func:`_plan` and the one with the most predicted certified desired
+    mass wins.  Returns ``(model, rank, prediction)``: the winner, the
+    rank of each of its boxes (0: not in the region) and what the
+    exploration predicts (``start``: the first prefix length to test).
+    """
+    X = np.asarray(X, dtype=np.float64)
+    y = np.asarray(y)
+    grow = honest_split(len(y))
+    if len(set(y[grow].tolist())) < 2:
+        grow = np.ones(len(y), dtype=bool)        # too few rows to split: grow on all
+    best = None
+    tried = []
+    for sb in _trees(X[grow], y[grow], limits_int, touchdown_at, leaf_sizes):
+        n, k = _leaf_counts(sb, X[~grow], y[~grow]) if (~grow).any() \
+            else _leaf_counts(sb, X, y)
+        mass = box_mass(sb, mc_X)
+        order, j, val, prec = _plan(n, k, mass, n_cert, target, alpha)
+        tried.append({"min_samples_leaf": sb.min_samples_leaf,
+                      "failure_weight": sb.failure_weight,
+                      "touchdown": bool(sb.touchdown),
+                      "margin": bool(sb.touchdown and sb.touchdown.get("edges")),
+                      "boxes": len(sb.boxes), "region_boxes": int(j),
+                      "predicted_desired_mass": round(val, 5),
+                      "predicted_precision": round(prec, 5)})
+        key = (val, -len(sb.boxes))
+        if best is None or key > best[0]:
+            best = (key, sb, n, k, mass, order, j, prec)
+    _, sb, n, k, mass, order, j, prec = best
+    rank = np.zeros(len(sb.boxes), dtype=np.int64)
+    rank[order[:j]] = np.arange(1, j + 1)
+    # the first prefix whose predicted draws could pass without a failure
+    need = draws_needed(target, alpha)
+    m = mass[order[:j]]
+    expect = n_cert * np.cumsum(m) / max(m.sum(), 1e-300)
+    start = int(np.searchsorted(expect, need) + 1) if j else 0
+    start = min(max(start, 1), j) if j else 0
+    sb.train_n, sb.train_desired = n.tolist(), k.tolist()
+    lower, _ = wilson_interval(k, n)
+    sb.score_permille = np.floor(np.where(n > 0, lower, 0.0) * 1000 + 1e-9) \
+        .astype(int).tolist()
+    sb.target = float(target)
+    sb.threshold_permille = None
+    prediction = {"start": start, "region_boxes": int(j),
+                  "mass": float(m.sum()), "predicted_precision": prec,
+                  "exploration": int(len(y)), "candidates": tried, "source": source}
+    return sb, rank, prediction
+
+
+def straddle_region(X, y, limits_int, target: float, touchdown_at=None,
+                    leaf_sizes=LEAF_SIZES) -> Region | None:
+    """Where a later exploration round draws: the leaves of a tree grown on
+    the earlier rounds that exploration has not shown unsafe.
+
+    Of the trees of :func:`propose`'s family, the one with the most
+    training releases in leaves whose one-sided 95 % Wilson *upper* bound
+    reaches the target is taken; its region is those leaves (ordered as
+    :func:`_plan` orders).  They hold the boxes that could be safe, those
+    near the target and those above it: the straddle set of level-set
+    active learning.  None when no leaf qualifies.
+    """
+    X = np.asarray(X, dtype=np.float64)
+    y = np.asarray(y)
+    best = None
+    for sb in _trees(X, y, limits_int, touchdown_at, leaf_sizes):
+        n, k = _leaf_counts(sb, X, y)
+        _, upper = wilson_interval(k, n, Z_LOWER)
+        keep = (n > 0) & (np.asarray(upper) >= target)
+        score = int(k[keep].sum())
+        if score and (best is None or score > best[0]):
+            best = (score, sb, keep)
+    if best is None:
+        return None
+    _, sb, keep = best
+    rank = np.zeros(len(sb.boxes), dtype=np.int64)
+    idx = np.flatnonzero(keep)
+    rank[idx] = np.arange(1, len(idx) + 1)
+    return Region(sb, rank)
+
+
+# ----------------------------------------------------------------------
+# drawing inside a region
+
+def block_seed(seed: int, salt: int, block: int) -> int:
+    """A 63-bit seed for block ``block`` of a stream (seed, salt)."""
+    s = np.random.SeedSequence([int(seed), int(salt), int(block)]).generate_state(2, np.uint32)
+    return int((int(s[0]) << 31) ^ int(s[1]))
+
+
+def draw_in_region(sample, region, n: int, seed: int, salt: int, unit_scale: int = 1000,
+                   block: int = BLOCK, max_candidates: int = MAX_CANDIDATES):
+    """``n`` releases of the sampler conditioned on ``region``, by rejection.
+
+    sample : callable (k, seed) -> (k, 12) float SI states (the run's sampler)
+    region : callable (k, 12) int -> (k,) bool (e.g. :meth:`Region.contains`)
+    Candidates come in blocks of ``block``, block b from
+    :func:`block_seed` ``(seed, salt, b)``; those whose rounded integer
+    state lies in the region are kept in order.  Row i is the i-th kept
+    candidate, the same for any n > i.  Returns ``(states, tried)``: fewer
+    than ``n`` rows when ``max_candidates`` ran out first.
+    """
+    kept, got, tried, b = [], 0, 0, 0
+    while got < n and tried < max_candidates:
+        cand = np.asarray(sample(block, block_seed(seed, salt, b)), dtype=np.float64)
+        b += 1
+        tried += len(cand)
+        mask = region(np.rint(cand * unit_scale).astype(np.int64))
+        if mask.any():
+            kept.append(cand[mask])
+            got += int(mask.sum())
+    if not kept:
+        return np.zeros((0, 12)), tried
+    return np.concatenate(kept)[:n], tried
+
+
+# ----------------------------------------------------------------------
+# the test
+
+def fixed_sequence(draws, desired, start: int, target: float, alpha: float = ALPHA):
+    """Fixed-sequence test of nested prefixes.
+
+    draws, desired : (j,) int
+        Certification releases that fell in each candidate box, in the
+        proposal's order, and how many of them landed desired.
+    start : int
+        First prefix length tested (1-based).
+    Returns ``(k, tests)``: the longest prefix certified (0: none) and the
+    tested prefixes ``{"prefix", "draws", "desired", "lower"}`` up to and
+    including the first that failed.
+    """
+    D = np.cumsum(np.asarray(draws, dtype=np.int64))
+    K = np.cumsum(np.asarray(desired, dtype=np.int64))
+    k, tests = 0, []
+    for j in range(max(start, 1), len(D) + 1):
+        lo = cp_lower(K[j - 1], D[j - 1], alpha)
+        tests.append({"prefix": j, "draws": int(D[j - 1]), "desired": int(K[j - 1]),
+                      "lower": lo})
+        if lo < target:
+            break
+        k = j
+    return k, tests
+
+
+def certify_boxes(sb: SafeBoxes, rank, X_cert, y_cert, start: int, target: float,
+                  alpha: float = ALPHA, attempts: int = 1, source: str = "",
+                  tried: int | None = None) -> dict:
+    """Count the certification releases per candidate box and test.
+
+    ``X_cert`` (integer states) were drawn inside the region; rows outside
+    it (none, unless the caller mixed data) are not counted.  The level is
+    ``alpha / attempts`` (a region certified again after a failure pays
+    for the earlier looks).  Returns the ``certification`` dict of
+    :class:`SafeBoxes`.
+    """
+    rank = np.asarray(rank, dtype=np.int64)
+    region = Region(sb, rank)
+    order = region.order
+    box = sb.box_of(X_cert)
+    yc = np.asarray(y_cert)
+    L = len(sb.boxes)
+    ok = box >= 0
+    dn = np.bincount(box[ok], minlength=L)
+    dk = np.bincount(box[ok], weights=(yc[ok] == 1), minlength=L).astype(np.int64)
+    level = alpha / max(int(attempts), 1)
+    k, tests = fixed_sequence(dn[order], dk[order], start, target, level)
+    inside = int(dn[order].sum())
+    return {"prefix": int(k), "start": int(start), "target": float(target),
+            "alpha": float(level), "attempts": int(attempts),
+            "draws": inside, "desired": int(dk[order].sum()),
+            "certified_draws": int(dn[order[:k]].sum()),
+            "certified_desired": int(dk[order[:k]].sum()),
+            "lower": (tests[-1]["lower"] if k == 0 and tests
+                      else next((t["lower"] for t in tests if t["prefix"] == k), 0.0)),
+            "box_draws": dn.astype(int).tolist(), "box_desired": dk.astype(int).tolist(),
+            "tests": tests, "region": region_digest(sb, rank), "rank": rank.tolist(),
+            "source": str(source), "candidates_tried": tried}
+
+
+def best_lower(cert: dict) -> tuple[float, int]:
+    """The best Clopper-Pearson lower bound over the tested prefixes and its
+    draws (what :func:`nothing_certified_line` reports)."""
+    tests = cert.get("tests") or []
+    if not tests:
+        return 0.0, 0
+    t = max(tests, key=lambda t: (t["lower"], t["draws"]))
+    return float(t["lower"]), int(t["draws"])
+
+
+def nothing_certified_line(cert: dict, target: float, coverage_at=None) -> str:
+    """What a run that certified nothing says: how far it got.
+
+    ``coverage_at`` : optional (precision, coverage) of a lower target that
+    would have allowed something (estimated on the certification data).
+    """
+    lo, d = best_lower(cert)
+    s = (f"best region: lower bound {lo:.3f} over {d} releases; nothing allowed at "
+         f"{target:g}")
+    if coverage_at is not None:
+        p, c = coverage_at
+        s += f"; --precision {p:g} would allow about {c:.2f} of the desired releases"
+    return s
+
+
+def relaxed_target(cert: dict, desired_share: float, levels=(0.98, 0.95, 0.9, 0.8, 0.7, 0.5)):
+    """The highest of ``levels`` below the target at which the tested
+    prefixes would have passed, and the share of the desired releases
+    the region then holds (estimated: the certified prefix's desired mass
+    over ``desired_share``, the sampler's desired share).  None when none."""
+    tests = cert.get("tests") or []
+    mass = cert.get("prefix_desired_mass") or {}
+    for lv in levels:
+        if lv >= cert.get("target", 1.0):
+            continue
+        best = None
+        for t in tests:
+            if t["lower"] >= lv:
+                best = t
+            else:
+                break
+        if best is not None:
+            m = mass.get(str(best["prefix"]))
+            cov = (m / desired_share) if m is not None and desired_share > 0 else None
+            return lv, cov
+    return None
+
+
+def split_budget(budget: int, shares=DEFAULT_SHARES) -> tuple[int, int, int]:
+    """Uniform exploration, adaptive exploration and certification draws of a budget."""
+    n1 = max(1, int(round(budget * shares[0])))
+    n2 = max(0, int(round(budget * shares[1])))
+    n3 = max(1, budget - n1 - n2)
+    return n1, n2, n3
+
+
+@dataclass
+class Outcome:
+    """What :func:`explore_and_certify` found (the synthetic test reads it)."""
+
+    model: SafeBoxes
+    rank: np.ndarray
+    prediction: dict
+    certification: dict
+    spent: dict = field(default_factory=dict)
+
+    @property
+    def certified(self) -> np.ndarray:
+        """Mask of the boxes certified safe."""
+        r = np.asarray(self.rank)
+        k = self.certification["prefix"]
+        return (r > 0) & (r <= k)
+
+    def allows(self, X) -> np.ndarray:
+        box = self.model.box_of(X)
+        c = self.certified
+        return (box >= 0) & c[np.maximum(box, 0)]
+
+
+def explore_and_certify(sample, label, limits_int, budget: int, seed: int, target: float,
+                        alpha: float = ALPHA, touchdown_at=None, shares=DEFAULT_SHARES,
+                        leaf_sizes=LEAF_SIZES, mc_draws: int = MC_DRAWS,
+                        certify_on_exploration: bool = False) -> Outcome:
+    """The whole procedure on any sampler and labeller (no files).
+
+    sample : (k, seed) -> (k, 12) SI states; label : (k, 12) SI -> (k,) 0/1
+    (nan for unusable).  ``certify_on_exploration`` is the deliberately
+    wrong variant (the region is tested on the data that chose it), for
+    the guarantee test.  ``qsrsim run`` runs the same stages with datasets
+    on disk (:mod:`qsrsim.pipeline.certify`).
+    """
+    n1, n2, n3 = split_budget(budget, shares)
+    scale = 1000
+
+    def usable(Xs, ys):
+        ys = np.asarray(ys, dtype=float)
+        ok = ~np.isnan(ys)
+        return np.rint(Xs[ok] * scale).astype(np.int64), ys[ok].astype(int)
+
+    X1 = np.asarray(sample(n1, block_seed(seed, 1, 0)))
+    Xe, ye = usable(X1, label(X1))
+    if n2 and len(set(ye.tolist())) > 1:
+        reg = straddle_region(Xe, ye, limits_int, target, touchdown_at, leaf_sizes)
+        if reg is not None:
+            X2, _ = draw_in_region(sample, reg.contains, n2, seed, 2)
+            if len(X2):
+                a, b = usable(X2, label(X2))
+                Xe, ye = np.vstack([Xe, a]), np.concatenate([ye, b])
+    mc = np.rint(np.asarray(sample(mc_draws, block_seed(seed, 4, 0))) * scale).astype(np.int64)
+    if len(set(ye.tolist())) < 2:
+        raise ValueError("exploration found a single outcome")
+    sb, rank, pred = propose(Xe, ye, limits_int, mc, n3, target, alpha, touchdown_at,
+                             leaf_sizes)
+    region = Region(sb, rank)
+    if certify_on_exploration:
+        Xc, yc = Xe[region.contains(Xe)], ye[region.contains(Xe)]
+    else:
+        X3, _ = draw_in_region(sample, region.contains, n3, seed, 3)
+        Xc, yc = usable(X3, label(X3)) if len(X3) else (np.zeros((0, 12)), np.zeros(0))
+    cert = certify_boxes(sb, rank, Xc, yc, pred["start"], target, alpha)
+    return Outcome(sb, rank, pred, cert, {"explore": int(len(ye)), "certify": int(len(yc))})
