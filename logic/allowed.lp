@@ -378,6 +378,9 @@ Shown in mode safe: the results hold no safe box, so nothing is allowed
 #show refused_in_box/7.
 #show refused_box_bound/6.
 #show touchdown_point/5.
+#show admitted_by(A,O1,O2,B,D,F) : admitted_by(given,A,O1,O2,B,D,F).
+#show certification(A,O1,O2,K,D,S,L,T) : safe_certified(A,O1,O2,K,D,S,L,T),
+                                          allowed_mode = safe.
 #show no_safe_model(A,O1,O2) : no_safe_model(A,O1,O2), allowed_mode = safe.
 #show unknown_mode/1.
 #show unknown_parameter(A,O1,O2,P) : unknown_parameter(given,A,O1,O2,P).

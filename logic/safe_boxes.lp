@@ -16,6 +16,15 @@
 %   box_score(A,O1,O2,B,S,K,N).          K of N training instances in box B
 %                                        were desired; S = floor(1000 x
 %                                        Wilson 95 % lower bound of K/N)
+%   Certified results (`qsrsim run`, `qsrsim certify`) instead of a threshold:
+%   safe_certified(A,O1,O2,K,D,S,L,T).   the first K boxes of the candidate
+%                                        region are certified: D releases
+%                                        drawn inside them, S desired, exact
+%                                        one-sided lower bound L permille,
+%                                        T-th certification of the region
+%   box_rank(A,O1,O2,B,R).               box B is R-th in the candidate region
+%   box_certification(A,O1,O2,B,D,S).    D certification releases fell in
+%                                        box B, S of them landed desired
 % The boxes are the leaves of a decision tree clipped to the limits: they
 % tile the limits, so a state inside the limits lies in exactly one box.
 % =====================================================================
@@ -26,11 +35,28 @@
 #defined safe_limit/6.
 #defined box/7.
 #defined box_score/7.
+#defined safe_certified/8.
+#defined box_rank/5.
+#defined box_certification/6.
+
+%*! certified_model(A,O1,O2)
+The results of A, O1, O2 were certified inside a candidate region: the
+certified prefix decides, not a score threshold.
+*%
+certified_model(A,O1,O2) :- safe_certified(A,O1,O2,_,_,_,_,_).
+
+%*! certified_box(A,O1,O2,B)
+Box B lies in the certified prefix of the candidate region.
+*%
+certified_box(A,O1,O2,B) :- box_rank(A,O1,O2,B,R), safe_certified(A,O1,O2,K,_,_,_,_),
+                            1 <= R, R <= K.
 
 %*! safe_box(A,O1,O2,B)
-Box B scores at least the calibrated threshold: releases in it are safe.
+Releases in box B are safe: B is certified, or (results without a
+certification) it scores at least the calibrated threshold.
 *%
-safe_box(A,O1,O2,B) :- box_score(A,O1,O2,B,S,_,_),
+safe_box(A,O1,O2,B) :- certified_box(A,O1,O2,B).
+safe_box(A,O1,O2,B) :- box_score(A,O1,O2,B,S,_,_), not certified_model(A,O1,O2),
                        safe_threshold_permille(A,O1,O2,T), S >= T.
 
 %*! outside_limits(K,A,O1,O2,P)
@@ -70,4 +96,14 @@ Results for A, O1, O2 without a box model or without any safe box (no
 threshold reached the target): the default rule allows nothing.
 *%
 no_safe_model(A,O1,O2) :- nbins_model(A,O1,O2), not safe_model(A,O1,O2).
-no_safe_model(A,O1,O2) :- safe_model(A,O1,O2), not safe_threshold_permille(A,O1,O2,_).
+no_safe_model(A,O1,O2) :- safe_model(A,O1,O2), not safe_threshold_permille(A,O1,O2,_),
+                          not certified_model(A,O1,O2).
+no_safe_model(A,O1,O2) :- safe_certified(A,O1,O2,0,_,_,_,_).
+
+%*! admitted_by(K,A,O1,O2,B,D,F)
+Candidate K is allowed by certified box B, in which D certification
+releases fell and F of them did not land desired.
+*%
+admitted_by(K,A,O1,O2,B,D,D-S) :- safe_rule(K,A,O1,O2), in_box(K,A,O1,O2,B),
+                                  certified_box(A,O1,O2,B),
+                                  box_certification(A,O1,O2,B,D,S).

@@ -32,10 +32,11 @@ def executor_from_args(args):
     return make_executor(args.executor, args.jobs, args.scheduler)
 
 
-def add_sampling_arguments(p, n_default: int = 3000) -> None:
+def add_sampling_arguments(p, n_default: int | None = 3000, n_help: str | None = None) -> None:
     """``-n``, ``--seed``, the executor and the progress switches (label, run)."""
     p.add_argument("-n", type=int, default=n_default,
-                   help=f"number of training instances, 1 to 1000000 (default {n_default})")
+                   help=n_help or f"number of training instances, 1 to 1000000 (default "
+                                  f"{n_default})")
     p.add_argument("--seed", type=int, default=0,
                    help="random seed, 0 to 2**64-1 (default 0)")
     add_executor_arguments(p)

@@ -49,11 +49,12 @@ ALPHA = 0.05
 """Level of every certification: one-sided 95 % bounds."""
 
 SAMPLER_VERSION = 2
-"""Version of the release sampler (stored in every dataset's identity).
+"""Version of the release sampler (stored in every dataset's identity,
+``qsrsim.sample.label.SAMPLER_VERSION``).
 
-1: the uniform sampler of issue 11 (no redraws; rows written before the
-key existed).  2: the same rows, plus in-region datasets drawn by
-rejection (:func:`draw_in_region`) and redraws of penetrating starts."""
+1: the uniform sampler of issue 11 (rows written before the key existed).
+2: the same rows over the limits, and datasets drawn inside a region by
+rejection (:func:`draw_in_region`), which record the region's digest."""
 
 DEFAULT_SHARES = (1 / 3, 1 / 6)
 """Shares of the budget for the uniform first round and the adaptive
@@ -299,6 +300,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     sb.target = float(target)
     sb.threshold_permille = None
     prediction = {"start": start, "region_boxes": int(j),
+                  "box_mass": [round(float(v), 6) for v in mass],
                   "mass": float(m.sum()), "predicted_precision": prec,
                   "exploration": int(len(y)), "candidates": tried, "source": source}
     return sb, rank, prediction
@@ -456,29 +458,6 @@ def nothing_certified_line(cert: dict, target: float, coverage_at=None) -> str:
         p, c = coverage_at
         s += f"; --precision {p:g} would allow about {c:.2f} of the desired releases"
     return s
-
-
-def relaxed_target(cert: dict, desired_share: float, levels=(0.98, 0.95, 0.9, 0.8, 0.7, 0.5)):
-    """The highest of ``levels`` below the target at which the tested
-    prefixes would have passed, and the share of the desired releases
-    the region then holds (estimated: the certified prefix's desired mass
-    over ``desired_share``, the sampler's desired share).  None when none."""
-    tests = cert.get("tests") or []
-    mass = cert.get("prefix_desired_mass") or {}
-    for lv in levels:
-        if lv >= cert.get("target", 1.0):
-            continue
-        best = None
-        for t in tests:
-            if t["lower"] >= lv:
-                best = t
-            else:
-                break
-        if best is not None:
-            m = mass.get(str(best["prefix"]))
-            cov = (m / desired_share) if m is not None and desired_share > 0 else None
-            return lv, cov
-    return None
 
 
 def split_budget(budget: int, shares=DEFAULT_SHARES) -> tuple[int, int, int]:

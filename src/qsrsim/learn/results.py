@@ -507,18 +507,23 @@ def fit_safe(data, calibration=None, target: float = 0.99, source=None,
     if len(set(yt.tolist())) < 2:
         raise InputError(f"{source or 'dataset'}: the box model needs both outcomes "
                          "in its training rows")
-    td = (data.meta or {}).get("touchdown")
-    touchdown_at = None
-    if isinstance(td, dict) and isinstance(td.get("height"), int) \
-            and isinstance(td.get("gravity"), int) and td["gravity"] > 0:
-        edges = td.get("edges")
-        ok = (isinstance(edges, list) and len(edges) >= 3
-              and all(isinstance(e, list) and len(e) == 3
-                      and all(isinstance(v, int) and not isinstance(v, bool) for v in e)
-                      for e in edges))
-        touchdown_at = (td["height"], td["gravity"], edges if ok else None)
     return select_safe_boxes(Xt, yt, lim, Xc, yc, target=target, source=where,
-                             touchdown_at=touchdown_at)
+                             touchdown_at=touchdown_at_of(data.meta))
+
+
+def touchdown_at_of(meta) -> tuple | None:
+    """``(height, gravity, edges or None)`` of a dataset's ``touchdown``
+    metadata (what the box models' derived features need), or None."""
+    td = (meta or {}).get("touchdown")
+    if not (isinstance(td, dict) and isinstance(td.get("height"), int)
+            and isinstance(td.get("gravity"), int) and td["gravity"] > 0):
+        return None
+    edges = td.get("edges")
+    ok = (isinstance(edges, list) and len(edges) >= 3
+          and all(isinstance(e, list) and len(e) == 3
+                  and all(isinstance(v, int) and not isinstance(v, bool) for v in e)
+                  for e in edges))
+    return (td["height"], td["gravity"], edges if ok else None)
 
 
 def fit_training(data, bin_mul: float = BIN_MUL, aug_bin: int = AUG_BIN, source=None):

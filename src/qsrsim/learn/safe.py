@@ -380,12 +380,26 @@ class SafeBoxes:
     calibration: dict = field(default_factory=dict)
     min_samples_leaf: int = DEFAULT_MIN_LEAF
     touchdown: dict | None = None
+    failure_weight: float = 1.0
+    rank: list | None = None
+    """Per box its place in the certification's candidate region (1 first,
+    0 outside it); None for a box model calibrated by a score threshold."""
+    certification: dict | None = None
+    """The test of the candidate region (:func:`qsrsim.learn.certify.
+    certify_boxes`): ``prefix`` (how many ranked boxes are certified; 0:
+    none), ``draws``, ``desired``, ``lower``, ``alpha``, ``attempts``,
+    per box ``box_draws`` / ``box_desired``, ``region`` (its digest)...
+    When present it decides which boxes are safe, not the threshold."""
 
     # ------------------------------------------------------------ derived
     @property
     def safe(self) -> np.ndarray:
         """Boolean mask of the safe boxes."""
         s = np.asarray(self.score_permille, dtype=np.int64)
+        if self.certification is not None:
+            r = np.asarray(self.rank, dtype=np.int64)
+            k = int(self.certification.get("prefix", 0))
+            return (r >= 1) & (r <= k)
         if self.threshold_permille is None:
             return np.zeros(s.shape, dtype=bool)
         return s >= self.threshold_permille
@@ -448,6 +462,11 @@ class SafeBoxes:
                                        else int(self.threshold_permille)),
                 "target": float(self.target), "calibration": dict(self.calibration),
                 "min_samples_leaf": int(self.min_samples_leaf),
+                **({} if self.rank is None else {
+                    "rank": list(map(int, self.rank)),
+                    "failure_weight": float(self.failure_weight),
+                    "certification": None if self.certification is None
+                    else dict(self.certification)}),
                 "touchdown": None if not self.touchdown else {
                     k: ([list(map(int, e)) for e in v] if k in ("limits", "edges")
                         else list(map(int, v)) if k == "centre" else v)
@@ -497,6 +516,17 @@ class SafeBoxes:
             if len(vals) != L or not all(isinstance(v, int) and not isinstance(v, bool)
                                          for v in vals):
                 raise ValueError(f"'safe.{name}' must hold {L} integers")
+        if sb.rank is not None:
+            if len(sb.rank) != L or not all(isinstance(v, int) and not isinstance(v, bool)
+                                            and v >= 0 for v in sb.rank):
+                raise ValueError(f"'safe.rank' must hold {L} integers >= 0")
+            c = sb.certification
+            if c is not None and (not isinstance(c, dict)
+                                  or not isinstance(c.get("prefix"), int)
+                                  or isinstance(c.get("prefix"), bool)
+                                  or not 0 <= c["prefix"] <= max(sb.rank, default=0)):
+                raise ValueError("'safe.certification' must hold an integer 'prefix' between "
+                                 "0 and the number of ranked boxes")
         if sb.threshold_permille is not None and (
                 not isinstance(sb.threshold_permille, int)
                 or isinstance(sb.threshold_permille, bool)):
@@ -527,9 +557,22 @@ class SafeBoxes:
             if td.get("centre"):
                 lines.append(f"safe_outline_centre({key},{td['centre'][0]},{td['centre'][1]}).")
             features += self.derived
+        c = self.certification
+        if c is not None:
+            lines.append(f"safe_certified({key},{int(c['prefix'])},"
+                         f"{int(c.get('certified_draws', 0))},"
+                         f"{int(c.get('certified_desired', 0))},"
+                         f"{int(math.floor(1000 * float(c.get('lower', 0.0)) + 1e-9))},"
+                         f"{int(c.get('attempts', 1))}).")
         for b, box in enumerate(self.boxes, start=1):
             lines.append(f"box_score({key},{b},{self.score_permille[b - 1]},"
                          f"{self.train_desired[b - 1]},{self.train_n[b - 1]}).")
+            if self.rank is not None and self.rank[b - 1] > 0:
+                lines.append(f"box_rank({key},{b},{int(self.rank[b - 1])}).")
+                if c is not None and c.get("box_draws"):
+                    lines.append(f"box_certification({key},{b},"
+                                 f"{int(c['box_draws'][b - 1])},"
+                                 f"{int(c['box_desired'][b - 1])}).")
             lines.append(" ".join(f"box({key},{b},{p},{lo},{hi})."
                                   for p, (lo, hi) in zip(features, box)))
         return "\n".join(lines) + "\n"

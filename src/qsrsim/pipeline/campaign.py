@@ -194,32 +194,34 @@ class _Pending:
     scene: Scene
     folder: Path
     description: object
-    runs: dict            # "dataset" / "calibration" / "fresh" -> LabelRun
+    runs: dict            # "dataset" / "fresh" -> LabelRun
     files: list
     seconds: float        # description and limits
     todo: int = 0         # instances its datasets still needed
 
 
 #: the datasets of one pair: (file, role); sizes and seeds as ``qsrsim run``'s
-DATASETS = ("dataset", "calibration", "fresh")
+DATASETS = ("dataset", "fresh")
 
 
 def _open_runs(scene, folder, d, n, seed, fresh) -> dict:
-    """The pair's training, calibration and fresh datasets, opened (locked,
-    resumed) with the sizes and seeds :func:`qsrsim.pipeline.run.finish_run`
-    uses: ``n`` training (``seed``) and calibration releases, ``DEFAULT_FRESH``
-    fresh ones, the latter two with seeds derived from the scene name."""
+    """The pair's round-1 and fresh datasets, opened (locked, resumed) with
+    the sizes and seeds :func:`qsrsim.pipeline.run.finish_run` uses: ``n``
+    releases over the limits (``seed``) and ``DEFAULT_FRESH`` fresh ones
+    (seed derived from the scene name).  The later rounds (exploration
+    inside the boxes not shown unsafe, certification inside the candidate
+    region) depend on round 1's rows: ``finish_run`` labels them pair by
+    pair on the campaign's executor."""
     from qsrsim.pipeline.datasets import derived_seed
-    from qsrsim.pipeline.run import CALIBRATION_SALT, DEFAULT_FRESH, FRESH_SALT
+    from qsrsim.pipeline.run import DEFAULT_FRESH, FRESH_SALT
     from qsrsim.sample.label import LabelRun
 
     plan = {"dataset": (n, seed, False),
-            "calibration": (n, derived_seed(scene.name, CALIBRATION_SALT), True),
             "fresh": (DEFAULT_FRESH, derived_seed(scene.name, FRESH_SALT), True)}
     runs: dict = {}
     try:
         for name, (size, s, keep_extra) in plan.items():
-            # calibration and fresh files may hold more than asked (label_fresh
+            # fresh files may hold more than asked (label_fresh
             # extends them until enough are usable): kept whole, as run does
             runs[name] = LabelRun(scene, size, s, folder / f"{name}.parquet", description=d,
                                   fresh=fresh, keep_extra=keep_extra)
@@ -272,13 +274,13 @@ def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcome
 
     per_instance = 0.0
     if pending:
-        # every pair's training, calibration and fresh chunks in one schedule
+        # every pair's round-1 and fresh chunks in one schedule
         runs = [p.runs[k] for p in pending for k in DATASETS]
         left = sum(p.todo for p in pending)
         counts = {k: sum(len(p.runs[k].todo) for p in pending) for k in DATASETS}
         log(f"[2] {left} instances of {len(pending)} pair(s) on {executor.describe()} "
-            f"({counts['dataset']} training, {counts['calibration']} calibration, "
-            f"{counts['fresh']} fresh)")
+            f"({counts['dataset']} round-1 exploration, {counts['fresh']} fresh; the "
+            "later rounds follow pair by pair)")
         t_sim = time.perf_counter()
         run_chunks(executor, runs, progress)
         per_instance = (time.perf_counter() - t_sim) / max(1, left)
@@ -288,10 +290,8 @@ def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcome
         name = pair_name(scene)
         started = time.perf_counter()
         lab = p.runs["dataset"].finish()
-        p.runs["calibration"].finish()
         fresh_run = p.runs["fresh"]
         fresh_run.finish()
-        cal = load_training(folder / "calibration.parquet")
         test = load_training(folder / "fresh.parquet")
         if len(test.y) < safety_mod.MIN_FRESH:      # too many unusable: label more
             test = label_fresh(scene, d, fresh_run.n, fresh_run.seed, executor.workers,
@@ -299,7 +299,7 @@ def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcome
                                least=safety_mod.MIN_FRESH, executor=executor)
         rr = finish_run(scene, d, lab, folder, catalog.seed, record=record,
                         log=lambda m: log(f"  {m}"), files=p.files, executor=executor,
-                        calibration=cal, fresh_releases=test)
+                        fresh_releases=test)
         seconds = p.seconds + time.perf_counter() - started + p.todo * per_instance
         outcome = PairOutcome(
             pair=name, scene=str(scene.path), **_identity(scene, catalog.n, catalog.seed),

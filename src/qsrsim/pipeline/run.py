@@ -30,6 +30,7 @@ from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inp
 from qsrsim.describe.example import Description, conjunction, describe
 from qsrsim.learn.results import NBinsResult, fit_safe, fit_training, write_result
 from qsrsim.pipeline import safety as safety_mod
+from qsrsim.pipeline.certify import certified_safe, nothing_line, plan_stages
 from qsrsim.pipeline.datasets import derived_seed
 from qsrsim.pipeline.validation import Validation, simulate_states, validate
 from qsrsim.present.record import RolloutItem, record_file
@@ -40,7 +41,6 @@ from qsrsim.sample.label import check_sampling, describe_rollouts, label_dataset
 from qsrsim.world.scene import Scene
 
 
-CALIBRATION_SALT = "qsrsim-run-calibration"
 FRESH_SALT = "qsrsim-run-fresh"
 DEFAULT_FRESH = 1000
 """Fresh releases labelled by ``qsrsim run`` to measure ``allowed`` (>= 600 usable)."""
@@ -103,18 +103,23 @@ class RunResult:
     """Why the run failed its own check (empty: passed; ``qsrsim run`` exits 3 otherwise)."""
 
 
-def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
+def run_scene(scene: Scene, n: int | None = None, seed: int = 0, jobs: int = 2,
               out: Path | None = None, record: int = 20, progress: bool | None = None,
               log=print, fresh: bool = False, precision: float = 0.99,
               n_calibration: int | None = None, n_fresh: int = DEFAULT_FRESH,
-              robust_trials: int = 200, executor=None) -> RunResult:
+              robust_trials: int = 200, executor=None,
+              budget: int | None = None) -> RunResult:
     """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>).
 
-    Besides the ``n`` training releases (``seed``) it labels ``n_calibration``
-    (default ``n``) calibration releases for the default allowed/3 and
-    ``n_fresh`` fresh releases (at least 600 usable) on which the precision
-    and coverage of every rule are measured; both have seeds derived from
-    the scene name, never a training seed.
+    ``budget`` simulations (default 6000, or 2 n) go to exploration and
+    certification (:func:`qsrsim.pipeline.certify.plan_stages`): ``n``
+    releases over the limits (``seed``; default half the budget), which
+    N-Bins learns from, a second exploration round inside the boxes not
+    shown unsafe, and ``n_calibration`` (default: the rest) releases drawn
+    inside the candidate region, which certify the default allowed/3.
+    Besides, ``n_fresh`` fresh releases (at least 600 usable) measure the
+    precision and coverage of every rule; the later rounds and the fresh
+    releases have seeds derived from the scene name, never a training seed.
 
     With ``[uncertainty]`` the robust sVal is picked too (``robust_trials``
     noisy releases per candidate) and added to ``nbins.lp`` / ``nbins.json``.
@@ -123,6 +128,8 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
     scene's inputs is refused before anything is written.  The sampling
     runs on ``executor`` when given, else on a local pool of ``jobs``
     processes."""
+    stages = plan_stages(budget, n, n_calibration)
+    n = stages.explore1
     check_sampling(n, seed, jobs)
     if record < 0:
         raise InputError(f"--record {record}: must be >= 0")
@@ -130,27 +137,26 @@ def run_scene(scene: Scene, n: int = 3000, seed: int = 0, jobs: int = 2,
         raise InputError(f"--robust-trials {robust_trials}: must be positive")
     if not 0 < precision < 1:
         raise InputError(f"--precision {precision}: must be between 0 and 1")
-    n_calibration = n if n_calibration is None else n_calibration
-    if n_calibration < 1 or n_fresh < safety_mod.MIN_FRESH:
-        raise InputError(f"calibration size must be >= 1 and fresh releases >= "
-                         f"{safety_mod.MIN_FRESH}")
+    if n_fresh < safety_mod.MIN_FRESH:
+        raise InputError(f"fresh releases must be >= {safety_mod.MIN_FRESH}")
     out = Path(out) if out is not None else Path("runs") / scene.name
     refuse_overwriting_inputs([("--out", out / f) for f in RUN_FILES], scene.input_files)
     prepare_folder(out)
     with output_lock(out, "--out"):
         return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
-                           precision, n_calibration, n_fresh, robust_trials, executor)
+                           precision, stages, n_fresh, robust_trials, executor)
 
 
 #: every file ``run_scene`` writes in its folder
 RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.parts",
              "nbins.lp", "nbins.json", "domain.pddl", "problem.pddl", "rollouts.rrd",
-             "states.png", "report.md", "calibration.parquet",
-             "calibration.parquet.parts", "fresh.parquet", "fresh.parquet.parts")
+             "states.png", "report.md", "explore.parquet", "explore.parquet.parts",
+             "certify.parquet", "certify.parquet.parts", "fresh.parquet",
+             "fresh.parquet.parts")
 
 
 def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
-                precision, n_calibration, n_fresh, robust_trials, executor) -> RunResult:
+                precision, stages, n_fresh, robust_trials, executor) -> RunResult:
     t0 = time.perf_counter()
     d, files = start_run(scene, out, log)                                  # step 1
     lab = label_dataset(scene, n, seed, jobs, out / "dataset.parquet",    # step 2
@@ -160,7 +166,8 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
         f"{lab.unusable} unusable ({lab.seconds:.1f} s){share}")
     return finish_run(scene, d, lab, out, seed, record=record, log=log, t0=t0, files=files,
                       jobs=jobs, executor=executor, progress=progress, fresh=fresh,
-                      precision=precision, n_calibration=n_calibration or n, n_fresh=n_fresh,
+                      precision=precision, budget=stages.budget,
+                      n_calibration=stages.certify, n_fresh=n_fresh,
                       robust_trials=robust_trials)
 
 
@@ -179,39 +186,41 @@ def finish_run(scene: Scene, d: Description, lab, out: Path, seed: int, record: 
                log=print, t0: float | None = None, files: list | None = None, *,
                jobs: int = 2, executor=None, progress=None, fresh: bool = False,
                precision: float = 0.99, n_calibration: int | None = None,
+               budget: int | None = None,
                n_fresh: int = DEFAULT_FRESH, robust_trials: int = 200,
-               calibration=None, fresh_releases=None) -> RunResult:
-    """Steps 3 and 4, the calibration and fresh releases of the safe
-    allowed/3, the validation, recordings and report of the labelled
-    dataset ``out/dataset.parquet`` (``lab``: its LabelResult).
+               fresh_releases=None) -> RunResult:
+    """Steps 3 and 4, the later exploration round and the certification of
+    the safe allowed/3, the fresh releases, the validation, recordings and
+    report of the labelled dataset ``out/dataset.parquet`` (``lab``: its
+    LabelResult, round 1 of the budget's stages).
 
-    ``calibration`` / ``fresh_releases``: the TrainingData of
-    ``out/calibration.parquet`` / ``out/fresh.parquet`` when the caller
-    labelled them already (seeds from CALIBRATION_SALT / FRESH_SALT; a
-    campaign labels every pair's at once); else they are labelled here."""
+    ``fresh_releases``: the TrainingData of ``out/fresh.parquet`` when the
+    caller labelled them already (seed from FRESH_SALT; a campaign labels
+    every pair's at once); else they are labelled here."""
     t0 = time.perf_counter() if t0 is None else t0
     files = list(files or []) + ["dataset.parquet"]
-    n_calibration = lab.n if n_calibration is None else n_calibration
-
-    cal_seed = derived_seed(scene.name, CALIBRATION_SALT)
-    cal = calibration if calibration is not None else label_fresh(
-        scene, d, n_calibration, cal_seed, jobs, out / "calibration.parquet", progress,
-        fresh, executor=executor)
-    files.append("calibration.parquet")
-    log(f"    calibration: {len(cal.y)} usable releases (seed {cal_seed})")
 
     # step 3
     data = load_training(out / "dataset.parquet")
     model = fit_training(data, source=out / "dataset.parquet")
-    safe = fit_safe(data, cal, precision, source=out / "dataset.parquet",
-                    calibration_source=f"calibration.parquet, seed {cal_seed}")
+    stages = plan_stages(budget, lab.n, n_calibration)
+    safe = certified_safe(scene, d, data, out, stages, precision, jobs=jobs,
+                          executor=executor, progress=progress, fresh=fresh, log=log)
+    files += [f for f in ("explore.parquet", "certify.parquet") if (out / f).exists()]
     result = NBinsResult.from_model(model, PARAMETERS, scene.action, scene.object1.name,
                                     scene.object2.name, safe=safe)
     write_result(result, out / "nbins.lp")
     files += ["nbins.lp", "nbins.json"]
-    log(f"    default allowed/3: {int(safe.safe.sum())} of {len(safe.boxes)} boxes safe "
-        f"at target {precision:g} (calibration lower bound "
-        f"{safe.calibration['lower']:.4f})")
+    c = safe.certification
+    log(f"    certification: {c['draws']} releases inside the candidate region "
+        f"({int(np.count_nonzero(safe.rank))} boxes), {c['desired']} desired")
+    if c["prefix"]:
+        log(f"    default allowed/3: {c['prefix']} of {len(safe.boxes)} boxes certified at "
+            f"target {precision:g} (exact lower bound {c['lower']:.4f} over "
+            f"{c['certified_draws']} releases, {c['certified_draws'] - c['certified_desired']}"
+            f" failures)")
+    else:
+        log("    default allowed/3: " + nothing_line(c, precision))
     u = result.unit_scale
     sval = np.array(result.int_sval(), dtype=float) / u
     worst = np.array(result.int_worst(), dtype=float) / u
@@ -252,7 +261,8 @@ def finish_run(scene: Scene, d: Description, lab, out: Path, seed: int, record: 
     safety = safety_mod.measure(result, np.rint(test.X * u), test.y, seed=fresh_seed)
     result.safety = safety
     write_result(result, out / "nbins.lp")
-    problems = safety_mod.run_check(safety, validation, precision)
+    problems = safety_mod.run_check(safety, validation, precision,
+                                    nothing=None if c["prefix"] else nothing_line(c, precision))
     log(f"    fresh releases: {safety_mod.summary_line(safety)}")
     robust = _robust(scene, d, result, out / "nbins.lp", seed, jobs, log, robust_trials)
 

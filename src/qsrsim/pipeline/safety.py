@@ -66,8 +66,15 @@ def measure(result, X_int: np.ndarray, y: np.ndarray, seed=None) -> dict:
     return out
 
 
-def run_check(safety: dict, validation, target: float) -> list[str]:
-    """Reasons why a run fails its own check (empty: it passes)."""
+def run_check(safety: dict, validation, target: float, nothing: str | None = None) -> list[str]:
+    """Reasons why a run fails its own check (empty: it passes).
+
+    The fresh releases test the certified claim: the run fails when the
+    one-sided 95 % exact upper bound of their precision lies below the
+    target (a region certified at the target itself has a point estimate
+    below it about half the time, which is no evidence against it).
+    ``nothing``: the certification's line when it allowed nothing."""
+    from qsrsim.learn.certify import cp_upper
     problems = []
     if validation.sval_label != 1:
         problems.append("sVal did not land desired")
@@ -75,12 +82,17 @@ def run_check(safety: dict, validation, target: float) -> list[str]:
         problems.append(f"only {validation.cond2_desired} of {validation.cond2_states} "
                         "Condition-2 states landed desired")
     safe = safety["rules"]["safe_box"]
-    if safe["allowed"] == 0:
-        problems.append("the default allowed/3 allows none of the fresh releases "
-                        "(no box reached the target precision on the calibration data)")
-    elif safe["precision"] < target:
-        problems.append(f"precision of the default allowed/3 on fresh releases "
-                        f"{safe['precision']:.3f} is below the target {target:g}")
+    if nothing is not None:
+        problems.append(nothing)
+    elif safe["allowed"] == 0:
+        problems.append("the default allowed/3 allows none of the fresh releases")
+    else:
+        upper = cp_upper(safe["allowed_desired"], safe["allowed"])
+        safe["precision_upper_one_sided"] = upper
+        if upper < target:
+            problems.append(f"precision of the default allowed/3 on fresh releases "
+                            f"{safe['precision']:.3f} (one-sided 95 % upper bound "
+                            f"{upper:.3f}) is below the target {target:g}")
     return problems
 
 

@@ -44,6 +44,10 @@ from qsrsim.world.measure import measure_table
 from qsrsim.sample.worker import SceneRef, scene_ref, worker_scene
 from qsrsim.world.scene import Scene
 
+#: version of the release sampler, part of every dataset's identity (see
+#: :data:`qsrsim.learn.certify.SAMPLER_VERSION`)
+SAMPLER_VERSION = 2
+
 #: instances per clingo grounding and per part file
 BATCH = 500
 #: the most instances one dataset may hold (-n): the sampled states alone
@@ -393,7 +397,7 @@ def run_meta(scene: Scene, n: int, seed: int, limits: Limits) -> dict:
             "version": __version__, "action": scene.action,
             "object1": scene.object1.name, "object2": scene.object2.name,
             "label_aspects": list(scene.label_aspects), "limits": limits.as_dict(),
-            "consts": scene.consts,
+            "consts": scene.consts, "sampler": SAMPLER_VERSION,
             **({"touchdown": _touchdown_meta(scene, limits)}
                if limits.surface_height is not None and scene.physics.gravity < 0 else {}),
             **({"uncertainty": scene.uncertainty.as_dict()} if scene.uncertainty else {})}
@@ -410,7 +414,8 @@ def _touchdown_meta(scene: Scene, limits: Limits) -> dict:
     return out
 
 
-_IDENTITY = ("scene_hash", "seed", "vocabulary_hash", "label_aspects", "consts")
+_IDENTITY = ("scene_hash", "seed", "vocabulary_hash", "label_aspects", "consts", "sampler",
+             "region")
 
 
 def _same_run(old: dict, new: dict, where: Path) -> None:
@@ -419,7 +424,11 @@ def _same_run(old: dict, new: dict, where: Path) -> None:
             what = {"scene_hash": "another scene (or an edited scene file)",
                     "seed": f"seed {old.get('seed')}", "vocabulary_hash": "another vocabulary",
                     "label_aspects": f"label aspects {old.get('label_aspects')}",
-                    "consts": f"constants {old.get('consts')}"}[key]
+                    "consts": f"constants {old.get('consts')}",
+                    "sampler": f"sampler version {old.get('sampler', 1)}",
+                    "region": (f"releases drawn for region {old.get('region')}"
+                               if old.get("region") else "releases drawn over the limits")
+                    }[key]
             raise InputError(f"{where}: holds a run of {what}; refusing to mix it with "
                              f"this one (use another output, or --fresh to start over)")
 
@@ -473,7 +482,8 @@ class LabelRun:
     """
 
     def __init__(self, scene: Scene, n: int, seed: int, out: Path, description=None,
-                 fresh: bool = False, keep_extra: bool = False):
+                 fresh: bool = False, keep_extra: bool = False, draw=None,
+                 extra_meta: dict | None = None):
         from qsrsim.core.util import output_lock, refuse_overwriting_inputs
         check_sampling(n, seed)
         self.t0 = time.perf_counter()
@@ -487,7 +497,7 @@ class LabelRun:
         self._locks = contextlib.ExitStack()
         self._locks.enter_context(output_lock(out, "-o"))
         try:
-            self._open(scene, n, seed, description, fresh, keep_extra)
+            self._open(scene, n, seed, description, fresh, keep_extra, draw, extra_meta)
         except BaseException:
             self.close()
             raise
@@ -496,12 +506,13 @@ class LabelRun:
         """Release the output's lock (finish() does so too)."""
         self._locks.close()
 
-    def _open(self, scene, n, seed, description, fresh, keep_extra) -> None:
+    def _open(self, scene, n, seed, description, fresh, keep_extra, draw, extra_meta) -> None:
         from qsrsim.describe.example import describe
         out = self.out
         self.description = d = description or describe(scene)
         self.limits = d.limits
         meta = run_meta(scene, n, seed, self.limits)
+        meta.update(extra_meta or {})
         self.parts = parts = _parts_dir(out)
         if fresh:
             out.unlink(missing_ok=True)
@@ -532,8 +543,14 @@ class LabelRun:
             raise InputError(f"{out}: already holds {len(done)} instances, more than -n {n}; "
                              f"nothing is cut away (use -n {len(done)} or more, another "
                              f"output, or --fresh)")
+        self.states = self.limits.sample(n, seed) if draw is None else draw(n, seed)
+        if len(self.states) < n:        # a region the sampler (almost) never reaches
+            if not len(self.states):
+                raise InputError(f"{out}: the sampler drew no release inside the region "
+                                 f"it was asked for ({meta.get('region')})")
+            n = len(self.states)
+            meta["n"] = n
         self.n, self.meta = n, meta
-        self.states = self.limits.sample(n, seed)
         self.factors = (draw_factors(scene.uncertainty, seed, range(n))
                         if factor_names(scene.uncertainty) else None)
         self.todo = [i for i in range(n) if i not in done]
@@ -677,7 +694,8 @@ def run_chunks(executor: Executor, runs: list[LabelRun], progress: bool | None =
 def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
                   progress: bool | None = None, description=None,
                   fresh: bool = False, keep_extra: bool = False,
-                  executor: Executor | None = None) -> LabelResult:
+                  executor: Executor | None = None, draw=None,
+                  extra_meta: dict | None = None) -> LabelResult:
     """Sample, simulate and label ``n`` releases of ``scene`` into ``out``.
 
     Resumes a run interrupted earlier (same scene, seed, vocabulary);
@@ -686,13 +704,16 @@ def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
     more than ``n`` instances is an error, unless ``keep_extra`` (then it is
     kept whole: the first ``n`` instances are there).  The chunks run on
     ``executor`` when given (it stays open), else on a local pool of
-    ``jobs`` processes.
+    ``jobs`` processes.  ``draw`` (``(n, seed) -> (n, 12)`` SI states, row
+    i the same for any n > i) replaces the sampler, e.g. to draw inside a
+    region; ``extra_meta`` joins the dataset's metadata (its ``region``
+    key its identity).
     """
     check_sampling(n, seed)
     if executor is None:
         check_jobs(jobs)
     run = LabelRun(scene, n, seed, out, description=description, fresh=fresh,
-                   keep_extra=keep_extra)
+                   keep_extra=keep_extra, draw=draw, extra_meta=extra_meta)
     try:
         if run.todo:
             if executor is not None:
