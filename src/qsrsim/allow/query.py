@@ -186,6 +186,13 @@ def query(result, state: dict[str, int], consts=None, repair: bool = False,
         "why_not": _why_not(shown, result),
         "touchdown": {str(s.arguments[3]): s.arguments[4].number / u
                       for s in atoms(shown, "touchdown_point", 5)},
+        "admitted_by": [{"box": s.arguments[3].number, "draws": s.arguments[4].number,
+                         "failures": s.arguments[5].number}
+                        for s in atoms(shown, "admitted_by", 6)],
+        "certification": [{"prefix": a[3].number, "draws": a[4].number,
+                           "desired": a[5].number, "lower": a[6].number / 1000,
+                           "attempts": a[7].number}
+                          for a in (s.arguments for s in atoms(shown, "certification", 8))],
     }
     if repair:
         moves = {str(s.arguments[3]).strip('"'): s.arguments[4].number

@@ -5,7 +5,7 @@ Each module defines ``HELP`` (one line), ``add_arguments(parser)`` and
 ``VERBS`` in that order.
 """
 
-VERBS = ("describe", "vocabulary", "limits", "label", "fit", "allowed",
+VERBS = ("describe", "vocabulary", "limits", "label", "fit", "certify", "allowed",
          "operator", "record", "run", "evaluate", "robustness", "campaign")
 
 

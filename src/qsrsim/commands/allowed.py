@@ -32,7 +32,8 @@ HELP = "step 4: is a release state allowed (the safe default, or the paper's Con
 
 EXIT_REFUSED = 3
 
-RULES = {"safe_box": "inside the limits and in a box of measured success >= the target",
+RULES = {"safe_box": "inside the limits and in a box certified (or calibrated) at the "
+                     "target precision",
          "cond1": "Condition 1: state equals sVal within tolerance",
          "cond2": "Condition 2: every parameter inside SValLim",
          "cond3": "Condition 3: N-Bins predicts desired (cumulative strength > 0)"}
@@ -85,6 +86,14 @@ def format_answer(ans: dict) -> str:
         lines.append(f"REFUSED {head} (mode {ans['mode']})")
     for rule in ans["allowed_by"]:
         lines.append(f"  {rule}: {RULES.get(rule, rule)}")
+    cert = (ans.get("certification") or [None])[0]
+    for a in ans.get("admitted_by") or []:
+        lines.append(f"  certified: box {a['box']} took {a['draws']} certification releases "
+                     f"drawn inside the candidate region, {a['failures']} failed; the "
+                     + (f"{cert['prefix']} certified boxes together: {cert['draws']} "
+                        f"releases, {cert['draws'] - cert['desired']} failed, exact lower "
+                        f"bound {cert['lower']:.3f} (certification {cert['attempts']})"
+                        if cert else "region passed"))
     if ans["mode"] == "paper" and ans["preferred_condition"]:
         lines.append(f"  preferred (strictest) condition: {ans['preferred_condition']}")
     lines.append(f"  paper conditions that hold: {', '.join(ans['conditions']) or 'none'}")
@@ -101,7 +110,10 @@ def format_answer(ans: dict) -> str:
     why = ans["why_not"]
     if not ans["allowed"]:
         lines.append("  why not:")
-        if why.get("no_safe_model"):
+        if why.get("no_safe_model") and cert is not None:
+            lines.append("    these results have no safe box (the certification of the "
+                         "candidate region passed no prefix): mode safe allows nothing")
+        elif why.get("no_safe_model"):
             lines.append("    these results have no safe box (no box reached the target "
                          "precision on the calibration data): mode safe allows nothing")
         for p, (lo, hi) in why.get("outside_limits", {}).items():

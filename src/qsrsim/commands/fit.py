@@ -87,6 +87,16 @@ def format_table(result) -> str:
     return "\n".join(out)
 
 
+def _refuse_region_data(path, data, what: str) -> None:
+    """A dataset drawn inside a candidate region is no sample of the limits:
+    it certifies its own region (``qsrsim certify``) and nothing else."""
+    region = (data.meta or {}).get("region")
+    if region:
+        raise InputError(f"{what} {path}: its releases were drawn inside candidate region "
+                         f"{region} ({data.meta.get('drawn_for', 'certify')}), not over the "
+                         "limits; it can only certify that region (qsrsim certify)")
+
+
 def run(args) -> int:
     # Imported here so that building the CLI parser stays cheap.
     import numpy as np
@@ -100,11 +110,13 @@ def run(args) -> int:
     lp, js = twin_paths(args.output)
     refuse_overwriting_inputs([("-o", lp), ("-o (JSON twin)", js)], [("DATA", args.data)])
     data = load_training(args.data)
+    _refuse_region_data(args.data, data, "DATA")
     cal = None
     if args.calibration is not None:
         refuse_overwriting_inputs([("-o", lp), ("-o (JSON twin)", js)],
                                   [("--calibration", args.calibration)])
         cal = load_training(args.calibration)
+        _refuse_region_data(args.calibration, cal, "--calibration")
         if (cal.action, cal.object1, cal.object2) != (data.action, data.object1, data.object2):
             raise InputError(f"{args.calibration}: calibration data of "
                              f"{cal.action}({cal.object1}, {cal.object2}), training data of "

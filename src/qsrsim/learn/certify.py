@@ -80,21 +80,21 @@ def cp_lower(k, n, alpha: float = ALPHA) -> float:
     The largest p with P(Bin(n, p) >= k) <= alpha, i.e. the alpha quantile
     of Beta(k, n - k + 1); 0 when ``k`` is 0 or ``n`` is 0.
     """
-    from scipy.stats import beta
+    from scipy.special import betaincinv
     k, n = int(k), int(n)
     if n <= 0 or k <= 0:
         return 0.0
-    return float(beta.ppf(alpha, k, n - k + 1))
+    return float(betaincinv(k, n - k + 1, alpha))
 
 
 def cp_upper(k, n, alpha: float = ALPHA) -> float:
     """One-sided exact (Clopper-Pearson) upper bound of ``k / n`` at ``alpha``
     (1 when ``k == n`` or ``n`` is 0)."""
-    from scipy.stats import beta
+    from scipy.special import betaincinv
     k, n = int(k), int(n)
     if n <= 0 or k >= n:
         return 1.0
-    return float(beta.ppf(1 - alpha, k + 1, n - k))
+    return float(betaincinv(k + 1, n - k, 1 - alpha))
 
 
 def draws_needed(target: float, alpha: float = ALPHA, failures: int = 0) -> int:
@@ -190,9 +190,9 @@ tree of today's box model) and 10, which cuts failures away from the
 boxes' faces (a split placed where one class is ten times dearer)."""
 
 
-def _trees(X, y, limits_int, touchdown_at, leaf_sizes, random_state=0,
-           weights=FAILURE_WEIGHTS):
+def _trees(X, y, limits_int, touchdown_at, leaf_sizes, random_state=0, weights=None):
     """Fitted box models of every variant (no calibration)."""
+    weights = FAILURE_WEIGHTS if weights is None else weights
     for td_at, msl, w in ((t, m, w) for t in _variants(touchdown_at)
                           for w in weights for m in leaf_sizes):
             sb = fit_safe_boxes(X, y, limits_int, X[:0], y[:0], min_samples_leaf=msl,
@@ -239,7 +239,7 @@ def _plan(n, k, mass, n_cert, target, alpha):
 
 def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
             alpha: float = ALPHA, touchdown_at=None, leaf_sizes=LEAF_SIZES,
-            source: str = "") -> tuple[SafeBoxes, np.ndarray, dict]:
+            source: str = "", peel: float | None = None) -> tuple[SafeBoxes, np.ndarray, dict]:
     """The candidate region from exploration data alone.
 
     X : (n, 12) int, y : (n,) 0/1
@@ -262,6 +262,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     rank of each of its boxes (0: not in the region) and what the
     exploration predicts (``start``: the first prefix length to test).
     """
+    peel = PEEL if peel is None else peel
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
     grow = honest_split(len(y))
@@ -287,12 +288,13 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     _, sb, n, k, mass, order, j, prec = best
     rank = np.zeros(len(sb.boxes), dtype=np.int64)
     rank[order[:j]] = np.arange(1, j + 1)
-    # the first prefix whose predicted draws could pass without a failure
-    need = draws_needed(target, alpha)
-    m = mass[order[:j]]
-    expect = n_cert * np.cumsum(m) / max(m.sum(), 1e-300)
-    start = int(np.searchsorted(expect, need) + 1) if j else 0
-    start = min(max(start, 1), j) if j else 0
+    if peel > 0:
+        sb, rank = peel_region(sb, rank, peel)
+        n, k = _leaf_counts(sb, X[~grow], y[~grow]) if (~grow).any() \
+            else _leaf_counts(sb, X, y)
+        mass = box_mass(sb, mc_X)
+    m = mass[Region(sb, rank).order]
+    start = start_prefix(m, n_cert, target, alpha)
     sb.train_n, sb.train_desired = n.tolist(), k.tolist()
     lower, _ = wilson_interval(k, n)
     sb.score_permille = np.floor(np.where(n > 0, lower, 0.0) * 1000 + 1e-9) \
@@ -304,6 +306,90 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
                   "mass": float(m.sum()), "predicted_precision": prec,
                   "exploration": int(len(y)), "candidates": tried, "source": source}
     return sb, rank, prediction
+
+
+PEEL = 0.1
+"""Share of a candidate box's width peeled off each of its inner faces
+(:func:`peel_region`)."""
+
+
+def peel_region(sb: SafeBoxes, rank, frac: float = PEEL) -> tuple[SafeBoxes, np.ndarray]:
+    """Split each candidate box into a core and the slabs around it.
+
+    A tree places a face where its rows changed class, to within the gap
+    between rows, so a box that is safe inside often holds a thin slice
+    of its unsafe neighbour along a face.  Each face of a ranked box that
+    lies inside the root box (a neighbour is there) is peeled: a slab of
+    ``frac`` of the box's width along it becomes a box of its own.  The
+    cores come first in the order (in their boxes' order), then the slabs
+    (likewise), so the test reaches a box's faces only after every core
+    passed.  The pieces tile each box, so the model still tiles the
+    limits.  Returns a new model (without the fitted tree) and its ranks.
+    """
+    rank = np.asarray(rank, dtype=np.int64)
+    root = np.vstack([np.asarray(sb.limits, dtype=np.int64)]
+                     + ([np.asarray(sb.touchdown["limits"], dtype=np.int64)]
+                        if sb.touchdown else []))
+    boxes, cores, slabs = [], [], []
+    first_of, pieces = [], {}            # old box -> its first new index, its pieces
+    for b, box in enumerate(np.asarray(sb.boxes, dtype=np.int64)):
+        first_of.append(len(boxes))
+        if rank[b] <= 0:
+            boxes.append(box)
+            continue
+        start = len(boxes)
+        rest = box.copy()
+        for f in range(box.shape[0]):
+            width = int(box[f, 1] - box[f, 0] + 1)
+            t = int(math.floor(frac * width))
+            if t < 1 or width - 2 * t < 1:
+                continue
+            for side in (0, 1):
+                if (side == 0 and box[f, 0] <= root[f, 0]) or \
+                        (side == 1 and box[f, 1] >= root[f, 1]):
+                    continue                       # the limits: nothing beyond
+                slab = rest.copy()
+                if side == 0:
+                    slab[f, 1] = rest[f, 0] + t - 1
+                    rest[f, 0] += t
+                else:
+                    slab[f, 0] = rest[f, 1] - t + 1
+                    rest[f, 1] -= t
+                slabs.append((int(rank[b]), len(boxes)))
+                boxes.append(slab)
+        cores.append((int(rank[b]), len(boxes)))
+        boxes.append(rest)
+        pieces[start] = list(range(start, len(boxes)))
+    new_rank = np.zeros(len(boxes), dtype=np.int64)
+    for r, (_, idx) in enumerate(sorted(cores) + sorted(slabs), start=1):
+        new_rank[idx] = r
+    out = SafeBoxes(limits=[list(map(int, r)) for r in sb.limits],
+                    boxes=[[list(map(int, r)) for r in b] for b in boxes],
+                    train_n=[0] * len(boxes), train_desired=[0] * len(boxes),
+                    score_permille=[0] * len(boxes), threshold_permille=None,
+                    target=sb.target, calibration=dict(sb.calibration),
+                    min_samples_leaf=sb.min_samples_leaf, touchdown=sb.touchdown,
+                    failure_weight=sb.failure_weight)
+    tree = getattr(sb, "_tree", None)
+    if tree is not None:            # box_of keeps the tree's speed (see SafeBoxes.box_of)
+        out._tree, out._root = tree, sb._root
+        out._leaf_index = np.where(sb._leaf_index >= 0,
+                                   np.asarray(first_of)[np.maximum(sb._leaf_index, 0)], -1)
+        out._pieces = pieces
+    return out, new_rank
+
+
+def start_prefix(mass, n_cert: int, target: float, alpha: float = ALPHA) -> int:
+    """The first prefix length worth testing: the shortest whose expected
+    share of ``n_cert`` draws (``mass``: the ranked boxes' masses in order)
+    could pass without a failure (:func:`draws_needed`); 0 for no boxes.
+    It is fixed before any certification release is drawn."""
+    m = np.asarray(mass, dtype=float)
+    if not m.size:
+        return 0
+    expect = n_cert * np.cumsum(m) / max(float(m.sum()), 1e-300)
+    start = int(np.searchsorted(expect, draws_needed(target, alpha)) + 1)
+    return min(max(start, 1), len(m))
 
 
 def straddle_region(X, y, limits_int, target: float, touchdown_at=None,
@@ -452,7 +538,7 @@ def nothing_certified_line(cert: dict, target: float, coverage_at=None) -> str:
     would have allowed something (estimated on the certification data).
     """
     lo, d = best_lower(cert)
-    s = (f"best region: lower bound {lo:.3f} over {d} releases; nothing allowed at "
+    s = (f"best region: lower bound {lo:.4f} over {d} releases; nothing allowed at "
          f"{target:g}")
     if coverage_at is not None:
         p, c = coverage_at
@@ -532,4 +618,5 @@ def explore_and_certify(sample, label, limits_int, budget: int, seed: int, targe
         X3, _ = draw_in_region(sample, region.contains, n3, seed, 3)
         Xc, yc = usable(X3, label(X3)) if len(X3) else (np.zeros((0, 12)), np.zeros(0))
     cert = certify_boxes(sb, rank, Xc, yc, pred["start"], target, alpha)
+    sb.rank, sb.certification = [int(v) for v in rank], cert
     return Outcome(sb, rank, pred, cert, {"explore": int(len(ye)), "certify": int(len(yc))})

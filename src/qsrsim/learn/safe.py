@@ -430,15 +430,42 @@ class SafeBoxes:
         return np.column_stack([Xi, td, touchdown_margin(td, self.touchdown["edges"])])
 
     def box_of(self, X) -> np.ndarray:
-        """Index of the box holding each integer state (``-1``: none)."""
-        X = self.features(X).astype(np.float64)
+        """Index of the box holding each integer state (``-1``: none).
+
+        A model just fitted keeps its tree: inside the root box (the limits
+        and the derived features' ranges) the box of a state is its leaf
+        (``tree.apply``, the same integers: a split ``v <= t`` holds for an
+        integer v exactly when ``v <= floor(t)``).  Otherwise every box is
+        compared."""
+        F = self.features(X).astype(np.float64)
+        tree = getattr(self, "_tree", None)
+        if not F.shape[0]:
+            return np.zeros(0, dtype=np.int64)
+        if tree is not None:
+            root = np.asarray(self._root, dtype=np.float64)
+            inside = np.all((F >= root[:, 0]) & (F <= root[:, 1]), axis=1)
+            leaf = self._leaf_index[tree.apply(np.where(inside[:, None], F, 0.0)
+                                               .astype(np.float32))]
+            out = np.where(inside, leaf, -1)
+            # a leaf split into pieces (qsrsim.learn.certify.peel_region)
+            for first, pieces in getattr(self, "_pieces", {}).items():
+                rows = np.flatnonzero(out == first)
+                if rows.size:
+                    B = np.asarray([self.boxes[i] for i in pieces], dtype=np.float64)
+                    hit = np.all((F[rows, None, :] >= B[None, :, :, 0])
+                                 & (F[rows, None, :] <= B[None, :, :, 1]), axis=2)
+                    out[rows] = np.asarray(pieces)[hit.argmax(axis=1)]
+            return out
         B = np.asarray(self.boxes, dtype=np.float64)          # (L, F, 2)
         if B.size == 0:
-            return np.full(X.shape[0], -1)
-        inside = np.all((X[:, None, :] >= B[None, :, :, 0])
-                        & (X[:, None, :] <= B[None, :, :, 1]), axis=2)
-        hit = inside.any(axis=1)
-        return np.where(hit, inside.argmax(axis=1), -1)
+            return np.full(F.shape[0], -1)
+        out = np.full(F.shape[0], -1)
+        for start in range(0, F.shape[0], 2048):            # bounded memory
+            Xc = F[start:start + 2048]
+            inside = np.all((Xc[:, None, :] >= B[None, :, :, 0])
+                            & (Xc[:, None, :] <= B[None, :, :, 1]), axis=2)
+            out[start:start + 2048] = np.where(inside.any(axis=1), inside.argmax(axis=1), -1)
+        return out
 
     def inside_limits(self, X) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
@@ -623,8 +650,12 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     weight = None if failure_weight == 1.0 else {0: float(failure_weight), 1: 1.0}
     tree = DecisionTreeClassifier(min_samples_leaf=int(min_samples_leaf),
                                   random_state=random_state, class_weight=weight).fit(F, y)
-    _, boxes = tree_boxes(tree, root)
+    ids, boxes = tree_boxes(tree, root)
     model.boxes = boxes.tolist()
+    # kept (not stored): box_of through tree.apply
+    model._tree, model._root = tree, np.asarray(root)
+    model._leaf_index = np.full(tree.tree_.node_count, -1)
+    model._leaf_index[ids] = np.arange(len(ids))
     # counts from the integer boxes themselves (the rule that ASP applies)
     box = model.box_of(X)
     L = len(boxes)

@@ -93,11 +93,16 @@ def region_draw(limits, region: cert.Region, stream: int):
 
 def label_region(scene, d, region: cert.Region, n: int, seed: int, path: Path, stream: int,
                  kind: str, jobs: int = 2, executor=None, progress=None,
-                 fresh: bool = False) -> TrainingData:
+                 fresh: bool = False, replace_other: bool = False) -> TrainingData:
     """``n`` usable releases inside ``region`` into ``path`` (topped up past
-    penetrating starts, up to 3 n rows)."""
+    penetrating starts, up to 3 n rows).  ``replace_other``: a file (or an
+    interrupted run) drawn for another region is started over (``qsrsim
+    run``'s own files, whose region follows its exploration); otherwise it
+    is refused."""
     digest = cert.region_digest(region.model, region.rank)
     meta = {"region": digest, "drawn_for": kind}
+    if replace_other and not fresh and _drawn_for_other(path, digest):
+        fresh = True            # the run's own file, of an earlier region: drawn anew
     total = n
     while True:
         label_dataset(scene, total, seed, jobs, path, progress=progress, description=d,
@@ -108,6 +113,22 @@ def label_region(scene, d, region: cert.Region, n: int, seed: int, path: Path, s
         if len(data.y) >= n or total >= 3 * n or data.meta.get("n", total) < total:
             return data
         total += n - len(data.y) + 20
+
+
+def _drawn_for_other(path: Path, digest: str) -> bool:
+    import json
+
+    from qsrsim.sample.dataset import read_meta
+    from qsrsim.sample.label import _parts_dir
+    try:
+        if path.exists():
+            return read_meta(path).get("region") != digest
+        manifest = _parts_dir(path) / "manifest.json"
+        if manifest.exists():
+            return json.loads(manifest.read_text()).get("region") != digest
+    except (InputError, OSError, ValueError):
+        return False        # unreadable: the labelling refuses it with its own message
+    return False
 
 
 def mass_draws(limits, seed: int, k: int = cert.MC_DRAWS) -> np.ndarray:
@@ -139,7 +160,8 @@ def certified_safe(scene, d, round1: TrainingData, out: Path, stages: Stages,
         if reg is not None:
             s2 = derived_seed(scene.name, EXPLORE_SALT)
             r2 = label_region(scene, d, reg, stages.explore2, s2, out / "explore.parquet",
-                              STREAM_EXPLORE, "explore", jobs, executor, progress, fresh)
+                              STREAM_EXPLORE, "explore", jobs, executor, progress, fresh,
+                              replace_other=True)
             explored.append(r2)
             log(f"    exploration round 2: {len(r2.y)} releases inside the {int((reg.rank > 0).sum())}"
                 f" boxes not shown unsafe (seed {s2})")
@@ -155,7 +177,8 @@ def certified_safe(scene, d, round1: TrainingData, out: Path, stages: Stages,
     region = cert.Region(sb, rank)
     s3 = derived_seed(scene.name, CERTIFY_SALT)
     cal = label_region(scene, d, region, stages.certify, s3, out / "certify.parquet",
-                       STREAM_CERTIFY, "certify", jobs, executor, progress, fresh)
+                       STREAM_CERTIFY, "certify", jobs, executor, progress, fresh,
+                       replace_other=True)
     return finish_certification(sb, rank, pred, cal, target, attempts=1,
                                 source=f"certify.parquet, seed {s3}")
 
@@ -219,3 +242,94 @@ def nothing_line(c: dict, target: float) -> str:
     if r and r.get("coverage") is None:
         line += f"; --precision {r['precision']:g} would allow some releases"
     return line
+
+
+def region_dataset_path(out_lp: Path) -> Path:
+    """Where ``qsrsim certify -o NEW.lp`` keeps its in-region releases:
+    ``NEW.certify.parquet``."""
+    out_lp = Path(out_lp)
+    return out_lp.with_name(out_lp.stem + ".certify.parquet")
+
+
+def certify_results(result, results_path: Path, scene, n: int, out_lp: Path, seed: int,
+                    target: float, *, jobs: int = 2, executor=None, progress=None,
+                    fresh: bool = False, log=print):
+    """``qsrsim certify``: draw ``n`` releases inside the candidate region of
+    ``result`` (an :class:`~qsrsim.learn.results.NBinsResult`), simulate
+    them, test, and write the certified results to ``out_lp`` (and its JSON
+    twin), atomically and under the output's lock.
+
+    Refused (InputError, exit 2): results without a candidate region, a
+    scene of another digest or other limits, an output that is an input,
+    and a region whose earlier certification failed unless ``fresh``; with
+    ``fresh`` the level is ALPHA divided by the attempts recorded for the
+    region (this one included).  Returns the new result; its
+    ``safe["certification"]["prefix"]`` is 0 when nothing passed.
+    """
+    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
+    from qsrsim.describe.example import describe
+    from qsrsim.learn.results import twin_paths, write_result
+
+    lp, js = twin_paths(out_lp)
+    in_lp, in_js = twin_paths(results_path)
+    data_path = region_dataset_path(lp)
+    refuse_overwriting_inputs([("-o", lp), ("-o (JSON twin)", js),
+                               ("the in-region dataset", data_path)],
+                              [("RESULTS", in_lp), ("RESULTS (JSON twin)", in_js),
+                               *scene.input_files])
+    sb = result.safe_model()
+    if sb is None or sb.rank is None or not any(sb.rank):
+        raise InputError(f"{results_path}: holds no candidate region to certify (results "
+                         "of qsrsim fit are calibrated, not proposed; qsrsim run proposes "
+                         "and certifies one)")
+    proposal = dict((sb.calibration or {}).get("proposal") or {})
+    if proposal.get("scene_hash") not in (None, scene.digest):
+        raise InputError(f"{scene.path}: not the scene {results_path} was learnt on "
+                         f"(scene digest {scene.digest[:12]}, results "
+                         f"{str(proposal.get('scene_hash'))[:12]})")
+    if not lp.parent.is_dir():
+        raise InputError(f"-o {lp}: output folder {lp.parent} does not exist")
+    d = describe(scene)
+    lim = int_limits(d.limits.si * UNIT_SCALE).tolist()
+    if lim != [list(map(int, r)) for r in sb.limits]:
+        raise InputError(f"{scene.path}: its step-2 limits differ from those of "
+                         f"{results_path} (another scene, vocabulary or constants)")
+    rank = np.asarray(sb.rank, dtype=np.int64)
+    digest = cert.region_digest(sb, rank)
+    history = list((sb.certification or {}).get("history") or [])
+    if sb.certification is not None:
+        c0 = sb.certification
+        history.append({"region": c0.get("region"), "prefix": c0.get("prefix"),
+                        "target": c0.get("target"), "alpha": c0.get("alpha"),
+                        "source": c0.get("source")})
+    mine = [h for h in history if h.get("region") == digest]
+    failed = [h for h in mine if not h.get("prefix")]
+    if failed and not fresh:
+        raise InputError(f"{results_path}: its candidate region {digest} failed "
+                         f"certification ({len(mine)} attempt(s) recorded); certifying it "
+                         "again is optional stopping: --fresh does so at level "
+                         f"{cert.ALPHA:g}/{len(mine) + 1}")
+    attempts = len(mine) + 1
+    mass = np.asarray(proposal.get("box_mass") or [], dtype=float)
+    region = cert.Region(sb, rank)
+    if mass.size == len(sb.boxes):      # the test plan for these M draws
+        proposal["start"] = cert.start_prefix(mass[region.order], n, target)
+    with output_lock(lp, "-o"):
+        cal = label_region(scene, d, region, n, seed, data_path, STREAM_CERTIFY, "certify",
+                           jobs, executor, progress, fresh)
+        sb = finish_certification(sb, rank, proposal, cal, target, attempts=attempts,
+                                  source=f"{data_path.name}, seed {seed}")
+        sb.certification["history"] = history
+        result.safe = sb.to_dict()
+        result.safety = None        # measured on other releases: never carried over stale
+        write_result(result, lp)
+    c = sb.certification
+    if c["prefix"]:
+        log(f"certified {c['prefix']} of {int((rank > 0).sum())} candidate boxes at target "
+            f"{target:g}: {c['certified_draws']} releases, "
+            f"{c['certified_draws'] - c['certified_desired']} failures, exact lower bound "
+            f"{c['lower']:.4f} at level {c['alpha']:.4g} (attempt {attempts})")
+    else:
+        log(nothing_line(c, target))
+    log(f"wrote {lp}, {js} and {data_path} ({len(cal.y)} usable releases in the region)")
+    return result
