@@ -239,7 +239,8 @@ def _plan(n, k, mass, n_cert, target, alpha):
 
 def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
             alpha: float = ALPHA, touchdown_at=None, leaf_sizes=LEAF_SIZES,
-            source: str = "", peel: float | None = None) -> tuple[SafeBoxes, np.ndarray, dict]:
+            source: str = "", peel: float | None = None,
+            honest: bool = True) -> tuple[SafeBoxes, np.ndarray, dict]:
     """The candidate region from exploration data alone.
 
     X : (n, 12) int, y : (n,) 0/1
@@ -265,7 +266,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     peel = PEEL if peel is None else peel
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
-    grow = honest_split(len(y))
+    grow = honest_split(len(y)) if honest else np.ones(len(y), dtype=bool)
     if len(set(y[grow].tolist())) < 2:
         grow = np.ones(len(y), dtype=bool)        # too few rows to split: grow on all
     best = None
@@ -585,8 +586,9 @@ def explore_and_certify(sample, label, limits_int, budget: int, seed: int, targe
 
     sample : (k, seed) -> (k, 12) SI states; label : (k, 12) SI -> (k,) 0/1
     (nan for unusable).  ``certify_on_exploration`` is the deliberately
-    wrong variant (the region is tested on the data that chose it), for
-    the guarantee test.  ``qsrsim run`` runs the same stages with datasets
+    wrong variant, for the guarantee test: the trees are grown and scored
+    on all exploration rows, and the region is tested on the same rows
+    that chose it.  ``qsrsim run`` runs the same stages with datasets
     on disk (:mod:`qsrsim.pipeline.certify`).
     """
     n1, n2, n3 = split_budget(budget, shares)
@@ -610,7 +612,7 @@ def explore_and_certify(sample, label, limits_int, budget: int, seed: int, targe
     if len(set(ye.tolist())) < 2:
         raise ValueError("exploration found a single outcome")
     sb, rank, pred = propose(Xe, ye, limits_int, mc, n3, target, alpha, touchdown_at,
-                             leaf_sizes)
+                             leaf_sizes, honest=not certify_on_exploration)
     region = Region(sb, rank)
     if certify_on_exploration:
         Xc, yc = Xe[region.contains(Xe)], ye[region.contains(Xe)]

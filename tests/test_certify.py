@@ -1,0 +1,194 @@
+"""Certification of the candidate region (qsrsim.learn.certify): exact
+bounds worked by hand, the fixed-sequence test, draws inside a region, and
+the guarantee of the whole procedure on a known success function."""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from qsrsim.learn import certify as C
+from qsrsim.learn.safe import SafeBoxes, fit_safe_boxes, touchdown
+
+
+# ---------------------------------------------------------------- bounds
+def test_clopper_pearson_worked_by_hand():
+    # n successes of n: P(Bin(n, p) >= n) = p**n = alpha at the bound
+    for n in (1, 10, 299, 1000):
+        assert C.cp_lower(n, n) == pytest.approx(0.05 ** (1 / n), rel=1e-12)
+        assert C.cp_upper(0, n) == pytest.approx(1 - 0.05 ** (1 / n), rel=1e-12)
+    assert C.cp_lower(0, 50) == 0.0 and C.cp_upper(50, 50) == 1.0
+    assert C.cp_lower(5, 0) == 0.0 and C.cp_upper(0, 0) == 1.0
+    # one failure in 2: P(Bin(2, p) >= 1) = 1 - (1 - p)**2 = 0.05
+    assert C.cp_lower(1, 2) == pytest.approx(1 - math.sqrt(0.95), rel=1e-12)
+
+
+def test_draws_needed_are_the_issues_figures():
+    assert [C.draws_needed(0.99, 0.05, f) for f in (0, 1, 2)] == [299, 473, 628]
+    assert [C.draws_needed(0.995, 0.05, f) for f in (0, 1, 2)] == [598, 947, 1258]
+    for t, f in ((0.99, 1), (0.95, 3)):
+        n = C.draws_needed(t, 0.05, f)
+        assert C.cp_lower(n - f, n) >= t > C.cp_lower(n - 1 - f, n - 1)
+
+
+def test_fixed_sequence_worked_by_hand():
+    draws, desired = [300, 200, 100], [300, 199, 80]
+    k, tests = C.fixed_sequence(draws, desired, 1, 0.99)
+    # 300/300 (0.99006), 499/500 (0.99055) pass; 579/600 fails: stop there
+    assert k == 2 and [t["prefix"] for t in tests] == [1, 2, 3]
+    assert tests[0]["lower"] == pytest.approx(0.05 ** (1 / 300))
+    assert tests[1]["lower"] > 0.99 > tests[2]["lower"]
+    assert C.fixed_sequence(draws, desired, 2, 0.99)[0] == 2          # start later
+    assert C.fixed_sequence([200, 400], [200, 400], 1, 0.99)[0] == 0  # 200 draws: too few
+    assert C.fixed_sequence([200, 400], [200, 400], 2, 0.99)[0] == 2  # tested at 600
+    # nothing after the first failure counts, however good
+    assert C.fixed_sequence([300, 10, 5000], [300, 5, 5000], 1, 0.99)[0] == 1
+
+
+# ---------------------------------------------------------- the region
+LIM = np.array([[-500, 500]] * 12, dtype=np.int64)
+LIM[2] = [100, 300]
+
+
+def sample(k, seed):
+    """The sampler of the synthetic tests: uniform inside LIM (SI)."""
+    rng = np.random.default_rng(seed)
+    lo, hi = LIM[:, 0] / 1000, LIM[:, 1] / 1000
+    return lo + rng.random((k, 12)) * (hi - lo)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32), n1=st.integers(1, 300), n2=st.integers(1, 300),
+       lo=st.integers(-500, 400), width=st.integers(20, 900))
+def test_draws_inside_a_region_are_the_conditioned_sampler(seed, n1, n2, lo, width):
+    sb = SafeBoxes(limits=LIM.tolist(), boxes=[], train_n=[], train_desired=[],
+                   score_permille=[], threshold_permille=None, target=0.99)
+    hi = min(lo + width, 500)
+    sb.boxes = [[[-500, lo - 1]] + LIM[1:].tolist(), [[lo, hi]] + LIM[1:].tolist()]
+    if hi < 500:
+        sb.boxes.append([[hi + 1, 500]] + LIM[1:].tolist())
+    sb.boxes = [b for b in sb.boxes if b[0][0] <= b[0][1]]
+    rank = np.array([int(b[0][0] == lo) for b in sb.boxes])
+    region = C.Region(sb, rank)
+    a, tried = C.draw_in_region(sample, region.contains, n1, seed, 3, block=256)
+    b, _ = C.draw_in_region(sample, region.contains, n2, seed, 3, block=256)
+    m = min(n1, n2)
+    assert len(a) == n1 and np.array_equal(a[:m], b[:m])          # row i fixed for any n
+    ai = np.rint(a * 1000).astype(np.int64)
+    assert region.contains(ai).all() and ((ai[:, 0] >= lo) & (ai[:, 0] <= hi)).all()
+    assert tried >= n1
+    # the kept candidates are exactly the in-region ones of the block stream
+    cand = np.vstack([sample(256, C.block_seed(seed, 3, k)) for k in range(tried // 256)])
+    kept = cand[region.contains(np.rint(cand * 1000).astype(np.int64))]
+    assert np.array_equal(kept[:n1], a)
+
+
+def test_peeled_region_tiles_each_box_and_orders_cores_first():
+    rng = np.random.default_rng(0)
+    X = rng.integers(LIM[:, 0], LIM[:, 1] + 1, size=(2000, 12))
+    y = (X[:, 0] < 100).astype(int)
+    sb = fit_safe_boxes(X, y, LIM, X[:0], y[:0], min_samples_leaf=25)
+    rank = np.zeros(len(sb.boxes), dtype=np.int64)
+    good = [b for b in range(len(sb.boxes)) if sb.boxes[b][0][1] < 100][:3]
+    rank[good] = np.arange(1, len(good) + 1)
+    peeled, r = C.peel_region(sb, rank)
+    T = rng.integers(LIM[:, 0], LIM[:, 1] + 1, size=(20000, 12))
+    old, new = sb.box_of(T), peeled.box_of(T)
+    assert (new >= 0).all()
+    stored = SafeBoxes.from_dict(peeled.to_dict(), 12)        # no tree: every box compared
+    assert np.array_equal(stored.box_of(T), new)
+    in_region = np.isin(old, good)
+    assert np.array_equal(in_region, r[new] > 0)               # the region is the same set
+    cores = [i for i in range(len(peeled.boxes)) if r[i] and r[i] <= len(good)]
+    # cores lie strictly inside their boxes along every inner face
+    for i in cores:
+        parent = old[new == i][0]
+        for f, (lo, hi) in enumerate(peeled.boxes[i]):
+            plo, phi = sb.boxes[parent][f]
+            assert plo <= lo <= hi <= phi
+            if plo > LIM[f, 0] and phi - plo + 1 >= 20:
+                assert lo > plo
+
+
+# ------------------------------------------------- the guarantee (item 8)
+GUARANTEE_SEEDS = 200
+WRONG_SEEDS = 40
+TARGET = 0.99
+
+
+def p_success(Xi, variant):
+    """True success probability of integer states: 0.9995 inside the safe
+    region, 0.9 outside (often pure in a small leaf, never safe).  The
+    region is x < 100 mm and y > -200 mm (``plain``), or |td_x| < 250 mm
+    (``touchdown``: where the release comes down through z = 0)."""
+    if variant == "touchdown":
+        inside = np.abs(touchdown(Xi, 0, 9810)[:, 0]) < 250
+    else:
+        inside = (Xi[:, 0] < 100) & (Xi[:, 1] > -200)
+    return np.where(inside, 0.9995, 0.9)
+
+
+def one_run(args):
+    """One synthetic run: (true precision or None, share of the known region allowed)."""
+    seed, variant, wrong = args
+    rng = np.random.default_rng([seed, 99])
+
+    def label(X):
+        Xi = np.rint(X * 1000).astype(np.int64)
+        return (rng.random(len(X)) < p_success(Xi, variant)).astype(float)
+
+    o = C.explore_and_certify(sample, label, LIM, 3000, seed, TARGET,
+                              touchdown_at=(0, 9810) if variant == "touchdown" else None,
+                              leaf_sizes=(10, 50), mc_draws=3000,
+                              certify_on_exploration=wrong)
+    big = _oracle(variant)
+    allowed = o.allows(big[0])
+    if not allowed.any():
+        return None, 0.0
+    known = big[1] >= TARGET
+    return float(big[1][allowed].mean()), float((allowed & known).sum() / known.sum())
+
+
+_ORACLE = {}
+
+
+def _oracle(variant):
+    """States of the sampler (not those of any run) and their true success."""
+    if variant not in _ORACLE:
+        Xi = np.rint(sample(100000, 123456) * 1000).astype(np.int64)
+        _ORACLE[variant] = (Xi, p_success(Xi, variant))
+    return _ORACLE[variant]
+
+
+@pytest.fixture(scope="module")
+def guarantee_runs():
+    jobs = [(s, "plain" if s % 2 else "touchdown", False) for s in range(GUARANTEE_SEEDS)]
+    jobs += [(s, "plain", True) for s in range(WRONG_SEEDS)]
+    with mp.get_context("fork").Pool(2) as pool:
+        out = pool.map(one_run, jobs, chunksize=4)
+    return out[:GUARANTEE_SEEDS], out[GUARANTEE_SEEDS:]
+
+
+def test_certified_precision_holds_in_at_least_95_percent_of_runs(guarantee_runs):
+    right, _ = guarantee_runs
+    below = sum(1 for prec, _ in right if prec is not None and prec < TARGET)
+    # 16 is the 97.5 % quantile of Binomial(200, 0.05): a procedure whose
+    # real level were 6.8 % would need 21
+    assert below <= 16, below
+
+
+def test_certified_regions_are_useful(guarantee_runs):
+    right, _ = guarantee_runs
+    useful = sum(1 for _, cov in right if cov >= 0.5)
+    assert useful >= 0.8 * GUARANTEE_SEEDS, useful
+
+
+def test_certifying_on_the_exploration_data_breaks_the_guarantee(guarantee_runs):
+    _, wrong = guarantee_runs
+    below = sum(1 for prec, _ in wrong if prec is not None and prec < TARGET)
+    assert below >= 0.25 * WRONG_SEEDS, below
