@@ -68,18 +68,17 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
            "--jobs", "2"]
     p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          start_new_session=True)
-    # killed once some calibration or fresh rows are on disk: all three
-    # datasets of every pair are labelled in one schedule
+    # killed once some fresh rows are on disk: round 1 and the fresh
+    # releases of every pair are labelled in one schedule
     deadline = time.time() + 400
-    while time.time() < deadline and not (list(out.glob("*/calibration.parquet.parts/part-*"))
-                                          or list(out.glob("*/fresh.parquet.parts/part-*"))):
+    while time.time() < deadline and not list(out.glob("*/fresh.parquet.parts/part-*")):
         time.sleep(0.05)
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
     finished = {k: _rows(out.glob(f"*/{k}.parquet.parts/part-*.parquet"))
-                for k in ("dataset", "calibration", "fresh")}
-    assert finished["calibration"] + finished["fresh"] > 0 and not (out / "kb.lp").exists()
-    total = {"dataset": 3 * n, "calibration": 3 * n, "fresh": 3 * DEFAULT_FRESH}
+                for k in ("dataset", "fresh")}
+    assert finished["fresh"] > 0 and not (out / "kb.lp").exists()
+    total = {"dataset": 3 * n, "fresh": 3 * DEFAULT_FRESH}
     assert all(finished[k] < total[k] for k in total), finished
 
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
@@ -92,16 +91,21 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
     assert r.stdout.splitlines()[-1].startswith("CHECK FAILED (exit 3): ")
     assert all(pair in r.stdout.splitlines()[-1] for pair in failed)
     left = {k: total[k] - finished[k] for k in total}
-    # nothing finished is redone, in any of the three datasets
+    # nothing finished is redone, in either dataset of the first schedule
     assert (f"[2] {sum(left.values())} instances of 3 pair(s)" in r.stdout
-            and f"({left['dataset']} training, {left['calibration']} calibration, "
-                f"{left['fresh']} fresh)" in r.stdout), r.stdout
+            and f"({left['dataset']} round-1 exploration, {left['fresh']} fresh; "
+                "the later rounds follow pair by pair)" in r.stdout), r.stdout
     assert "3 pair(s), 3 run now" in r.stdout
     for pair in PAIRS:
-        for name, size in (("dataset", n), ("calibration", n), ("fresh", DEFAULT_FRESH)):
+        # round 2 and the certification releases (n = 600: budget 1200, a
+        # sixth for round 2, the rest certifies), drawn pair by pair
+        for name, size in (("dataset", n), ("explore", 200), ("certify", 400),
+                           ("fresh", DEFAULT_FRESH)):
+            if name == "explore" and not (out / pair / "explore.parquet").exists():
+                continue                      # no box could be safe: no round 2
             ids = pq.read_table(out / pair / f"{name}.parquet").column("instance").to_pylist()
             assert ids == list(range(len(ids))) and len(ids) >= size
-            assert (len(ids) == size) or name == "fresh"    # fresh may be extended
+            assert (len(ids) == size) or name in ("fresh", "certify")   # topped up
         assert (out / pair / "report.md").exists()
 
     # the precision columns are each pair's fresh figures: recomputed here from
@@ -164,7 +168,7 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
 
     # a third run: every pair is finished, nothing is touched
     stamps = {f: f.stat().st_mtime_ns for pair in PAIRS
-              for f in (out / pair / "dataset.parquet", out / pair / "calibration.parquet",
+              for f in (out / pair / "dataset.parquet", out / pair / "certify.parquet",
                         out / pair / "fresh.parquet", out / pair / "nbins.lp")}
     r = run_cli("campaign", cat, "--out", out, "--jobs", 2)
     assert r.returncode == 3 and "3 pair(s), 0 run now" in r.stdout, r.stderr

@@ -10,7 +10,7 @@ from conftest import ROOT
 
 ARTEFACTS = ["description.lp", "limits.lp", "dataset.parquet", "nbins.lp", "nbins.json",
              "domain.pddl", "problem.pddl", "rollouts.rrd", "states.png", "report.md",
-             "calibration.parquet", "fresh.parquet"]
+             "explore.parquet", "certify.parquet", "fresh.parquet"]
 RUN_ARGS = ["-n", "600", "--calibration", "1200", "--fresh-test", "600", "--jobs", "2",
             "--record", "4", "--precision", "0.97"]
 
@@ -55,7 +55,8 @@ def test_failed_check_exits_3_and_says_so(die_run, tmp_path):
                        capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert r.returncode == 3, r.stderr + r.stdout
     last = r.stdout.strip().splitlines()[-1]
-    assert last.startswith("CHECK FAILED (exit 3)") and "allows none" in last
+    assert last.startswith("CHECK FAILED (exit 3)") and "nothing allowed at 0.9999" in last
+    assert "best region: lower bound" in last
     assert (again / "report.md").read_text().startswith("> **CHECK FAILED**")
 
 

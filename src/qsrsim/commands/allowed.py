@@ -122,10 +122,17 @@ def format_answer(ans: dict) -> str:
         box = why.get("unsafe_box")
         if box:
             bounds = ", ".join(f"{p} in [{lo:g}, {hi:g}]" for p, (lo, hi) in box["bounds"].items())
-            lines.append(f"    the state lies in box {box['box']} ({bounds or 'the whole limits'}):"
-                         f" {box['desired']} of {box['instances']} training releases there "
-                         f"landed desired (lower bound {box['score']:.3f})"
-                         + ("" if why.get("no_safe_model") else ", below the threshold"))
+            where = bounds or "the whole limits"
+            if cert is not None:
+                lines.append(f"    the state lies in box {box['box']} ({where}), outside the "
+                             f"certified region: {box['desired']} of {box['instances']} "
+                             f"exploration releases scored there landed desired (lower "
+                             f"bound {box['score']:.3f})")
+            else:
+                lines.append(f"    the state lies in box {box['box']} ({where}): "
+                             f"{box['desired']} of {box['instances']} training releases "
+                             f"there landed desired (lower bound {box['score']:.3f})"
+                             + ("" if why.get("no_safe_model") else ", below the threshold"))
         for b in why.get("bad_bins", []):
             lines.append(f"    {b['parameter']} = {ans['state'][b['parameter']]:g} falls in bin "
                          f"{b['bin']}, contribution {b['contribution']:.4g}")

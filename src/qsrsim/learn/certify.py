@@ -294,6 +294,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         n, k = _leaf_counts(sb, X[~grow], y[~grow]) if (~grow).any() \
             else _leaf_counts(sb, X, y)
         mass = box_mass(sb, mc_X)
+        rank = order_slabs(rank, j, n, k, mass)
     m = mass[Region(sb, rank).order]
     start = start_prefix(m, n_cert, target, alpha)
     sb.train_n, sb.train_desired = n.tolist(), k.tolist()
@@ -378,6 +379,21 @@ def peel_region(sb: SafeBoxes, rank, frac: float = PEEL) -> tuple[SafeBoxes, np.
                                    np.asarray(first_of)[np.maximum(sb._leaf_index, 0)], -1)
         out._pieces = pieces
     return out, new_rank
+
+
+def order_slabs(rank, n_cores: int, n, k, mass) -> np.ndarray:
+    """Reorder the slabs after the cores by their honest evidence (one-sided
+    Wilson lower bound of their scoring rows, then mass): failures gather
+    along some faces, and the test stops at the first prefix that fails,
+    so the slabs the exploration saw fail go last."""
+    rank = np.asarray(rank, dtype=np.int64).copy()
+    slabs = np.flatnonzero(rank > n_cores)
+    if slabs.size:
+        lower, _ = wilson_interval(np.asarray(k)[slabs], np.asarray(n)[slabs], Z_LOWER)
+        lower = np.where(np.asarray(n)[slabs] > 0, lower, 0.0)
+        order = slabs[np.lexsort((rank[slabs], -np.asarray(mass)[slabs], -lower))]
+        rank[order] = np.arange(n_cores + 1, n_cores + 1 + slabs.size)
+    return rank
 
 
 def start_prefix(mass, n_cert: int, target: float, alpha: float = ALPHA) -> int:
