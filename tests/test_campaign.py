@@ -8,13 +8,12 @@ import re
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pddl
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, SCENES, run_cli
+from conftest import ROOT, SCENES, run_cli, wait_until
 
 from qsrsim.learn.results import read_results
 from qsrsim.learn.safe import wilson_interval
@@ -70,10 +69,9 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
                          start_new_session=True)
     # killed once some calibration or fresh rows are on disk: all three
     # datasets of every pair are labelled in one schedule
-    deadline = time.time() + 400
-    while time.time() < deadline and not (list(out.glob("*/calibration.parquet.parts/part-*"))
-                                          or list(out.glob("*/fresh.parquet.parts/part-*"))):
-        time.sleep(0.05)
+    wait_until(lambda: (any(out.glob("*/calibration.parquet.parts/part-*"))
+                        or any(out.glob("*/fresh.parquet.parts/part-*"))),
+               p, "calibration or fresh rows on disk", 400)
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
     finished = {k: _rows(out.glob(f"*/{k}.parquet.parts/part-*.parquet"))

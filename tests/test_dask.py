@@ -5,13 +5,11 @@ import functools
 import logging
 import os
 import signal
-import subprocess
-import sys
 import time
 
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, SCENES, run_cli
+from conftest import SCENES, frozen, popen_cli, run_cli, wait_until
 
 import qsrsim
 from qsrsim.core.errors import InputError
@@ -47,15 +45,15 @@ def test_killed_worker_chunks_redone_exactly_once(tmp_path, cluster):
     out, parts = tmp_path / "k.parquet", tmp_path / "k.parquet.parts"
     with distributed.Client(cluster) as client:
         pids = client.run(os.getpid)
-    cmd = [sys.executable, "-m", "qsrsim", "label", str(DIE), "-n", "1500", "--seed", "6",
-           "--scheduler", cluster.scheduler_address, "-o", str(out)]
-    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
-    deadline = time.time() + 180
-    while time.time() < deadline and not list(parts.glob("part-*.parquet")):
-        time.sleep(0.05)
-    assert p.poll() is None and not out.exists(), "the run finished before the kill"
-    os.kill(sorted(pids.values())[0], signal.SIGKILL)     # a worker lost mid-run
+        p = popen_cli("label", DIE, "-n", "1500", "--seed", "6", "--scheduler",
+                      cluster.scheduler_address, "-o", out)
+        wait_until(lambda: any(parts.glob("part-*.parquet")), p, "a first part file", 180)
+        # the client is stopped, so it fetches no result meanwhile: the worker
+        # killed is one running a chunk the client has not got (issue 24)
+        with frozen(p):
+            busy = sorted(w for w, keys in client.processing().items() if keys)
+            assert busy and not out.exists(), "no chunk left to lose"
+            os.kill(pids[busy[0]], signal.SIGKILL)     # a worker lost mid-run
     stdout, stderr = p.communicate(timeout=300)
     assert p.returncode == 0, stderr
     assert "1500 instances (0 resumed)" in stdout

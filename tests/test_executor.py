@@ -4,14 +4,13 @@ several scenes on one pool, the --jobs bound, Ctrl-C leaving nothing behind."""
 import os
 import shutil
 import signal
-import subprocess
-import sys
 import time
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, SCENES, run_cli
+from conftest import (SCENES, frozen, group_members, ignores_sigint, part_rows, popen_cli,
+                      run_cli, wait_until)
 
 import qsrsim
 from qsrsim.core.errors import InputError
@@ -131,44 +130,57 @@ def test_two_scenes_share_one_pool_same_rows(tmp_path):
         assert b.n == 120 and b.desired + b.undesired + b.unusable == 120
 
 
-def _group_members(pgid):
-    """Live processes (not zombies) of process group ``pgid``."""
-    members = []
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as f:
-                stat = f.read()
-        except OSError:
-            continue
-        fields = stat[stat.rindex(")") + 2:].split()
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            members.append(int(entry))
-    return members
+#: instances of the interrupted run: its first part file comes after 1000 of
+#: them (its first chunk), and the other 19000 take many seconds however fast
+#: the machine (some 20 s at 1000 instances/s, 75 s at the 255 measured on
+#: this 2-core machine under load)
+CTRL_C_N = 20000
 
 
 def test_ctrl_c_stops_quietly_and_leaves_no_process(tmp_path):
     out = tmp_path / "c.parquet"
     parts = tmp_path / "c.parquet.parts"
-    cmd = [sys.executable, "-m", "qsrsim", "label", str(DIE), "-n", "3000", "--seed", "2",
-           "--jobs", "2", "-o", str(out)]
-    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, start_new_session=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and not list(parts.glob("part-*.parquet")):
-        time.sleep(0.05)
-    workers = [m for m in _group_members(p.pid) if m != p.pid]
-    assert workers, "no worker processes seen"
-    os.killpg(p.pid, signal.SIGINT)            # what Ctrl-C in a terminal does
+    p = popen_cli("label", DIE, "-n", CTRL_C_N, "--seed", "2", "--jobs", "2", "-o", out)
+    wait_until(lambda: any(parts.glob("part-*.parquet")), p, "a first part file")
+    # the run is stopped while the signal is sent, so it lands on a run shown
+    # to be still working: alive, no output, rows left to simulate (issue 24)
+    with frozen(p):
+        workers = [m for m in group_members(p.pid) if m != p.pid]
+        assert workers, "no worker processes seen"
+        assert p.poll() is None and not out.exists() and part_rows(parts) < CTRL_C_N
+        assert not ignores_sigint(p.pid), "the run would not see the signal"
+        os.killpg(p.pid, signal.SIGINT)        # what Ctrl-C in a terminal does
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
     assert err.strip().splitlines() == ["qsrsim label: interrupted"], err
     for _ in range(50):
-        if not _group_members(p.pid):
+        if not group_members(p.pid):
             break
         time.sleep(0.1)
-    assert _group_members(p.pid) == []
+    assert group_members(p.pid) == []
     assert not out.exists()
-    kept = sum(pq.read_table(f).num_rows for f in parts.glob("part-*.parquet"))
-    assert kept >= 500                         # finished rows were kept for the rerun
+    assert 1000 <= part_rows(parts) < CTRL_C_N     # finished rows were kept for the rerun
+
+
+def test_ctrl_c_while_the_workers_start_is_not_lost(monkeypatch):
+    """A Ctrl-C that lands while the pool forks its workers stops the map and
+    the workers (issue 24: it was ignored there, and the run went on)."""
+    import multiprocessing.context as mpc
+    real, started = mpc.BaseContext.Pool, []
+
+    def pool_then_ctrl_c(self, *args, **kwargs):
+        pool = real(self, *args, **kwargs)
+        started.extend(w.pid for w in pool._pool)
+        os.kill(os.getpid(), signal.SIGINT)    # before the parent's handler is back
+        return pool
+
+    monkeypatch.setattr(mpc.BaseContext, "Pool", pool_then_ctrl_c)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with LocalExecutor(2) as ex:
+            with pytest.raises(KeyboardInterrupt):
+                list(ex.map_unordered(_square, range(4)))
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert len(started) == 2 and not any(os.path.exists(f"/proc/{w}") for w in started)

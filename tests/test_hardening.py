@@ -6,7 +6,6 @@ before was changed."""
 import hashlib
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -16,7 +15,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, run_cli
+from conftest import ROOT, frozen, popen_cli, run_cli, wait_until
 
 from qsrsim.cli import main
 from qsrsim.core import asp
@@ -85,26 +84,15 @@ def small_dataset(tmp_path_factory):
 # ----------------------------------------------------------------------
 # 1. one writer per output; --fresh of a second run touches nothing
 
-def _wait_for(path: Path, proc, seconds=120):
-    t = time.monotonic()
-    while not path.exists():
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() - t < seconds
-        time.sleep(0.02)
-
-
 def test_second_run_on_one_output_is_refused_and_first_completes(tmp_path):
     out = tmp_path / "x.parquet"
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    first = subprocess.Popen([sys.executable, "-m", "qsrsim", "label", str(DIE), "-n", "300",
-                              "--seed", "0", "--jobs", "1", "--no-progress", "-o", str(out)],
-                             cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True)
-    try:
-        # the holder writes its pid once it has the lock; stop it there, so
-        # the second run meets a live writer however fast the machine is
-        _wait_for(tmp_path / ".x.parquet.lock.pid", first)
-        os.kill(first.pid, signal.SIGSTOP)
+    first = popen_cli("label", DIE, "-n", "300", "--seed", "0", "--jobs", "1", "--no-progress",
+                      "-o", out, env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    # the holder writes its pid once it has the lock; stop it there (and wait
+    # until it is stopped), so the second run meets a live writer however
+    # fast the machine is, and nothing of the first changes the snapshot
+    wait_until((tmp_path / ".x.parquet.lock.pid").exists, first, "the lock's pid file")
+    with frozen(first):
         before = snapshot(tmp_path)
         second = run_cli("label", DIE, "-n", "300", "--seed", "1", "--fresh", "--jobs", "1",
                          "--no-progress", "-o", out)
@@ -113,8 +101,6 @@ def test_second_run_on_one_output_is_refused_and_first_completes(tmp_path):
         assert "\n" not in err
         assert f"another qsrsim run is writing {out} (pid {first.pid})" in err
         assert snapshot(tmp_path) == before      # --fresh deleted nothing
-    finally:
-        os.kill(first.pid, signal.SIGCONT)
     stdout, stderr = first.communicate(timeout=300)
     assert first.returncode == 0, stderr
     t = pq.read_table(out)

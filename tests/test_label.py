@@ -4,12 +4,11 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT
+from conftest import ROOT, frozen, part_rows, popen_cli, wait_until
 
 from qsrsim.sample.dataset import load_training, read_meta
 from qsrsim.describe.example import describe
@@ -84,19 +83,17 @@ def test_same_seed_same_rows_whatever_jobs(tmp_path):
 def test_resume_after_kill(tmp_path):
     out = tmp_path / "r.parquet"
     parts = tmp_path / "r.parquet.parts"
-    cmd = [sys.executable, "-m", "qsrsim", "label", str(DIE), "-n", "1500", "--seed", "5",
-           "--jobs", "2", "-o", str(out)]
-    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         start_new_session=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and not list(parts.glob("part-*.parquet")):
-        time.sleep(0.05)
-    os.killpg(p.pid, signal.SIGKILL)
+    args = ["label", DIE, "-n", 1500, "--seed", 5, "--jobs", 2, "-o", out]
+    p = popen_cli(*args)
+    wait_until(lambda: any(parts.glob("part-*.parquet")), p, "a first part file")
+    with frozen(p):            # killed while shown to be unfinished (issue 24)
+        assert not out.exists(), "the run finished before it could be killed"
+        finished = part_rows(parts)
+        assert 0 < finished < 1500
+        os.killpg(p.pid, signal.SIGKILL)
     p.wait()
-    assert not out.exists(), "the run finished before it could be killed"
-    finished = sum(pq.read_table(f).num_rows for f in parts.glob("part-*.parquet"))
-    assert 0 < finished < 1500
-    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert part_rows(parts) == finished
+    r = _run(*args)
     assert r.returncode == 0, r.stderr
     assert f"({finished} resumed)" in r.stdout
     t = pq.read_table(out)

@@ -199,6 +199,16 @@ def _quiet_worker() -> None:
     gc.freeze()
 
 
+class _HeldInterrupt:
+    """A SIGINT handler that only notes the signal (see ``LocalExecutor._start``)."""
+
+    def __init__(self):
+        self.caught = False
+
+    def __call__(self, signum, frame) -> None:
+        self.caught = True
+
+
 class LocalExecutor(Executor):
     """``jobs`` worker processes on this machine (fork where available).
 
@@ -222,14 +232,19 @@ class LocalExecutor(Executor):
         if self._pool is None:
             import multiprocessing as mp   # not needed (nor imported) with jobs == 1
             method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-            # children inherit SIGINT ignored from the moment they exist (no
-            # window before the initializer runs); the parent's handler is back
-            # right after
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            # while the workers are forked, a Ctrl-C is held, not raised: a
+            # child forked before its initializer ran only notes it (no
+            # traceback from a half-started worker), and the parent acts on
+            # it once its own handler is back (ignoring it instead, as
+            # before issue 24, lost a Ctrl-C that landed in this window)
+            held = _HeldInterrupt()
+            previous = signal.signal(signal.SIGINT, held)
             try:
                 self._pool = mp.get_context(method).Pool(self.jobs, initializer=_quiet_worker)
             finally:
                 signal.signal(signal.SIGINT, previous)
+            if held.caught:
+                signal.raise_signal(signal.SIGINT)   # as if it came now
             if method == "fork":
                 for fn in _AFTER_FORK:
                     fn()
@@ -243,10 +258,9 @@ class LocalExecutor(Executor):
             for t in tasks:
                 yield fn(t)
             return
-        pool = self._start()
         finished = False
         try:
-            yield from pool.imap_unordered(fn, tasks, chunksize=1)
+            yield from self._start().imap_unordered(fn, tasks, chunksize=1)
             finished = True
         finally:
             if not finished:   # an error, Ctrl-C, or the caller stopped early
