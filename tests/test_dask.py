@@ -13,6 +13,7 @@ from conftest import SCENES, frozen, popen_cli, run_cli, wait_until
 
 import qsrsim
 from qsrsim.core.errors import InputError
+from qsrsim.sample.worker import WORKER_SIDE
 
 distributed = pytest.importorskip("distributed")
 
@@ -34,7 +35,8 @@ def test_label_on_dask_gives_the_local_rows(tmp_path, cluster):
     assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
     assert pq.read_table(local).equals(pq.read_table(remote))
     from qsrsim.core.dask_executor import DaskExecutor
-    with DaskExecutor(scheduler=cluster.scheduler_address) as ex:   # leaves the cluster running
+    with DaskExecutor(scheduler=cluster.scheduler_address, side=WORKER_SIDE) as ex:
+        # leaves the cluster running
         assert ex.workers == 2
         assert list(ex.map(abs, [-3, 2, -1, 7])) == [3, 2, 1, 7]
         assert ex.submit(abs, -5).result() == 5
@@ -72,7 +74,7 @@ def test_worker_of_another_version_is_refused(tmp_path, cluster):
         client.run(functools.partial(setattr, qsrsim, "__version__", "0.0.0-other"))
         try:
             with pytest.raises(InputError, match="0.0.0-other.*refusing"):
-                DaskExecutor(scheduler=cluster.scheduler_address)
+                DaskExecutor(scheduler=cluster.scheduler_address, side=WORKER_SIDE)
             r = run_cli("label", DIE, "-n", 20, "--scheduler", cluster.scheduler_address,
                         "-o", tmp_path / "x.parquet")
             assert r.returncode == 2 and "0.0.0-other" in r.stderr
@@ -109,7 +111,7 @@ def test_scene_goes_to_each_worker_once_also_to_a_worker_joining_later(cluster):
         from qsrsim.sample import worker
         return sorted(worker._INSTALLED)
 
-    with DaskExecutor(scheduler=cluster.scheduler_address) as ex:
+    with DaskExecutor(scheduler=cluster.scheduler_address, side=WORKER_SIDE) as ex:
         # what a worker receives: the reference without its payload
         assert list(ex.map(operator.attrgetter("scene.payload"), tasks)) == [b""] * 4
         assert all(v == [ref.digest] for v in ex.client.run(installed).values())

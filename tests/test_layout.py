@@ -38,6 +38,39 @@ def test_no_library_module_imports_the_command_line():
     assert offenders == []
 
 
+#: package of qsrsim -> packages of qsrsim it must not import: the shared
+#: core knows nothing of what runs on it (issue 21: the executor only moves
+#: tasks), and a presenter writes what the results it is handed hold
+NOT_IMPORTED = {"core": ("sample", "world", "describe", "learn", "allow", "pipeline",
+                         "present", "commands"),
+                "present": ("pipeline",)}
+
+
+def _layer_offenders(package: str) -> list[str]:
+    offenders = []
+    for path in sorted((SRC / package).rglob("*.py")):
+        for mod in _imported_modules(path):
+            parts = mod.split(".")
+            if parts[0] == "qsrsim" and len(parts) > 1 and parts[1] in NOT_IMPORTED[package]:
+                offenders.append(f"{path.relative_to(SRC)}: {mod}")
+    return offenders
+
+
+@pytest.mark.parametrize("package", sorted(NOT_IMPORTED))
+def test_lower_layers_import_nothing_above_them(package):
+    assert _layer_offenders(package) == []
+
+
+def test_the_layer_check_sees_an_offender():
+    bad = SRC / "present" / "_probe_offender.py"
+    bad.write_text("def f():\n    from qsrsim.pipeline.safety import RULES\n")
+    try:
+        assert _layer_offenders("present") == [
+            "present/_probe_offender.py: qsrsim.pipeline.safety"]
+    finally:
+        bad.unlink()
+
+
 def test_the_check_sees_an_offender(tmp_path):
     bad = SRC / "world" / "_probe_offender.py"
     bad.write_text("from qsrsim.commands import VERBS\n")

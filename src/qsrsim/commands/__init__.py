@@ -29,7 +29,8 @@ def add_executor_arguments(p, what: str = "simulation") -> None:
 def executor_from_args(args):
     """The executor the arguments name (a context manager)."""
     from qsrsim.core.executor import make_executor
-    return make_executor(args.executor, args.jobs, args.scheduler)
+    from qsrsim.sample.worker import WORKER_SIDE
+    return make_executor(args.executor, args.jobs, args.scheduler, side=WORKER_SIDE)
 
 
 def add_sampling_arguments(p, n_default: int = 3000) -> None:

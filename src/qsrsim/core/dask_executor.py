@@ -24,15 +24,10 @@ import logging
 import warnings
 
 from qsrsim.core.errors import InputError
-from qsrsim.core.executor import Executor, check_jobs
+from qsrsim.core.executor import Executor, WorkerSide, check_jobs
 
 #: seconds to wait for a scheduler to answer, and for a first worker
 CONNECT_TIMEOUT = 20
-
-
-def _identity():
-    from qsrsim.sample.worker import client_identity
-    return client_identity()
 
 
 #: Dask settings of the local cluster, whose scheduler and nannies share the
@@ -55,27 +50,22 @@ except ImportError:  # pragma: no cover - exercised only without qsrsim[dask]
     _WorkerPlugin = object
 
 
-class SceneInstaller(_WorkerPlugin):
-    """A worker plugin holding one scene's payload, installed in each worker
-    at setup (:func:`qsrsim.sample.worker.install_scene`) and dropped at
-    teardown.  The scheduler keeps it for workers that join later."""
+class PayloadPlugin(_WorkerPlugin):
+    """A worker plugin holding one payload (e.g. a scene), handed to
+    ``install(key, payload, name)`` in each worker at setup and to
+    ``uninstall(key, name)`` at teardown (the callables of a
+    :class:`~qsrsim.core.executor.WorkerSide`).  The scheduler keeps it for
+    workers that join later."""
 
-    def __init__(self, digest: str, payload: bytes, name: str):
-        self.digest, self.payload, self.name = digest, payload, name
+    def __init__(self, key: str, payload: bytes, name: str, install, uninstall):
+        self.key, self.payload, self.name = key, payload, name
+        self.install, self.uninstall = install, uninstall
 
     def setup(self, worker=None):
-        from qsrsim.sample.worker import install_scene
-        install_scene(self.digest, self.payload, self.name)
+        self.install(self.key, self.payload, self.name)
 
     def teardown(self, worker=None):
-        from qsrsim.sample.worker import uninstall_scene
-        uninstall_scene(self.digest, self.name)
-
-
-def _preload() -> None:
-    """Import what chunks need (pybullet, clingo, ...) once, at start-up."""
-    import qsrsim.sample.label  # noqa: F401
-    import qsrsim.world.sim  # noqa: F401
+        self.uninstall(self.key, self.name)
 
 
 class DaskExecutor(Executor):
@@ -88,18 +78,25 @@ class DaskExecutor(Executor):
         is given (bounded like ``--jobs``).
     scheduler : str, optional
         Address of a running scheduler, ``tcp://HOST:PORT``.
+    side : WorkerSide, optional
+        What the workers need besides the tasks, from the side that makes
+        them (the sampling side's is :data:`qsrsim.sample.worker.WORKER_SIDE`):
+        the identity every worker must share with the client, what to
+        import at start-up, and the payloads to send once.  Without it,
+        tasks travel whole and no worker is checked.
     """
 
     kind = "dask"
     ships_files = True
 
-    def __init__(self, jobs: int = 1, scheduler: str | None = None):
+    def __init__(self, jobs: int = 1, scheduler: str | None = None,
+                 side: WorkerSide | None = None):
         try:
             import distributed
         except ImportError:
             raise InputError("--executor dask: the package 'distributed' is not installed "
                              "(pip install 'qsrsim[dask]')") from None
-        self.scheduler = scheduler
+        self.scheduler, self.side = scheduler, side
         self.cluster = None
         self.client = None
         self._installed: dict[str, str] = {}     # scene digest -> plugin name
@@ -133,15 +130,19 @@ class DaskExecutor(Executor):
                                      f"{CONNECT_TIMEOUT} s (start some with "
                                      f"'dask worker {scheduler}')") from None
             self.check_workers()
-            self.client.run(_preload)
+            if side is not None and side.preload is not None:
+                self.client.run(side.preload)
         except BaseException:
             self.close()
             raise
 
     def check_workers(self) -> None:
-        """Refuse the cluster if a worker runs another qsrsim or vocabulary."""
-        mine = _identity()
-        for address, theirs in sorted(self.client.run(_identity).items()):
+        """Refuse the cluster if a worker's identity (qsrsim version and
+        vocabulary) is not the client's."""
+        if self.side is None:
+            return
+        mine = tuple(self.side.identity())
+        for address, theirs in sorted(self.client.run(self.side.identity).items()):
             theirs = tuple(theirs)
             if theirs != mine:
                 raise InputError(
@@ -155,17 +156,20 @@ class DaskExecutor(Executor):
         return max(1, sum(int(w.get("nthreads", 1)) for w in info.values()))
 
     def _send_scenes(self, tasks: list) -> list:
-        """``tasks`` with their scenes named by digest only; each scene not yet
-        on the cluster is installed on every worker (a worker plugin, kept by
-        the scheduler for workers that join later)."""
-        from qsrsim.sample.worker import detach_scenes
+        """``tasks`` with their payloads (scenes) named by key only; each one
+        not yet on the cluster is installed on every worker (a worker plugin,
+        kept by the scheduler for workers that join later)."""
+        side = self.side
+        if side is None:
+            return tasks
         payloads: dict[str, bytes] = {}
-        light = [detach_scenes(task, payloads) for task in tasks]
-        for digest, payload in payloads.items():
-            if digest not in self._installed:
-                name = f"qsrsim-scene-{digest[:16]}-{self.client.id}"
-                self.client.register_plugin(SceneInstaller(digest, payload, name), name=name)
-                self._installed[digest] = name
+        light = [side.detach(task, payloads) for task in tasks]
+        for key, payload in payloads.items():
+            if key not in self._installed:
+                name = f"qsrsim-scene-{key[:16]}-{self.client.id}"
+                plugin = PayloadPlugin(key, payload, name, side.install, side.uninstall)
+                self.client.register_plugin(plugin, name=name)
+                self._installed[key] = name
         return light
 
     def map_unordered(self, fn, tasks):

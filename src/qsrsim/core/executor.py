@@ -6,7 +6,9 @@ selections to fit.  The executor only moves tasks and results; it knows
 nothing of scenes.  What a worker must build once (a ``Simulator`` per
 scene) travels inside the tasks, named by a content digest, and is cached
 by the worker (see :mod:`qsrsim.sample.worker`), so the chunks of several
-scenes can share one pool.
+scenes can share one pool.  Workers that live apart get what they need
+besides the tasks through a :class:`WorkerSide` that the sampling side
+hands over.
 
 Implementations
 ---------------
@@ -30,6 +32,7 @@ import os
 import signal
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
 
 from qsrsim.core.errors import InputError
 
@@ -85,6 +88,29 @@ def check_jobs(jobs: int) -> int:
                          f"{bound} here ({JOBS_PER_CORE} per core of {os.cpu_count() or 1}, "
                          f"one per {WORKER_MEMORY // 2**20} MB of the {mem} available)")
     return jobs
+
+
+@dataclass(frozen=True)
+class WorkerSide:
+    """What workers need besides the tasks, handed to an executor by the side
+    that makes the tasks (the sampling side's: ``qsrsim.sample.worker``), so
+    the executor itself knows nothing of scenes.  Executors whose workers
+    live apart (Dask) use it; the local pool's forked workers need none.
+
+    identity : ``() -> tuple``, run on every worker; a worker whose answer
+        is not the client's is refused.
+    preload : ``() -> None`` run once on every worker (imports), or None.
+    detach : ``(task, found) -> task`` without its payloads, each added to
+        ``found`` (key -> bytes); sent once to every worker, to
+    install : ``(key, payload, holder)``, and taken back with
+    uninstall : ``(key, holder)``.
+    """
+
+    identity: Callable[[], tuple]
+    preload: Callable[[], None] | None
+    detach: Callable[[object, dict], object]
+    install: Callable[[str, bytes, str], None]
+    uninstall: Callable[[str, str], None]
 
 
 class Executor(ABC):
@@ -283,12 +309,13 @@ class LocalExecutor(Executor):
 
 
 def make_executor(kind: str | None = None, jobs: int = 1,
-                  scheduler: str | None = None) -> Executor:
+                  scheduler: str | None = None, side: WorkerSide | None = None) -> Executor:
     """The executor named on the command line.
 
     ``kind`` "local" (process pool of ``jobs``) or "dask" (a local Dask
     cluster of ``jobs`` workers, or the running cluster at ``scheduler``).
-    None means "dask" when a ``scheduler`` is given, else "local".
+    None means "dask" when a ``scheduler`` is given, else "local".  ``side``
+    is what workers apart from this process need (see :class:`WorkerSide`).
     """
     if kind is None:
         kind = "dask" if scheduler is not None else "local"
@@ -300,4 +327,4 @@ def make_executor(kind: str | None = None, jobs: int = 1,
     if kind == "local":
         return LocalExecutor(jobs)
     from qsrsim.core.dask_executor import DaskExecutor
-    return DaskExecutor(jobs=jobs, scheduler=scheduler)
+    return DaskExecutor(jobs=jobs, scheduler=scheduler, side=side)

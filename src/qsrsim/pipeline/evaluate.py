@@ -73,9 +73,9 @@ from qsrsim.core.params import PARAMETERS, UNIT_SCALE
 from qsrsim.core.util import prepare_folder
 from qsrsim.describe.example import describe
 from qsrsim.learn.results import NBinsResult, nbins_model
-from qsrsim.pipeline.datasets import (BUDGET_FACTOR, TestSet, build_test_set,
+from qsrsim.pipeline.datasets import (BUDGET_FACTOR, TEST_SALT, TestSet, build_test_set,
                                       build_training, row_set)
-from qsrsim.pipeline.methods import SCORINGS, Method, default_methods, select_task
+from qsrsim.pipeline.methods import CV_FOLDS, SCORINGS, Method, default_methods, select_task
 from qsrsim.pipeline.validation import SimulatedCheck, check_in_simulation
 from qsrsim.present.report import write_evaluation, write_test_set
 
@@ -158,6 +158,10 @@ class Evaluation:
     seeds: int = 0
     train_counts: dict = field(default_factory=dict)
     """{seed: (desired, undesired)} of the largest training set."""
+    test_salt: str = TEST_SALT
+    """The salt the test set's seed is derived with (with the scene name)."""
+    cv_folds: int = CV_FOLDS
+    """Folds of the model selection's cross-validation (fewer when a class is small)."""
 
 
 def _ordered_tasks(keys):

@@ -35,6 +35,7 @@ from qsrsim.pipeline.validation import Validation, simulate_states, validate
 from qsrsim.present.record import RolloutItem, record_file
 from qsrsim.present.render import render_states
 from qsrsim.present.report import write_description, write_limits, write_run_report
+from qsrsim.present.safety import summary_line
 from qsrsim.sample.dataset import load_training
 from qsrsim.sample.label import check_sampling, describe_rollouts, label_dataset
 from qsrsim.world.scene import Scene
@@ -253,7 +254,7 @@ def finish_run(scene: Scene, d: Description, lab, out: Path, seed: int, record: 
     result.safety = safety
     write_result(result, out / "nbins.lp")
     problems = safety_mod.run_check(safety, validation, precision)
-    log(f"    fresh releases: {safety_mod.summary_line(safety)}")
+    log(f"    fresh releases: {summary_line(safety)}")
     robust = _robust(scene, d, result, out / "nbins.lp", seed, jobs, log, robust_trials)
 
     # recordings and renders

@@ -15,8 +15,6 @@ import numpy as np
 from qsrsim.core.params import ASPECTS, AUG_BIN, BIN_MUL, PARAMETERS, UNITS_SI
 from qsrsim.core.util import write_text_atomic
 from qsrsim.describe.example import conjunction
-from qsrsim.pipeline.datasets import TEST_SALT
-from qsrsim.pipeline.methods import CV_FOLDS
 from qsrsim.present.plots import plot_accuracy
 from qsrsim.present.tables import accuracy_csv, test_set_csv
 
@@ -135,7 +133,7 @@ def run_report_md(run) -> str:
               "and in a box of the state space whose measured success reaches the target; "
               "the paper's Conditions 1-3 stay available with `-c allowed_mode=paper`."]
     if getattr(run, "safety", None):
-        from qsrsim.pipeline.safety import safety_md
+        from qsrsim.present.safety import safety_md
         L += ["", "## Allowed/3 on fresh releases", ""] + safety_md(run.safety)
     L += ["", "## Validation in simulation (updated model)", ""]
     start = " & ".join(v.sval_start.get(a, "?") for a in ASPECTS) if v.sval_start else "?"
@@ -244,7 +242,7 @@ def validation_md(check, size: int) -> list[str]:
 
 def evaluation_md(ev) -> str:
     """``accuracy.md`` of a :class:`qsrsim.pipeline.evaluate.Evaluation`."""
-    scene, scoring, seeds = ev.scene, ev.scoring, ev.seeds
+    scene, scoring, seeds, folds = ev.scene, ev.scoring, ev.seeds, ev.cv_folds
     t = ev.test
     biggest = ev.sizes[-1]
     L = [f"# qsrsim evaluate: {scene.name}", "",
@@ -255,7 +253,7 @@ def evaluation_md(ev) -> str:
          f"{int(np.sum(t.y == 0))} undesired**, the first of each class in a pool of "
          f"{t.pool} samples inside the step-2 limits ({t.pool_desired} desired, "
          f"{t.pool_undesired} undesired; `test.parquet`), seed {t.seed} (derived from the "
-         f"scene name and the salt `{TEST_SALT}`; every training seed is 1..{seeds}). "
+         f"scene name and the salt `{ev.test_salt}`; every training seed is 1..{seeds}). "
          f"Pool rows equal to a training row skipped: {t.excluded}; test rows equal to a "
          "training row: 0.",
          f"- Training: per seed k = 1..{seeds} one dataset (`train-seed<k>.parquet`); the "
@@ -264,9 +262,9 @@ def evaluation_md(ev) -> str:
         L.append(f"  - seed {k}: of {biggest}, {n1} desired and {n0} undesired")
     L += ["", "## Methods", "",
           f"Each method's parameters are chosen by a grid search with stratified "
-          f"{CV_FOLDS}-fold cross-validation (shuffled, seed k; scoring `{scoring}`) on "
+          f"{folds}-fold cross-validation (shuffled, seed k; scoring `{scoring}`) on "
           "its training set only, then refitted on the whole training set. Fewer than "
-          f"{CV_FOLDS} minority instances: as many folds as there are (at least 2), else "
+          f"{folds} minority instances: as many folds as there are (at least 2), else "
           "not evaluable. StandardScaler precedes k-NN, the MLP and the SVM.", ""]
     L += ["| key | method | grid |", "|---|---|---|"]
     for m in ev.methods:

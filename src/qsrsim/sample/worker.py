@@ -34,7 +34,7 @@ from functools import cache
 from pathlib import Path
 
 from qsrsim.core.errors import InputError
-from qsrsim.core.executor import after_workers_forked, on_close_in_process
+from qsrsim.core.executor import WorkerSide, after_workers_forked, on_close_in_process
 
 #: simulators a worker keeps at most (least recently used ones are closed)
 MAX_SCENES = 8
@@ -282,6 +282,18 @@ def detach_scenes(task, found: dict[str, bytes], depth: int = 3):
         new = [detach_scenes(v, found, depth - 1) for v in task]
         return task if all(a is b for a, b in zip(new, task)) else type(task)(new)
     return task
+
+
+def preload() -> None:
+    """Import what chunks need (pybullet, clingo, ...) once, at a worker's start."""
+    import qsrsim.sample.label  # noqa: F401
+    import qsrsim.world.sim  # noqa: F401
+
+
+#: what workers apart from the client (Dask) need besides the tasks: checked
+#: to run the client's version and vocabulary, the scenes sent once to each
+WORKER_SIDE = WorkerSide(identity=client_identity, preload=preload, detach=detach_scenes,
+                         install=install_scene, uninstall=uninstall_scene)
 
 
 def worker_scene(ref: SceneRef) -> WorkerScene:
