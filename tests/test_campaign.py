@@ -8,13 +8,12 @@ import re
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pddl
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, SCENES, run_cli
+from conftest import ROOT, SCENES, run_cli, wait_until
 
 from qsrsim.learn.results import read_results
 from qsrsim.learn.safe import wilson_interval
@@ -70,9 +69,8 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
                          start_new_session=True)
     # killed once some fresh rows are on disk: round 1 and the fresh
     # releases of every pair are labelled in one schedule
-    deadline = time.time() + 400
-    while time.time() < deadline and not list(out.glob("*/fresh.parquet.parts/part-*")):
-        time.sleep(0.05)
+    wait_until(lambda: any(out.glob("*/fresh.parquet.parts/part-*")),
+               p, "fresh rows on disk", 400)
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
     finished = {k: _rows(out.glob(f"*/{k}.parquet.parts/part-*.parquet"))

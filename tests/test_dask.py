@@ -5,16 +5,15 @@ import functools
 import logging
 import os
 import signal
-import subprocess
-import sys
 import time
 
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, SCENES, run_cli
+from conftest import SCENES, frozen, popen_cli, run_cli, wait_until
 
 import qsrsim
 from qsrsim.core.errors import InputError
+from qsrsim.sample.worker import WORKER_SIDE
 
 distributed = pytest.importorskip("distributed")
 
@@ -36,7 +35,8 @@ def test_label_on_dask_gives_the_local_rows(tmp_path, cluster):
     assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
     assert pq.read_table(local).equals(pq.read_table(remote))
     from qsrsim.core.dask_executor import DaskExecutor
-    with DaskExecutor(scheduler=cluster.scheduler_address) as ex:   # leaves the cluster running
+    with DaskExecutor(scheduler=cluster.scheduler_address, side=WORKER_SIDE) as ex:
+        # leaves the cluster running
         assert ex.workers == 2
         assert list(ex.map(abs, [-3, 2, -1, 7])) == [3, 2, 1, 7]
         assert ex.submit(abs, -5).result() == 5
@@ -47,15 +47,15 @@ def test_killed_worker_chunks_redone_exactly_once(tmp_path, cluster):
     out, parts = tmp_path / "k.parquet", tmp_path / "k.parquet.parts"
     with distributed.Client(cluster) as client:
         pids = client.run(os.getpid)
-    cmd = [sys.executable, "-m", "qsrsim", "label", str(DIE), "-n", "1500", "--seed", "6",
-           "--scheduler", cluster.scheduler_address, "-o", str(out)]
-    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
-    deadline = time.time() + 180
-    while time.time() < deadline and not list(parts.glob("part-*.parquet")):
-        time.sleep(0.05)
-    assert p.poll() is None and not out.exists(), "the run finished before the kill"
-    os.kill(sorted(pids.values())[0], signal.SIGKILL)     # a worker lost mid-run
+        p = popen_cli("label", DIE, "-n", "1500", "--seed", "6", "--scheduler",
+                      cluster.scheduler_address, "-o", out)
+        wait_until(lambda: any(parts.glob("part-*.parquet")), p, "a first part file", 180)
+        # the client is stopped, so it fetches no result meanwhile: the worker
+        # killed is one running a chunk the client has not got (issue 24)
+        with frozen(p):
+            busy = sorted(w for w, keys in client.processing().items() if keys)
+            assert busy and not out.exists(), "no chunk left to lose"
+            os.kill(pids[busy[0]], signal.SIGKILL)     # a worker lost mid-run
     stdout, stderr = p.communicate(timeout=300)
     assert p.returncode == 0, stderr
     assert "1500 instances (0 resumed)" in stdout
@@ -74,7 +74,7 @@ def test_worker_of_another_version_is_refused(tmp_path, cluster):
         client.run(functools.partial(setattr, qsrsim, "__version__", "0.0.0-other"))
         try:
             with pytest.raises(InputError, match="0.0.0-other.*refusing"):
-                DaskExecutor(scheduler=cluster.scheduler_address)
+                DaskExecutor(scheduler=cluster.scheduler_address, side=WORKER_SIDE)
             r = run_cli("label", DIE, "-n", 20, "--scheduler", cluster.scheduler_address,
                         "-o", tmp_path / "x.parquet")
             assert r.returncode == 2 and "0.0.0-other" in r.stderr
@@ -111,7 +111,7 @@ def test_scene_goes_to_each_worker_once_also_to_a_worker_joining_later(cluster):
         from qsrsim.sample import worker
         return sorted(worker._INSTALLED)
 
-    with DaskExecutor(scheduler=cluster.scheduler_address) as ex:
+    with DaskExecutor(scheduler=cluster.scheduler_address, side=WORKER_SIDE) as ex:
         # what a worker receives: the reference without its payload
         assert list(ex.map(operator.attrgetter("scene.payload"), tasks)) == [b""] * 4
         assert all(v == [ref.digest] for v in ex.client.run(installed).values())

@@ -6,7 +6,9 @@ selections to fit.  The executor only moves tasks and results; it knows
 nothing of scenes.  What a worker must build once (a ``Simulator`` per
 scene) travels inside the tasks, named by a content digest, and is cached
 by the worker (see :mod:`qsrsim.sample.worker`), so the chunks of several
-scenes can share one pool.
+scenes can share one pool.  Workers that live apart get what they need
+besides the tasks through a :class:`WorkerSide` that the sampling side
+hands over.
 
 Implementations
 ---------------
@@ -30,6 +32,7 @@ import os
 import signal
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
 
 from qsrsim.core.errors import InputError
 
@@ -85,6 +88,29 @@ def check_jobs(jobs: int) -> int:
                          f"{bound} here ({JOBS_PER_CORE} per core of {os.cpu_count() or 1}, "
                          f"one per {WORKER_MEMORY // 2**20} MB of the {mem} available)")
     return jobs
+
+
+@dataclass(frozen=True)
+class WorkerSide:
+    """What workers need besides the tasks, handed to an executor by the side
+    that makes the tasks (the sampling side's: ``qsrsim.sample.worker``), so
+    the executor itself knows nothing of scenes.  Executors whose workers
+    live apart (Dask) use it; the local pool's forked workers need none.
+
+    identity : ``() -> tuple``, run on every worker; a worker whose answer
+        is not the client's is refused.
+    preload : ``() -> None`` run once on every worker (imports), or None.
+    detach : ``(task, found) -> task`` without its payloads, each added to
+        ``found`` (key -> bytes); sent once to every worker, to
+    install : ``(key, payload, holder)``, and taken back with
+    uninstall : ``(key, holder)``.
+    """
+
+    identity: Callable[[], tuple]
+    preload: Callable[[], None] | None
+    detach: Callable[[object, dict], object]
+    install: Callable[[str, bytes, str], None]
+    uninstall: Callable[[str, str], None]
 
 
 class Executor(ABC):
@@ -199,6 +225,16 @@ def _quiet_worker() -> None:
     gc.freeze()
 
 
+class _HeldInterrupt:
+    """A SIGINT handler that only notes the signal (see ``LocalExecutor._start``)."""
+
+    def __init__(self):
+        self.caught = False
+
+    def __call__(self, signum, frame) -> None:
+        self.caught = True
+
+
 class LocalExecutor(Executor):
     """``jobs`` worker processes on this machine (fork where available).
 
@@ -222,14 +258,19 @@ class LocalExecutor(Executor):
         if self._pool is None:
             import multiprocessing as mp   # not needed (nor imported) with jobs == 1
             method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-            # children inherit SIGINT ignored from the moment they exist (no
-            # window before the initializer runs); the parent's handler is back
-            # right after
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            # while the workers are forked, a Ctrl-C is held, not raised: a
+            # child forked before its initializer ran only notes it (no
+            # traceback from a half-started worker), and the parent acts on
+            # it once its own handler is back (ignoring it instead, as
+            # before issue 24, lost a Ctrl-C that landed in this window)
+            held = _HeldInterrupt()
+            previous = signal.signal(signal.SIGINT, held)
             try:
                 self._pool = mp.get_context(method).Pool(self.jobs, initializer=_quiet_worker)
             finally:
                 signal.signal(signal.SIGINT, previous)
+            if held.caught:
+                signal.raise_signal(signal.SIGINT)   # as if it came now
             if method == "fork":
                 for fn in _AFTER_FORK:
                     fn()
@@ -243,10 +284,9 @@ class LocalExecutor(Executor):
             for t in tasks:
                 yield fn(t)
             return
-        pool = self._start()
         finished = False
         try:
-            yield from pool.imap_unordered(fn, tasks, chunksize=1)
+            yield from self._start().imap_unordered(fn, tasks, chunksize=1)
             finished = True
         finally:
             if not finished:   # an error, Ctrl-C, or the caller stopped early
@@ -269,12 +309,13 @@ class LocalExecutor(Executor):
 
 
 def make_executor(kind: str | None = None, jobs: int = 1,
-                  scheduler: str | None = None) -> Executor:
+                  scheduler: str | None = None, side: WorkerSide | None = None) -> Executor:
     """The executor named on the command line.
 
     ``kind`` "local" (process pool of ``jobs``) or "dask" (a local Dask
     cluster of ``jobs`` workers, or the running cluster at ``scheduler``).
-    None means "dask" when a ``scheduler`` is given, else "local".
+    None means "dask" when a ``scheduler`` is given, else "local".  ``side``
+    is what workers apart from this process need (see :class:`WorkerSide`).
     """
     if kind is None:
         kind = "dask" if scheduler is not None else "local"
@@ -286,4 +327,4 @@ def make_executor(kind: str | None = None, jobs: int = 1,
     if kind == "local":
         return LocalExecutor(jobs)
     from qsrsim.core.dask_executor import DaskExecutor
-    return DaskExecutor(jobs=jobs, scheduler=scheduler)
+    return DaskExecutor(jobs=jobs, scheduler=scheduler, side=side)

@@ -22,9 +22,7 @@ EXIT_CHECK_FAILED = 3
 """Exit status of ``qsrsim run`` when the run fails its own check."""
 
 RULES = ("safe_box", "cond1", "cond2", "cond3", "paper")
-RULE_TEXT = {"safe_box": "default (safe boxes)", "cond1": "paper Condition 1",
-             "cond2": "paper Condition 2", "cond3": "paper Condition 3",
-             "paper": "paper mode (any of 1-3)"}
+"""The rules measured, in this order (the report says them: ``present.safety``)."""
 MIN_FRESH = 600
 """At least this many usable fresh releases are measured."""
 
@@ -62,7 +60,17 @@ def measure(result, X_int: np.ndarray, y: np.ndarray, seed=None) -> dict:
     sb = result.safe_model()
     if sb is not None:
         out["target"] = sb.target
-        out["calibration"] = sb.calibration
+        if sb.certification is not None:
+            c = sb.certification
+            out["certification"] = {
+                k: c.get(k) for k in ("prefix", "start", "draws", "desired",
+                                      "certified_draws", "certified_desired", "lower",
+                                      "alpha", "attempts", "region", "source")}
+            out["certification"]["ranked_boxes"] = int(sum(1 for r in sb.rank if r > 0))
+            out["certification"]["stages"] = \
+                ((sb.calibration or {}).get("proposal") or {}).get("stages")
+        else:
+            out["calibration"] = sb.calibration
     return out
 
 
@@ -95,40 +103,3 @@ def run_check(safety: dict, validation, target: float, nothing: str | None = Non
                             f"{upper:.3f}) is below the target {target:g}")
     return problems
 
-
-def _fmt(v, digits=3):
-    return "n/a" if v is None else f"{v:.{digits}f}"
-
-
-def safety_md(safety: dict) -> list[str]:
-    """Report lines: the per-rule table."""
-    lines = [f"Fresh releases (seed {safety.get('seed')}, never used for fitting): "
-             f"{safety['fresh']} usable, {safety['fresh_desired']} desired.", ""]
-    if "calibration" in safety:
-        c = safety["calibration"]
-        lines += [f"Default rule: target precision {safety['target']:g}, calibrated on "
-                  f"{c.get('n')} held-out instances ({c.get('source')}): "
-                  f"{c.get('allowed')} in safe boxes, {c.get('desired')} desired, "
-                  f"one-sided 95 % lower bound {_fmt(c.get('lower'))} (aim "
-                  f"{_fmt(c.get('aim'))}).", ""]
-    lines += ["| rule | allowed | desired among allowed | precision | Wilson 95 % | coverage |",
-              "|---|---|---|---|---|---|"]
-    for r in RULES:
-        f = safety["rules"][r]
-        ci = ("n/a" if f["precision"] is None
-              else f"[{f['precision_lower']:.3f}, {f['precision_upper']:.3f}]")
-        lines.append(f"| {RULE_TEXT[r]} | {f['allowed']} | {f['allowed_desired']} | "
-                     f"{_fmt(f['precision'])} | {ci} | {_fmt(f['coverage'])} |")
-    return lines
-
-
-def summary_line(safety: dict) -> str:
-    """One line: the default and the paper mode."""
-    parts = []
-    for r in ("safe_box", "paper"):
-        f = safety["rules"][r]
-        ci = ("" if f["precision"] is None
-              else f" [{f['precision_lower']:.3f}, {f['precision_upper']:.3f}]")
-        parts.append(f"{RULE_TEXT[r]}: precision {_fmt(f['precision'])}{ci}, "
-                     f"coverage {_fmt(f['coverage'])}")
-    return "; ".join(parts)
