@@ -327,6 +327,8 @@ def test_unsettled_example_is_refused(tmp_path, verb):
     assert len(lines) == 1 and "Traceback" not in r.stderr
     assert "did not come to rest within its duration (0.05 s)" in lines[0]
     assert "ends moving (falling(die))" in lines[0] and "--accept-unsettled" in lines[0]
+    # still moving at its end: a longer duration first, and the cap of sampled releases
+    assert "[example] duration = 2.05" in lines[0] and "max_duration, now 3 s" in lines[0]
 
 
 def test_accept_unsettled_goes_on(tmp_path):

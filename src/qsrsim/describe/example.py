@@ -101,6 +101,21 @@ _HINT = ("check the model's scale, friction and restitution and the release heig
          "in [example], or pass --accept-unsettled to go on with it")
 
 
+def unsettled_hint(scene: Scene, rollout: Rollout) -> str:
+    """What to change for an example that did not go right.
+
+    An example still moving at its end may only need more time: the hint
+    then names a longer ``[example] duration`` first, and that sampled
+    releases stop at ``[physics] max_duration`` however long the example ran.
+    """
+    if rollout.settled:
+        return _HINT
+    longer = max(2.0 * scene.example.duration, scene.example.duration + 2.0)
+    return (f"if it was still moving at its end, give it more time ([example] duration = "
+            f"{longer:g}; sampled releases are capped by [physics] max_duration, now "
+            f"{scene.physics.max_duration:g} s, so raise that too); else {_HINT}")
+
+
 def example_problems(scene: Scene, rollout: Rollout, holds: dict) -> list[str]:
     """What went wrong in an example that ran: [] when it went right.
 
@@ -164,7 +179,7 @@ def describe(scene: Scene, record: bool = False, accept_unsettled: bool = False)
         problems = example_problems(scene, rollout, holds)
         if problems:
             raise InputError(f"{scene.path}: the example release did not go right: it "
-                             f"{'; it '.join(problems)}; {_HINT}")
+                             f"{'; it '.join(problems)}; {unsettled_hint(scene, rollout)}")
     return Description(scene, model, rollout, facts, holds)
 
 
