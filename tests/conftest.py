@@ -42,3 +42,10 @@ shapes = [ { type = "box", size = [1.0, 0.6, 0.04], offset = [0.0, 0.0, 0.73] } 
 [example]
 z = 0.8
 """
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _decomposition_cache(tmp_path_factory):
+    """CoACD results of the tests go to a folder of the session, not ~/.cache."""
+    os.environ["QSRSIM_CACHE"] = str(tmp_path_factory.mktemp("qsrsim-cache"))
+    yield

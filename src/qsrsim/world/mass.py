@@ -17,10 +17,8 @@ pieces.
 
 from __future__ import annotations
 
-import hashlib
 import warnings
 from dataclasses import dataclass, replace
-from functools import lru_cache
 
 import numpy as np
 
@@ -28,10 +26,6 @@ from qsrsim.core.errors import SceneError
 
 #: a watertight mesh filling less than this share of its convex hull is concave
 CONCAVE_FILL = 0.98
-#: CoACD concavity threshold (smaller: more, finer parts)
-COACD_THRESHOLD = 0.05
-#: at most this many convex parts
-COACD_MAX_PARTS = 16
 
 
 class GeometryWarning(UserWarning):
@@ -115,47 +109,185 @@ def _load(shape, where):
     return mesh
 
 
-def prepare_shape(shape, where):
+def prepare_shape(shape, where, caps=None):
     """Object1's shape ready to simulate: a concave mesh gets its convex parts.
 
-    ``concave = None`` (not given) is decided from the solid: a watertight
-    mesh filling less than CONCAVE_FILL of its hull is concave.
+    A mesh made of convex pieces (OBJ objects or groups, or connected
+    components, each convex within PIECE_TOL: the hulls that object sets
+    ship) is its own decomposition.  Else ``concave = None`` (not given)
+    is decided from the solid: a watertight mesh filling less than
+    CONCAVE_FILL of its hull is concave, and CoACD decomposes it in a
+    capped child (:mod:`qsrsim.world.decompose`, ``caps``).  When CoACD
+    is missing or gives nothing within its caps, the convex hull is used
+    with one warning; a scene that asked for ``concave = true`` gets a
+    SceneError naming the mesh and the cap instead.
     """
     if shape.type != "mesh":
         return shape
     mesh = _load(shape, where)
+    if shape.concave is not False:
+        pieces = convex_pieces(shape)
+        if pieces is not None:
+            return replace(shape, concave=True, parts=pieces, parts_from="file")
     concave = shape.concave
     if concave is None:
         concave = bool(mesh.is_watertight and mesh.volume > 0
                        and mesh.volume < CONCAVE_FILL * mesh.convex_hull.volume)
     if not concave:
         return replace(shape, concave=False)
+    from qsrsim.world import decompose
+    caps = caps or decompose.default_caps()
+    asked = shape.concave is True
     try:
-        parts = convex_parts(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64))
+        parts = decompose.convex_parts(np.asarray(mesh.vertices, float),
+                                       np.asarray(mesh.faces, np.int64), caps)
     except ImportError:
-        raise SceneError(where[0], where[1], f"mesh {shape.file.name} is concave: decomposing "
-                         "it into convex parts needs CoACD (pip install 'qsrsim[decompose]'), "
-                         "or set concave = false to use its convex hull") from None
-    return replace(shape, concave=True, parts=parts)
+        if asked:
+            raise SceneError(where[0], where[1], f"mesh {shape.file.name} is concave = true: "
+                             "decomposing it into convex parts needs CoACD (pip install "
+                             "'qsrsim[decompose]'), or set concave = false to use its "
+                             "convex hull") from None
+        why = "CoACD is not installed (pip install 'qsrsim[decompose]')"
+    except decompose.DecompositionFailed as exc:
+        if asked:
+            raise SceneError(where[0], where[1], f"mesh {shape.file.name} is concave = true, "
+                             f"but its convex decomposition {exc} (caps {caps.describe()}; "
+                             "raise [decomposition] memory_mb / time_s, or set concave = "
+                             "false to use its convex hull)") from None
+        why = f"its convex decomposition {exc} (caps {caps.describe()})"
+    else:
+        return replace(shape, concave=True, parts=parts, parts_from="coacd")
+    warnings.warn(f"{where[0]}: {where[1]}: mesh {shape.file.name} is concave, but {why}: "
+                  "its convex hull is used for collision (concave = false says so "
+                  "without this warning)", GeometryWarning, stacklevel=2)
+    return replace(shape, concave=False)
 
 
-def convex_parts(vertices: np.ndarray, faces: np.ndarray) -> tuple:
-    """Convex parts (vertex arrays) of a mesh, by CoACD (cached per mesh)."""
-    key = hashlib.sha256(vertices.tobytes() + faces.tobytes()).hexdigest()
-    return _convex_parts(key, vertices.tobytes(), faces.tobytes(), len(vertices), len(faces))
+#: a piece of a mesh is convex when none of its vertices and triangle
+#: centres lies deeper below its convex hull's surface than this share of
+#: the piece's largest side (and, when it is watertight, it fills at least
+#: CONCAVE_FILL of its hull)
+PIECE_TOL = 0.01
 
 
-@lru_cache(maxsize=8)
-def _convex_parts(key, vbytes, fbytes, nv, nf) -> tuple:
-    import coacd  # optional extra: qsrsim[decompose]
-    v = np.frombuffer(vbytes, dtype=float).reshape(nv, 3)
-    f = np.frombuffer(fbytes, dtype=np.int64).reshape(nf, 3)
-    coacd.set_log_level("error")
-    parts = coacd.run_coacd(coacd.Mesh(v, f), threshold=COACD_THRESHOLD,
-                            max_convex_hull=COACD_MAX_PARTS, preprocess_mode="off",
-                            resolution=1000, mcts_iterations=60, mcts_max_depth=2,
-                            mcts_nodes=10, seed=0)
-    return tuple(np.asarray(pv, dtype=float) for pv, _ in parts)
+def _hull_depth(points: np.ndarray) -> tuple[float, float]:
+    """Deepest distance (m) of ``points`` below their convex hull's surface,
+    and the hull's largest side; (inf, 0) when they span no volume."""
+    from scipy.spatial import ConvexHull
+    try:
+        hull = ConvexHull(points)
+    except Exception:    # flat or too few points
+        return float("inf"), 0.0
+    planes = hull.equations          # n . x + d <= 0 inside
+    depth = -(points @ planes[:, :3].T + planes[:, 3]).max(axis=1)
+    return float(depth.max()), float(np.ptp(points, axis=0).max())
+
+
+def _piece_is_convex(piece) -> bool | None:
+    """Whether a piece (trimesh) is convex within PIECE_TOL; None when it
+    spans no volume."""
+    points = np.vstack([piece.vertices, piece.triangles_center])
+    depth, side = _hull_depth(points)
+    if side == 0.0 or not np.isfinite(depth):
+        return None
+    if depth > PIECE_TOL * side:
+        return False
+    if piece.is_watertight and abs(piece.volume) < CONCAVE_FILL * piece.convex_hull.volume:
+        return False
+    return True
+
+
+def _file_pieces(shape) -> list:
+    """A mesh file's objects/groups (scaled trimeshes), [] for one."""
+    from qsrsim.world.geometry import _trimesh
+    trimesh = _trimesh()
+    if shape.file.suffix.lower() != ".obj":
+        return []
+    try:
+        loaded = trimesh.load(str(shape.file), split_objects=True, split_groups=True,
+                              group_material=False, skip_materials=True)
+    except Exception:
+        return []
+    if not isinstance(loaded, trimesh.Scene) or len(loaded.geometry) < 2:
+        return []
+    pieces = [g for g in loaded.dump() if len(g.faces)]
+    for g in pieces:
+        g.apply_scale(shape.scale)
+    return pieces
+
+
+def convex_pieces(shape) -> tuple | None:
+    """The convex pieces a mesh file is made of, or None.
+
+    Pieces are the file's objects/groups (OBJ ``o``/``g``), else its
+    connected components; they count when there are at least two and each
+    is convex within PIECE_TOL (see :func:`_hull_depth`).  Pieces that
+    span no volume (a stray flat triangle) are left out.
+    """
+    from qsrsim.world.geometry import shape_mesh
+    candidates = [_file_pieces(shape)]
+    mesh = shape_mesh(shape, placed=False)
+    candidates.append(list(mesh.split(only_watertight=False)))
+    for pieces in candidates:
+        if len(pieces) < 2:
+            continue
+        kept = []
+        for piece in pieces:
+            convex = _piece_is_convex(piece)
+            if convex is False:
+                kept = None
+                break
+            if convex:
+                kept.append(np.asarray(piece.vertices, float))
+        if kept and len(kept) >= 2:
+            return tuple(kept)
+    return None
+
+
+#: voxels along the largest side when the union of pieces cannot be built
+VOXELS = 120
+
+
+def union_mass_properties(parts) -> tuple[float, np.ndarray, np.ndarray]:
+    """Volume, centre and inertia (density 1, about the centre) of the union
+    of convex parts, each point counted once where parts overlap.
+
+    The union is a boolean of the parts' hulls (manifold3d, through
+    trimesh); when that fails, a voxel grid of VOXELS cells along the
+    largest side stands in (error of the order of one cell).
+    """
+    from qsrsim.world.geometry import _trimesh
+    trimesh = _trimesh()
+    hulls = [trimesh.convex.convex_hull(p) for p in parts]
+    try:
+        union = trimesh.boolean.union(hulls, engine="manifold")
+        if union.is_watertight and union.volume > 0:
+            mp = union.mass_properties
+            return float(mp["volume"]), np.asarray(mp["center_mass"]), \
+                np.asarray(mp["inertia"])
+    except Exception:   # manifold3d missing or a degenerate hull
+        pass
+    return _voxel_mass_properties(hulls)
+
+
+def _voxel_mass_properties(hulls) -> tuple[float, np.ndarray, np.ndarray]:
+    lo = np.min([h.bounds[0] for h in hulls], axis=0)
+    hi = np.max([h.bounds[1] for h in hulls], axis=0)
+    pitch = float((hi - lo).max()) / VOXELS
+    axes = [lo[k] + pitch * (np.arange(max(int(np.ceil((hi[k] - lo[k]) / pitch)), 1)) + 0.5)
+            for k in range(3)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    inside = np.zeros(len(grid), bool)
+    for h in hulls:
+        eq = np.column_stack([h.face_normals, -(h.face_normals * h.triangles[:, 0]).sum(1)])
+        inside |= (grid @ eq[:, :3].T + eq[:, 3]).max(axis=1) <= 0
+    pts = grid[inside]
+    cell = pitch ** 3
+    V = cell * len(pts)
+    C = pts.mean(axis=0)
+    d = pts - C
+    second = cell * (d.T @ d) + V * pitch ** 2 / 12 * np.eye(3)   # each cell's own
+    return V, C, np.trace(second) * np.eye(3) - second
 
 
 def _matrix(inertia) -> np.ndarray:
@@ -199,8 +331,14 @@ def body_inertial(shapes, mass: float, urdfs, center=None, inertia=None,
 
 
 def _geometry(shapes, mass, notes) -> tuple[np.ndarray, np.ndarray]:
+    from qsrsim.world.geometry import euler_to_matrix
     parts = []
     for s in shapes:
+        if s.parts and s.parts_from == "file":   # pieces that may overlap: their union
+            R = euler_to_matrix(s.rpy)
+            V, C, I = union_mass_properties([p @ R.T + np.asarray(s.offset) for p in s.parts])
+            parts.append((V, C, I))
+            continue
         mesh, note = _solid(s)
         if note:
             notes.append(note)

@@ -78,6 +78,9 @@ class Shape:
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     parts: tuple = field(default=(), compare=False, hash=False, repr=False)
+    #: where ``parts`` come from: "file" (the mesh's own convex pieces) or
+    #: "coacd" (a decomposition); "" without parts
+    parts_from: str = field(default="", compare=False, hash=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -379,7 +382,20 @@ def _color(r: _Reader, default):
     return value
 
 
-def _body(path: Path, r: _Reader, dynamic: bool, default_color) -> Body:
+def _decomposition_caps(r: "_Reader | None"):
+    """``[decomposition]``: ``memory_mb`` and ``time_s`` of one CoACD run
+    (defaults: the environment's, else :mod:`qsrsim.world.decompose`'s)."""
+    from qsrsim.world.decompose import Caps, default_caps
+    caps = default_caps()
+    if r is None:
+        return caps
+    memory = r.number("memory_mb", caps.memory_mb, minimum=64)
+    time_s = r.number("time_s", caps.time_s, positive=True)
+    r.finish()
+    return Caps(memory_mb=memory, time_s=time_s)
+
+
+def _body(path: Path, r: _Reader, dynamic: bool, default_color, caps=None) -> Body:
     name = r.string("name", required=True, ident=True)
     raw_shapes, urdfs = _shapes(path, r, dynamic)
     # Bullet multiplies the coefficients of the two bodies in contact, so
@@ -408,7 +424,7 @@ def _body(path: Path, r: _Reader, dynamic: bool, default_color) -> Body:
         if inertia_raw is not None:
             n = 3 if isinstance(inertia_raw, list) and len(inertia_raw) == 3 else 6
             inertia = r.vector("inertia", n, positive=(n == 3))
-        shapes = tuple(massprops.prepare_shape(Shape(**d), (path, r.key("shapes")))
+        shapes = tuple(massprops.prepare_shape(Shape(**d), (path, r.key("shapes")), caps)
                        for d in raw_shapes)
         inertial = massprops.body_inertial(shapes, mass, urdfs, com, inertia,
                                            where=(path, r.key("shapes")))
@@ -510,7 +526,9 @@ def load_scene(path: str | Path) -> Scene:
             or any(a not in ASPECTS for a in aspects)):
         top.fail("label_aspects", f"expected a non-empty list drawn from p1..p5, got {aspects!r}")
 
-    o1 = _body(path, top.table_of("object1", required=True), True, (0.85, 0.1, 0.1, 1.0))
+    caps = _decomposition_caps(top.table_of("decomposition"))
+    o1 = _body(path, top.table_of("object1", required=True), True, (0.85, 0.1, 0.1, 1.0),
+               caps)
     o2 = _body(path, top.table_of("object2", required=True), False, (0.55, 0.4, 0.25, 1.0))
     if o1.name == o2.name:
         top.fail("object2.name", f"must differ from object1.name ({o1.name!r})")
