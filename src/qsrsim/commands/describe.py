@@ -14,6 +14,27 @@ HELP = "run the example simulation and print S_init and S_goal (step 1)"
 
 _SOURCES = {"primitive": "the primitive's centre", "solid": "from the solid, uniform density",
             "urdf": "the URDF's <inertial>", "scene": "the scene's center_of_mass / inertia"}
+#: where object1's mass, centre of mass and inertia came from, in words
+_FROM = {"scene": "the scene file", "urdf": "the URDF's <inertial>",
+         "solid": "the solid (uniform density)", "primitive": "pybullet's, of the primitive"}
+
+
+def mass_properties_line(scene) -> str:
+    """``mass ... from ...; centre of mass ... from ...; inertia ... from ...``."""
+    o1 = scene.object1
+    inertial = o1.inertial
+    com = ", ".join(f"{round(v, 5) + 0.0:g}" for v in inertial.center)
+    if inertial.inertia is None:
+        moments = ""
+    else:
+        import numpy as np
+        moments = " [" + ", ".join(f"{v:.3g}" for v in np.linalg.eigvalsh(
+            np.asarray(inertial.inertia))) + "] kg m^2"
+    center_from = "the primitive's centre" if inertial.source == "primitive" \
+        else _FROM[inertial.source]
+    return (f"{o1.name}: mass {o1.mass:g} kg from {_FROM[inertial.mass_source]}; centre of "
+            f"mass [{com}] m from {center_from}; inertia{moments} from "
+            f"{_FROM[inertial.inertia_source or inertial.source]}")
 
 
 def add_arguments(p):
@@ -44,6 +65,8 @@ def run(args) -> int:
         print(json.dumps({"scene": scene.name, "S_init": d.s_init, "S_goal": d.s_goal,
                           "center_of_mass": list(inertial.center) if inertial else None,
                           "center_of_mass_source": inertial.source if inertial else None,
+                          "mass_source": inertial.mass_source if inertial else None,
+                          "inertia_source": inertial.inertia_source if inertial else None,
                           "settled": d.rollout.settled,
                           "simulated_s": d.rollout.steps * scene.physics.time_step},
                          indent=2))
@@ -56,6 +79,8 @@ def run(args) -> int:
         com = ", ".join(f"{round(v, 5) + 0.0:g}" for v in inertial.center)
         print(f"{scene.object1.name}: the release parameters place its frame origin; its "
               f"centre of mass is at [{com}] m in that frame ({_SOURCES[inertial.source]})")
+    if inertial is not None:
+        print(mass_properties_line(scene))
     width = max(len(v) for v in (*d.s_init.values(), *d.s_goal.values(), "S_init"))
     print(f"{'aspect':<22} {'S_init':<{width}}  S_goal")
     for a in ASPECTS:

@@ -46,6 +46,10 @@ class Inertial:
     inertia: tuple | None
     source: str
     notes: tuple = ()
+    #: where the mass and the inertia come from ("scene", "urdf", "solid",
+    #: "primitive"; "solid" for an inertia that replaced a URDF's impossible one)
+    mass_source: str = "scene"
+    inertia_source: str = ""
 
     @property
     def default(self) -> bool:
@@ -298,28 +302,84 @@ def _matrix(inertia) -> np.ndarray:
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
+def impossible_inertia(I: np.ndarray, mass: float, side: float) -> str:
+    """Why no rigid body of ``mass`` within a bounding box whose largest side
+    is ``side`` can have inertia ``I`` (about its centre of mass), or "".
+
+    Principal moments must be positive (a solid of some volume) and obey
+    the triangle inequality (I1 + I2 >= I3: the second moments are sums of
+    squares); and none can exceed mass * side^2: a moment is the mass times
+    the mean of dx^2 + dy^2 over the body, and the mean of dx^2 about the
+    mean of a spread within one side is at most side^2 / 4, so the true
+    limit is mass * side^2 / 2; the test leaves a factor 2 for the
+    geometry's rounding.  Relative tolerance 1e-6.
+    """
+    vals = np.linalg.eigvalsh((np.asarray(I, float) + np.asarray(I, float).T) / 2)
+    top = float(vals.max())
+    if vals.min() <= 1e-12 * max(top, 1e-30):
+        return "a principal moment is not positive"
+    if vals[0] + vals[1] < vals[2] * (1 - 1e-6):
+        return (f"its principal moments {_fmt(vals)} break the triangle inequality "
+                f"({vals[0]:.3g} + {vals[1]:.3g} < {vals[2]:.3g})")
+    bound = mass * side ** 2
+    if top > bound * (1 + 1e-6):
+        return (f"its largest principal moment {top:.3g} kg m^2 exceeds mass x (largest "
+                f"side)^2 = {mass:g} kg x ({side:.3g} m)^2 = {bound:.3g} kg m^2")
+    return ""
+
+
+def _fmt(values) -> str:
+    return "[" + ", ".join(f"{v:.3g}" for v in values) + "]"
+
+
+def _largest_side(shapes) -> float:
+    """Largest side (m) of the bounding box of the shapes' collision geometry."""
+    from qsrsim.world.geometry import shape_mesh
+    pts = np.vstack([np.asarray(shape_mesh(s).vertices) for s in shapes])
+    return float(np.ptp(pts, axis=0).max())
+
+
 def body_inertial(shapes, mass: float, urdfs, center=None, inertia=None,
-                  where=("scene", "shapes")) -> Inertial:
-    """Object1's centre of mass and inertia (see the module docstring)."""
+                  where=("scene", "shapes"), mass_source="scene",
+                  keep_urdf_inertia=False) -> Inertial:
+    """Object1's centre of mass and inertia (see the module docstring).
+
+    A URDF inertia that no rigid body of that mass and collision extent can
+    have (:func:`impossible_inertia`: the placeholders that model sets
+    ship, e.g. 1 kg m^2 for a 0.1 kg brick) is replaced by the solid's,
+    with one warning, unless ``keep_urdf_inertia``.
+    """
     notes = []
     single = len(shapes) == 1 and shapes[0].type in ("box", "sphere", "cylinder") \
         and not any(shapes[0].offset) and not any(shapes[0].rpy) and not urdfs
     if single and center is None and inertia is None:
-        return Inertial(center=(0.0, 0.0, 0.0), inertia=None, source="primitive")
+        return Inertial(center=(0.0, 0.0, 0.0), inertia=None, source="primitive",
+                        mass_source=mass_source, inertia_source="primitive")
     urdf = urdfs[0] if len(urdfs) == 1 and len(shapes) == len(urdfs[0].shapes) else None
     if urdf is not None and urdf.center is not None:
         c = np.asarray(urdf.center, float)
         I = np.asarray(urdf.inertia, float) * (mass / urdf.mass)
-        source = "urdf"
-        if not np.any(I):  # an <inertial> with zero inertia: the solid's
-            I = _geometry(shapes, mass, notes)[1]
+        source = inertia_source = "urdf"
+        problem = "" if keep_urdf_inertia or not np.any(I) else \
+            impossible_inertia(I, mass, _largest_side(shapes))
+        if not np.any(I) or problem:   # zero or impossible: the solid's, about c
+            sc, sI = _geometry(shapes, mass, notes)
+            d = sc - c
+            if problem:
+                notes.append(f"{urdf.file.name}: the <inertial> inertia (principal moments "
+                             f"{_fmt(np.linalg.eigvalsh(I))} kg m^2 at {mass:g} kg) is no "
+                             f"rigid body's: {problem}; the solid's "
+                             f"{_fmt(np.linalg.eigvalsh(sI))} kg m^2 is used "
+                             "(keep_urdf_inertia = true keeps the file's)")
+            I = sI + mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+            inertia_source = "solid"
     else:
         c, I = _geometry(shapes, mass, notes)
-        source = "solid"
+        source = inertia_source = "solid"
     if center is not None:
         c, source = np.asarray(center, float), "scene"
     if inertia is not None:
-        I, source = _matrix(inertia), "scene"
+        I, inertia_source = _matrix(inertia), "scene"
         if np.any(np.linalg.eigvalsh(I) <= 0):
             raise SceneError(where[0], where[1].rsplit(".", 1)[0] + ".inertia",
                              "expected a positive definite inertia")
@@ -327,7 +387,8 @@ def body_inertial(shapes, mass: float, urdfs, center=None, inertia=None,
         warnings.warn(f"{where[0]}: {where[1]}: {n}", GeometryWarning, stacklevel=2)
     return Inertial(center=tuple(float(x) for x in c),
                     inertia=tuple(map(tuple, np.asarray(I, float).tolist())),
-                    source=source, notes=tuple(notes))
+                    source=source, notes=tuple(notes), mass_source=mass_source,
+                    inertia_source=inertia_source)
 
 
 def _geometry(shapes, mass, notes) -> tuple[np.ndarray, np.ndarray]:

@@ -413,10 +413,12 @@ def _body(path: Path, r: _Reader, dynamic: bool, default_color, caps=None) -> Bo
         from qsrsim.world import mass as massprops
         urdf_mass = sum(u.mass for u in urdfs if u.mass is not None) if urdfs else None
         mass = r.number("mass", None, positive=True)
+        mass_source = "scene"
         if mass is None:
             if not urdf_mass:
                 r.fail("mass", "missing (required unless a URDF shape gives an <inertial> mass)")
-            mass = urdf_mass
+            mass, mass_source = urdf_mass, "urdf"
+        keep_inertia = r.boolean("keep_urdf_inertia", False)
         markers = r.integer("markers", 200, minimum=20)
         com = r.vector("center_of_mass", 3, None)
         inertia_raw = r.table.get("inertia")
@@ -427,7 +429,9 @@ def _body(path: Path, r: _Reader, dynamic: bool, default_color, caps=None) -> Bo
         shapes = tuple(massprops.prepare_shape(Shape(**d), (path, r.key("shapes")), caps)
                        for d in raw_shapes)
         inertial = massprops.body_inertial(shapes, mass, urdfs, com, inertia,
-                                           where=(path, r.key("shapes")))
+                                           where=(path, r.key("shapes")),
+                                           mass_source=mass_source,
+                                           keep_urdf_inertia=keep_inertia)
         body = Body(name=name, shapes=shapes, mass=mass, markers=markers,
                     inertial=inertial, **common)
     else:
