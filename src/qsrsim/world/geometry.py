@@ -127,9 +127,27 @@ def euler_to_quat(rpy) -> np.ndarray:
 # ----------------------------------------------------------------------
 # shapes as meshes
 
+#: loggers of the model-file libraries: their parser messages ("Unsupported
+#: version '0.0' ... Using different parsing approach.", a missing
+#: material) say nothing a user of qsrsim can act on, and qsrsim reports
+#: what matters about a model as its own one-line errors and warnings
+LIBRARY_LOGGERS = ("yourdfpy", "trimesh", "lxml")
+
+
+def quiet_libraries() -> None:
+    """Keep the log output of the model-file libraries off the terminal."""
+    import logging
+    for name in LIBRARY_LOGGERS:
+        logger = logging.getLogger(name)
+        if not logger.handlers:
+            logger.addHandler(logging.NullHandler())
+        logger.propagate = False
+
+
 def _trimesh():
     """trimesh, imported on first use: scenes made of boxes never need it
     on the way to a dataset (it takes about half a second to import)."""
+    quiet_libraries()
     import trimesh
     return trimesh
 

@@ -365,14 +365,15 @@ def body_inertial(shapes, mass: float, urdfs, center=None, inertia=None,
         if not np.any(I) or problem:   # zero or impossible: the solid's, about c
             sc, sI = _geometry(shapes, mass, notes)
             d = sc - c
+            solid = sI + mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
             if problem:
                 notes.append(f"{urdf.file.name}: the <inertial> inertia (principal moments "
                              f"{_fmt(np.linalg.eigvalsh(I))} kg m^2 at {mass:g} kg) is no "
                              f"rigid body's: {problem}; the solid's "
-                             f"{_fmt(np.linalg.eigvalsh(sI))} kg m^2 is used "
-                             "(keep_urdf_inertia = true keeps the file's)")
-            I = sI + mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
-            inertia_source = "solid"
+                             f"{_fmt(np.linalg.eigvalsh(solid))} kg m^2 (about the URDF's "
+                             "centre of mass) is used (keep_urdf_inertia = true keeps "
+                             "the file's)")
+            I, inertia_source = solid, "solid"
     else:
         c, I = _geometry(shapes, mass, notes)
         source = inertia_source = "solid"

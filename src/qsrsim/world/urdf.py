@@ -99,8 +99,9 @@ def read_urdf(file: Path, scale, offset, rpy, where, rigid: bool) -> UrdfModel:
     where : (scene path, key) named by errors
     rigid : refuse moving joints (object1)
     """
+    from qsrsim.world.geometry import euler_to_matrix, quiet_libraries
+    quiet_libraries()
     import yourdfpy
-    from qsrsim.world.geometry import euler_to_matrix
     path, key = where
 
     def fail(problem):
