@@ -5,7 +5,8 @@
 % Input: holds(init,_,_) of the description files, the init measurements
 % position/5, lowest/3, euler/5, lin_vel/5, ang_vel/5, lin_sign/5 and
 % ang_sign/5 (linear_velocity.lp, angular_velocity.lp), the scene facts
-% top_height/2 and surface_extent/5, param/1 (params.lp) and
+% top_height/2, surface_extent/5 and, for containers, floor_height/2,
+% interior_extent/5 and footprint_radius/2, param/1 (params.lp) and
 % contact_tol (connectedness.lp).  Load with the description files.
 %
 % Each rule contributes a bound(P,Lo,Hi,Why) naming the init predicate
@@ -26,6 +27,9 @@ Lowest height (mm) of object1's lowest point above object2's top (or
 rim) when P1 is over/over_edge.  Default 10.
 *%
 #const z_above_lo = 10.
+
+#defined interior_extent/5.
+#defined footprint_radius/2.
 
 %*! z_above_hi
 Highest height (mm) of object1's lowest point above object2's top (or
@@ -111,10 +115,19 @@ p1_placed(over(O1,O2),O2,above) :- holds(init,p1,over(O1,O2)).
 p1_placed(over_edge(O1,O2),O2,above) :- holds(init,p1,over_edge(O1,O2)).
 p1_placed(on(O1,O2),O2,level) :- holds(init,p1,on(O1,O2)).
 
+%*! p1_inside(Why,O2)
+The init P1 predicate Why puts object1 inside container O2, whose free
+floor (interior_extent/5) and object1's reach (footprint_radius/2) are
+measured.
+*%
+p1_inside(inside(O1,O2),O2) :- holds(init,p1,inside(O1,O2)),
+    interior_extent(O2,_,_,_,_), footprint_radius(O1,_).
+
 %*! p1_is_placed(Why)
-Why is one of the P1 predicates of p1_placed/3.
+Why is one of the P1 predicates of p1_placed/3 or p1_inside/2.
 *%
 p1_is_placed(Why) :- p1_placed(Why,_,_).
+p1_is_placed(Why) :- p1_inside(Why,_).
 
 %*! bound(P,Lo,Hi,Why)
 The init predicate (or reason) Why bounds parameter P to [Lo,Hi].
@@ -144,6 +157,26 @@ sampler keeps the origin inside object2's surface outline shrunk by
 M = edge_margin (mm), not only inside the extent's box.
 *%
 xy_outline(O2,edge_margin) :- p1_placed(_,O2,_).
+
+% inside a container: x, y within its free floor, kept object1's reach R
+% (footprint_radius/2, its farthest point from its origin) from the
+% floor's edges, so that no orientation puts it into a wall; the lowest
+% point between the floor plus z_above_lo and just under the rim (the
+% in_band of connectedness.lp: below R - contact_tol), as for over
+bound(x,X0+R,X1-R,Why) :- p1_inside(Why,O2), interior_extent(O2,X0,X1,_,_),
+    footprint_radius(_,R).
+bound(y,Y0+R,Y1-R,Why) :- p1_inside(Why,O2), interior_extent(O2,_,_,Y0,Y1),
+    footprint_radius(_,R).
+bound(z,F+D+z_above_lo,H+D-contact_tol-1,Why) :- p1_inside(Why,O2),
+    floor_height(O2,F), top_height(O2,H), init_pose(_,_,_,_,D).
+lowest_limit(F+z_above_lo,H-contact_tol-1) :- match_init = 1, p1_inside(_,O2),
+    floor_height(O2,F), top_height(O2,H).
+
+%*! xy_interior(O2,M)
+x and y come from container O2's free floor: the sampler keeps the
+origin inside its outline shrunk by M (mm, object1's reach).
+*%
+xy_interior(O2,R) :- p1_inside(_,O2), footprint_radius(_,R).
 
 % every other P1 predicate: a box around the init position
 bound(x,X-pos_band,X+pos_band,Why) :- holds(init,p1,Why),

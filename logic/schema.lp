@@ -57,6 +57,17 @@ the rim of a container.
 Height (mm) of the inner floor of a container (containers only).
 *%
 
+%*! interior_extent(O2,Xmin,Xmax,Ymin,Ymax)
+Axis-aligned xy bounding box (mm) of a container's free floor: its
+floor's outline less the walls above it (containers only).
+*%
+
+%*! footprint_radius(O1,R)
+Distance (mm, rounded up) of object1's farthest hull point from its
+origin: how far it reaches in xy in any orientation (given with
+interior_extent/5).
+*%
+
 %*! surface_extent(O2,Xmin,Xmax,Ymin,Ymax)
 Axis-aligned xy bounding box (mm) of object2's surface markers.
 *%

@@ -10,3 +10,4 @@
 % the lowest point's band and the outline x, y keep to (limits.lp)
 #show lowest_limit/2.
 #show xy_outline/2.
+#show xy_interior/2.

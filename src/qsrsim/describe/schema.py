@@ -11,6 +11,8 @@ the number of facts and terms, and a batch has thousands of states.
 
 from __future__ import annotations
 
+import numpy as np
+
 from qsrsim.core.asp import AREA_BOUND, INT_BOUND, check_int
 from qsrsim.core.params import AREA_SCALE, UNIT_SCALE
 from qsrsim.world.measure import (MEASURE_COLUMNS, BodyState, SceneModel, measure,
@@ -62,6 +64,11 @@ def scene_facts(model: SceneModel) -> str:
     ]
     if s.floor is not None:
         lines.append(f"floor_height({o2},{mm(s.floor)}).")
+    if getattr(s, "interior", None) is not None:
+        x0, y0, x1, y1 = s.interior.bounds
+        lines.append(f"interior_extent({o2},{mm(x0)},{mm(x1)},{mm(y0)},{mm(y1)}).")
+        reach = float(np.linalg.norm(model.hull_points, axis=1).max())
+        lines.append(f"footprint_radius({o1},{int(np.ceil(reach * UNIT_SCALE))}).")
     ext = [mm(v) for v in (xs.min(), xs.max(), ys.min(), ys.max())]
     _check_range(f"object2 {o2}", [("top_height", mm(s.height)),
                                    ("surface_extent", max(ext, key=abs)),

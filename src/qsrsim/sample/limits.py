@@ -93,6 +93,13 @@ def compute_limits(description) -> Limits:
         if outline.is_empty:
             raise InputError(f"{description.scene.path}: edge_margin {margin * 1000:g} mm "
                              "leaves nothing of object2's surface to release over")
+    for s in asp.atoms(symbols, "xy_interior", 2):
+        reach = s.arguments[1].number / 1000.0
+        outline = model.surface.interior.buffer(-reach, join_style="mitre")
+        if outline.is_empty or outline.geom_type != "Polygon":
+            raise InputError(f"{description.scene.path}: {model.object1} reaches "
+                             f"{reach * 1000:g} mm from its origin, more than the free floor "
+                             f"of {model.object2} leaves room for inside it")
     points = np.asarray(model.hull_points, dtype=float)
     if lowest is not None:
         # z spans what the orientations in the limits need: the lowest

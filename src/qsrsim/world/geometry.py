@@ -453,6 +453,9 @@ class Surface:
     hull : shapely Polygon, convex hull of the xy projection of the rim/top
     outline : shapely Polygon, the real xy outline of a support's top (holes
         filled), or of a container's rim hull
+    interior : shapely Polygon, a container's free floor: the floor's outline
+        less the xy projections of the walls above it (what is open between
+        floor and rim), or None
     """
 
     markers: Markers
@@ -460,6 +463,7 @@ class Surface:
     floor: float | None
     hull: "shapely.Polygon"
     outline: "shapely.Polygon | None" = None
+    interior: "shapely.Polygon | None" = None
 
 
 #: a triangle whose normal's z exceeds this faces up enough to be floor
@@ -522,6 +526,31 @@ def _container_surfaces(body: Body, mesh, surfaces: dict):
     return top_h, top, float(low), geom
 
 
+def container_interior(mesh, floor: float, floor_geom) -> "shapely.Polygon | None":
+    """The open part of a container's floor (xy, m), see :class:`Surface`.
+
+    The walls are the triangles that face sideways or down (normal z below
+    FLOOR_COS) and reach higher than 2 mm above the floor; what of the
+    floor's outline their xy projections leave free is the interior (its
+    largest piece).  Walls that lean inwards thus narrow it to their
+    overhang; walls that lean outwards leave the floor whole.
+    """
+    tris = mesh.triangles
+    wall = (mesh.face_normals[:, 2] < FLOOR_COS) & (tris[:, :, 2].max(axis=1) > floor + 2e-3)
+    walls = [Polygon(t[:, :2]) for t in tris[wall]]
+    walls = [w for w in walls if w.is_valid and w.area > 0]
+    free = floor_geom if not walls else floor_geom.difference(
+        unary_union(shapely.buffer(walls, 1e-9, join_style="mitre")))
+    if free.is_empty:
+        return None
+    if free.geom_type == "MultiPolygon" or free.geom_type == "GeometryCollection":
+        polys = [g for g in getattr(free, "geoms", []) if g.geom_type == "Polygon"]
+        if not polys:
+            return None
+        free = max(polys, key=lambda g: g.area)
+    return free if free.geom_type == "Polygon" and free.area > 0 else None
+
+
 def object2_surface(body: Body) -> Surface:
     """Markers on the boundary of object2's concerned surface (world frame).
 
@@ -539,7 +568,9 @@ def object2_surface(body: Body) -> Surface:
         markers = Markers(points=np.vstack([rim, fl]),
                           faces=np.concatenate([np.zeros(n_rim, int), np.ones(n - n_rim, int)]))
         pts = rim
+        interior = container_interior(mesh, floor, floor_geom)
     else:
+        interior = None
         if not surfaces:
             raise GeometryError(f"object2 {body.name!r} has no upward-facing surface "
                                 "(nothing to release over; check its shapes and their rpy)")
@@ -554,7 +585,7 @@ def object2_surface(body: Body) -> Surface:
         biggest = max(top.geoms, key=lambda g: g.area) if top.geom_type == "MultiPolygon" else top
         outline = Polygon(biggest.exterior)
     return Surface(markers=markers, height=float(top_h), floor=floor, hull=hull,
-                   outline=outline)
+                   outline=outline, interior=interior)
 
 
 # ----------------------------------------------------------------------

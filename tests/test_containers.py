@@ -1,0 +1,84 @@
+"""Containers' interiors and URDF supports and containers (issue 22,
+items 6 and 7).  The URDFs are under tests/data/urdf, written for these
+tests: a tray with slanted walls, a table top of several boxes, a shelf
+board on a world link through a fixed joint."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from qsrsim.core import asp
+from qsrsim.core.params import ASPECTS
+from qsrsim.describe import schema
+from qsrsim.describe.example import describe, holds_by_state
+from qsrsim.describe.vocabulary import DESCRIPTION_FILES
+from qsrsim.sample.limits import compute_limits
+from qsrsim.world.measure import BodyState
+from qsrsim.world.scene import load_scene
+from qsrsim.world.sim import PENETRATION, Simulator
+
+DATA = Path(__file__).parent / "data" / "urdf"
+
+
+def start_holds(d, states: np.ndarray) -> list[dict]:
+    """The predicates of each start state (no physics: measured where the
+    sampler puts object1, decided by the description files in one grounding)."""
+    facts = schema.scene_facts(d.model) + "".join(
+        schema.state_facts(f"initial({i})", d.model, BodyState.from_params(s))
+        for i, s in enumerate(states))
+    symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES, d.scene.logic), facts,
+                        d.scene.consts)
+    by_state = holds_by_state(symbols)
+    return [by_state.get(f"initial({i})", {}) for i in range(len(states))]
+
+
+@pytest.fixture(scope="module")
+def tray():
+    scene = load_scene(DATA / "brick_tray.toml")
+    d = describe(scene)
+    return scene, d, compute_limits(d)
+
+
+def test_slanted_tray_interior_is_its_floor(tray):
+    scene, d, _ = tray
+    s = d.model.surface
+    # the floor: 30 x 20 cm, its top 1 cm above the ground; the walls lean
+    # outwards, so nothing of them is over it
+    assert s.floor == pytest.approx(0.01, abs=1e-6)
+    assert s.interior.bounds == pytest.approx((-0.15, -0.10, 0.15, 0.10), abs=1e-6)
+    assert s.interior.area == pytest.approx(0.30 * 0.20, rel=1e-4)
+    # the rim: the walls' top edges, 7 cm up a 20 degree slant from the floor
+    top = 0.01 + 0.07 * np.cos(np.radians(20)) + 0.008 * np.sin(np.radians(20))
+    assert s.height == pytest.approx(top, abs=1e-3)
+    assert d.s_init["p1"] == "inside(brick,tray)"
+
+
+def test_limits_inside_follow_the_interior(tray):
+    _, d, lim = tray
+    # x, y: the floor shrunk by the brick's reach (its corner is
+    # sqrt(30^2 + 15^2 + 15^2) = 36.74 mm from its centre, rounded up to 37)
+    assert lim.lo[0] == -150 + 37 and lim.hi[0] == 150 - 37
+    assert lim.lo[1] == -100 + 37 and lim.hi[1] == 100 - 37
+    # lowest point from the floor + z_above_lo (10 mm) to just under the rim
+    rim = int(round(d.model.surface.height * 1000))
+    assert lim.lowest == (10 + 10, rim - 5 - 1)
+    assert lim.outline.bounds == pytest.approx((-0.113, -0.063, 0.113, 0.063), abs=1e-6)
+
+
+def test_3000_starts_inside_the_tray_do_not_penetrate_and_match_s_init(tray):
+    scene, d, lim = tray
+    states = lim.sample(3000, seed=0)
+    with Simulator(scene, updated=True) as sim:
+        depths = []
+        for s in states:
+            sim.reset(s)
+            depths.append(sim.penetration())
+    assert max(depths) <= PENETRATION, max(depths)       # none starts inside a wall
+    holds = start_holds(d, states)
+    match = np.mean([all(h.get(a) == d.s_init[a] for a in ASPECTS) for h in holds])
+    inside = np.mean([h.get("p1") == "inside(brick,tray)" for h in holds])
+    assert inside == 1.0
+    assert match >= 0.95, match
