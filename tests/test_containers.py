@@ -50,8 +50,9 @@ def test_slanted_tray_interior_is_its_floor(tray):
     assert s.floor == pytest.approx(0.01, abs=1e-6)
     assert s.interior.bounds == pytest.approx((-0.15, -0.10, 0.15, 0.10), abs=1e-6)
     assert s.interior.area == pytest.approx(0.30 * 0.20, rel=1e-4)
-    # the rim: the walls' top edges, 7 cm up a 20 degree slant from the floor
-    top = 0.01 + 0.07 * np.cos(np.radians(20)) + 0.008 * np.sin(np.radians(20))
+    # the rim: the walls' inner top edges, 7 cm up a 20 degree slant from the
+    # floor's edge (the outer edges lie 8 mm x sin 20 degrees lower)
+    top = 0.01 + 0.07 * np.cos(np.radians(20))
     assert s.height == pytest.approx(top, abs=1e-3)
     assert d.s_init["p1"] == "inside(brick,tray)"
 
