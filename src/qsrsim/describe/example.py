@@ -163,6 +163,7 @@ def describe(scene: Scene, record: bool = False, accept_unsettled: bool = False)
         model = SceneModel.from_scene(scene)
     except GeometryError as exc:
         raise SceneError(scene.path, None, str(exc)) from None
+    check_size(scene, model)
     rollout = run_example(scene, record=record)
     if not rollout.ok:
         if rollout.reason == "penetrating":
@@ -181,6 +182,25 @@ def describe(scene: Scene, record: bool = False, accept_unsettled: bool = False)
             raise InputError(f"{scene.path}: the example release did not go right: it "
                              f"{'; it '.join(problems)}; {unsettled_hint(scene, rollout)}")
     return Description(scene, model, rollout, facts, holds)
+
+
+#: object1 reaching across more than this many times object2's surface
+#: (its larger side) is not an object to release over it
+TOO_LARGE = 2.0
+
+
+def check_size(scene: Scene, model: SceneModel) -> None:
+    """InputError when object1 is far larger than object2's surface (a
+    ground plane, a model in millimetres): nothing could be released over."""
+    lo_x, lo_y, hi_x, hi_y = model.surface.hull.bounds
+    room = max(hi_x - lo_x, hi_y - lo_y)
+    size = 2 * float(max(model.half_size[0], model.half_size[1]))
+    if size > TOO_LARGE * room:
+        meshes = [s for s in scene.object1.shapes if s.file is not None]
+        what = f"; is its mesh {meshes[0].file.name} in other units? check its scale" \
+            if meshes else "; check the sizes in [object1] shapes"
+        raise InputError(f"{scene.path}: {scene.object1.name} is {size:.3g} m across, far "
+                         f"larger than {scene.object2.name}'s surface ({room:.3g} m){what}")
 
 
 def penetration_hint(scene: Scene, model: SceneModel, rollout: Rollout) -> str:

@@ -112,7 +112,11 @@ def read_urdf(file: Path, scale, offset, rpy, where, rigid: bool) -> UrdfModel:
                                    build_collision_scene_graph=False, load_meshes=False,
                                    load_collision_meshes=False)
     except Exception as exc:  # lxml / yourdfpy errors of a malformed file
-        fail(f"cannot read URDF {file.name}: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if "Unknown tag: plane" in text:
+            fail(f"URDF {file.name}: its collision geometry is a <plane>, infinite: far "
+                 "larger than any object2 (and not a solid qsrsim can use)")
+        fail(f"cannot read URDF {file.name}: {text}")
     robot = model.robot
     links = {link.name: link for link in robot.links}
     if not links:
