@@ -34,6 +34,8 @@ TABLE_SIZE = 1.2
 TABLE_TOP = 0.75
 #: lowest point of the model above the table top (m), within 2-5 cm
 DROP = 0.035
+#: s of the example (a model that tips over may take a while to rest)
+DURATION = 6.0
 #: kg, for models that give no mass
 MASS = 0.1
 #: top-level OBJ files larger than this (m, largest side) are not objects to release
@@ -161,7 +163,7 @@ name = "table"
 shapes = [ {{ type = "box", size = [{TABLE_SIZE}, {TABLE_SIZE}, 0.04], offset = [0, 0, {TABLE_TOP - 0.02}] }} ]
 [example]
 z = {z!r}
-duration = 3.0
+duration = {DURATION}
 '''
 
 

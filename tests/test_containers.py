@@ -83,3 +83,58 @@ def test_3000_starts_inside_the_tray_do_not_penetrate_and_match_s_init(tray):
     inside = np.mean([h.get("p1") == "inside(brick,tray)" for h in holds])
     assert inside == 1.0
     assert match >= 0.95, match
+
+
+# ------------------------------------------------ URDF supports and containers
+
+def urdf_scene(folder, urdf: str, kind: str, z: float) -> Path:
+    path = folder / "s.toml"
+    path.write_text(f'''name = "s"
+[object1]
+name = "die"
+mass = 0.02
+shapes = [ {{ type = "box", size = [0.04, 0.04, 0.04] }} ]
+[object2]
+name = "stand"
+kind = "{kind}"
+shapes = [ {{ type = "urdf", file = "{(DATA / urdf).as_posix()}" }} ]
+[example]
+z = {z}
+''')
+    return path
+
+
+def test_urdf_world_link_and_fixed_joint_is_a_support(tmp_path):
+    scene = load_scene(urdf_scene(tmp_path, "shelf_world.urdf", "support", 0.55))
+    d = describe(scene)
+    s = d.model.surface
+    # the board's top: 0.5 m + 1 cm, 60 x 30 cm around the joint's origin
+    assert s.height == pytest.approx(0.51, abs=1e-9)
+    assert s.outline.bounds == pytest.approx((-0.3, -0.15, 0.3, 0.15), abs=1e-6)
+    assert s.outline.area == pytest.approx(0.18, rel=1e-6)
+    assert d.s_init["p1"] == "over(die,stand)" and d.s_goal["p1"] == "on(die,stand)"
+
+
+def test_urdf_top_of_several_boxes_is_one_outline(tmp_path):
+    from qsrsim.world.geometry import object2_surface
+    scene = load_scene(urdf_scene(tmp_path, "table_boxes.urdf", "support", 0.8))
+    s = object2_surface(scene.object2)
+    # three boards edge to edge: one 90 x 60 cm top at 0.75 m (not the
+    # largest board alone, not the legs)
+    assert s.height == pytest.approx(0.75, abs=1e-9)
+    assert s.outline.bounds == pytest.approx((-0.45, -0.3, 0.45, 0.3), abs=1e-6)
+    assert s.outline.area == pytest.approx(0.54, rel=1e-6)
+
+
+def test_urdf_tray_with_slanted_walls_rim_and_floor(tray):
+    _, d, _ = tray
+    s = d.model.surface
+    # the rim's hull: the walls' inner top edges, 7 cm x sin 20 degrees
+    # beyond the floor's edges; each wall runs 8 mm + 7 cm x sin 20 degrees
+    # past the corners, so the hull reaches 8 mm further
+    out = 0.07 * np.sin(np.radians(20))
+    x0, y0, x1, y1 = s.hull.bounds
+    for lo, hi, half in ((x0, x1, 0.15), (y0, y1, 0.10)):
+        assert half + out - 1e-3 <= hi <= half + out + 0.008 + 1e-3
+        assert -half - out - 0.008 - 1e-3 <= lo <= -half - out + 1e-3
+    assert s.floor == pytest.approx(0.01, abs=1e-6)

@@ -68,6 +68,10 @@ def test_the_bound_and_the_triangle_inequality_worked_by_hand():
     assert "exceeds" in impossible_inertia(np.eye(3), 0.1, 0.06)
     # 1e-5 + 1e-5 < 3e-5
     assert "triangle" in impossible_inertia(np.diag([1e-5, 1e-5, 3e-5]), 0.1, 0.06)
+    # short of it by 0.17 % (CAD rounding, within TRIANGLE_TOL = 1 %) is kept,
+    # by 3.3 % is not
+    assert impossible_inertia(np.diag([1e-5, 1.995e-5, 3e-5]), 0.1, 0.06) == ""
+    assert "triangle" in impossible_inertia(np.diag([1e-5, 1.9e-5, 3e-5]), 0.1, 0.06)
     # a flat plate of the same extent: I3 = I1 + I2 exactly is possible
     assert impossible_inertia(np.diag([1e-5, 2e-5, 3e-5]), 0.1, 0.06) == ""
     assert "not positive" in impossible_inertia(np.diag([1.0, 1.0, 0.0]), 0.1, 0.06)

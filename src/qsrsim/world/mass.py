@@ -172,6 +172,9 @@ def prepare_shape(shape, where, caps=None):
 #: the piece's largest side (and, when it is watertight, it fills at least
 #: CONCAVE_FILL of its hull)
 PIECE_TOL = 0.01
+#: a mesh of more pieces than this is not a set of hulls (a scene's
+#: thousands of triangles soups): it is not split
+MAX_PIECES = 256
 
 
 def _hull_depth(points: np.ndarray) -> tuple[float, float]:
@@ -212,7 +215,7 @@ def _file_pieces(shape) -> list:
                               group_material=False, skip_materials=True)
     except Exception:
         return []
-    if not isinstance(loaded, trimesh.Scene) or len(loaded.geometry) < 2:
+    if not isinstance(loaded, trimesh.Scene) or not 2 <= len(loaded.geometry) <= MAX_PIECES:
         return []
     pieces = [g for g in loaded.dump() if len(g.faces)]
     for g in pieces:
@@ -229,9 +232,13 @@ def convex_pieces(shape) -> tuple | None:
     span no volume (a stray flat triangle) are left out.
     """
     from qsrsim.world.geometry import shape_mesh
+    from qsrsim.world.geometry import _trimesh
     candidates = [_file_pieces(shape)]
     mesh = shape_mesh(shape, placed=False)
-    candidates.append(list(mesh.split(only_watertight=False)))
+    labels = _trimesh().graph.connected_component_labels(mesh.face_adjacency,
+                                                          node_count=len(mesh.faces))
+    if 2 <= int(labels.max()) + 1 <= MAX_PIECES:
+        candidates.append(list(mesh.split(only_watertight=False)))
     for pieces in candidates:
         if len(pieces) < 2:
             continue
@@ -302,6 +309,12 @@ def _matrix(inertia) -> np.ndarray:
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
+#: principal moments may break the triangle inequality by this share of
+#: the largest (the rounding of inertias exported from CAD, e.g. xarm's
+#: link2 in pybullet_data, 0.7 % short) before they count as impossible
+TRIANGLE_TOL = 0.01
+
+
 def impossible_inertia(I: np.ndarray, mass: float, side: float) -> str:
     """Why no rigid body of ``mass`` within a bounding box whose largest side
     is ``side`` can have inertia ``I`` (about its centre of mass), or "".
@@ -312,13 +325,14 @@ def impossible_inertia(I: np.ndarray, mass: float, side: float) -> str:
     the mean of dx^2 + dy^2 over the body, and the mean of dx^2 about the
     mean of a spread within one side is at most side^2 / 4, so the true
     limit is mass * side^2 / 2; the test leaves a factor 2 for the
-    geometry's rounding.  Relative tolerance 1e-6.
+    geometry's rounding.  Relative tolerance 1e-6 (TRIANGLE_TOL for the
+    triangle inequality).
     """
     vals = np.linalg.eigvalsh((np.asarray(I, float) + np.asarray(I, float).T) / 2)
     top = float(vals.max())
     if vals.min() <= 1e-12 * max(top, 1e-30):
         return "a principal moment is not positive"
-    if vals[0] + vals[1] < vals[2] * (1 - 1e-6):
+    if vals[0] + vals[1] < vals[2] * (1 - TRIANGLE_TOL):
         return (f"its principal moments {_fmt(vals)} break the triangle inequality "
                 f"({vals[0]:.3g} + {vals[1]:.3g} < {vals[2]:.3g})")
     bound = mass * side ** 2

@@ -16,6 +16,7 @@ object sets ship the URDF beside or inside its package folder.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -116,6 +117,10 @@ def read_urdf(file: Path, scale, offset, rpy, where, rigid: bool) -> UrdfModel:
         if "Unknown tag: plane" in text:
             fail(f"URDF {file.name}: its collision geometry is a <plane>, infinite: far "
                  "larger than any object2 (and not a solid qsrsim can use)")
+        unknown = re.search(r"Unknown tag: (\w+)", text)
+        if unknown:
+            fail(f"URDF {file.name} has no collision geometry qsrsim can use: <"
+                 f"{unknown.group(1)}> is none of box, cylinder, sphere, mesh")
         fail(f"cannot read URDF {file.name}: {text}")
     robot = model.robot
     links = {link.name: link for link in robot.links}
