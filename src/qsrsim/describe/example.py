@@ -101,6 +101,21 @@ _HINT = ("check the model's scale, friction and restitution and the release heig
          "in [example], or pass --accept-unsettled to go on with it")
 
 
+def unsettled_hint(scene: Scene, rollout: Rollout) -> str:
+    """What to change for an example that did not go right.
+
+    An example still moving at its end may only need more time: the hint
+    then names a longer ``[example] duration`` first, and that sampled
+    releases stop at ``[physics] max_duration`` however long the example ran.
+    """
+    if rollout.settled:
+        return _HINT
+    longer = max(2.0 * scene.example.duration, scene.example.duration + 2.0)
+    return (f"if it was still moving at its end, give it more time ([example] duration = "
+            f"{longer:g}; sampled releases are capped by [physics] max_duration, now "
+            f"{scene.physics.max_duration:g} s, so raise that too); else {_HINT}")
+
+
 def example_problems(scene: Scene, rollout: Rollout, holds: dict) -> list[str]:
     """What went wrong in an example that ran: [] when it went right.
 
@@ -148,6 +163,7 @@ def describe(scene: Scene, record: bool = False, accept_unsettled: bool = False)
         model = SceneModel.from_scene(scene)
     except GeometryError as exc:
         raise SceneError(scene.path, None, str(exc)) from None
+    check_size(scene, model)
     rollout = run_example(scene, record=record)
     if not rollout.ok:
         if rollout.reason == "penetrating":
@@ -164,8 +180,27 @@ def describe(scene: Scene, record: bool = False, accept_unsettled: bool = False)
         problems = example_problems(scene, rollout, holds)
         if problems:
             raise InputError(f"{scene.path}: the example release did not go right: it "
-                             f"{'; it '.join(problems)}; {_HINT}")
+                             f"{'; it '.join(problems)}; {unsettled_hint(scene, rollout)}")
     return Description(scene, model, rollout, facts, holds)
+
+
+#: object1 reaching across more than this many times object2's surface
+#: (its larger side) is not an object to release over it
+TOO_LARGE = 2.0
+
+
+def check_size(scene: Scene, model: SceneModel) -> None:
+    """InputError when object1 is far larger than object2's surface (a
+    ground plane, a model in millimetres): nothing could be released over."""
+    lo_x, lo_y, hi_x, hi_y = model.surface.hull.bounds
+    room = max(hi_x - lo_x, hi_y - lo_y)
+    size = 2 * float(max(model.half_size[0], model.half_size[1]))
+    if size > TOO_LARGE * room:
+        meshes = [s for s in scene.object1.shapes if s.file is not None]
+        what = f"; is its mesh {meshes[0].file.name} in other units? check its scale" \
+            if meshes else "; check the sizes in [object1] shapes"
+        raise InputError(f"{scene.path}: {scene.object1.name} is {size:.3g} m across, far "
+                         f"larger than {scene.object2.name}'s surface ({room:.3g} m){what}")
 
 
 def penetration_hint(scene: Scene, model: SceneModel, rollout: Rollout) -> str:

@@ -16,6 +16,7 @@ object sets ship the URDF beside or inside its package folder.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -99,8 +100,9 @@ def read_urdf(file: Path, scale, offset, rpy, where, rigid: bool) -> UrdfModel:
     where : (scene path, key) named by errors
     rigid : refuse moving joints (object1)
     """
+    from qsrsim.world.geometry import euler_to_matrix, quiet_libraries
+    quiet_libraries()
     import yourdfpy
-    from qsrsim.world.geometry import euler_to_matrix
     path, key = where
 
     def fail(problem):
@@ -111,7 +113,15 @@ def read_urdf(file: Path, scale, offset, rpy, where, rigid: bool) -> UrdfModel:
                                    build_collision_scene_graph=False, load_meshes=False,
                                    load_collision_meshes=False)
     except Exception as exc:  # lxml / yourdfpy errors of a malformed file
-        fail(f"cannot read URDF {file.name}: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if "Unknown tag: plane" in text:
+            fail(f"URDF {file.name}: its collision geometry is a <plane>, infinite: far "
+                 "larger than any object2 (and not a solid qsrsim can use)")
+        unknown = re.search(r"Unknown tag: (\w+)", text)
+        if unknown:
+            fail(f"URDF {file.name} has no collision geometry qsrsim can use: <"
+                 f"{unknown.group(1)}> is none of box, cylinder, sphere, mesh")
+        fail(f"cannot read URDF {file.name}: {text}")
     robot = model.robot
     links = {link.name: link for link in robot.links}
     if not links:
