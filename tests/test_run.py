@@ -135,3 +135,83 @@ def test_run_points_to_the_report_and_the_report_defines_its_terms(die_run):
     for term in ("sVal", "SValLim", "W_f", "NB_f", "Condition 1", "Condition 2", "Condition 3"):
         defining = [ln for ln in lines if ln.startswith(f"- **{term}**: ")]
         assert len(defining) == 1, term
+
+
+# ------------------------------------------------------------ qsrsim certify
+def test_certify_round_trip_and_refusals(die_run, tmp_path, cli):
+    """qsrsim certify on the run's region: plain clingo, qsrsim allowed and
+    the Python model agree on the new results; a dataset drawn for other
+    boxes, a failed region without --fresh and region data in fit are refused."""
+    import re
+    import shutil
+
+    import numpy as np
+
+    from qsrsim.learn.results import read_results
+    from test_safe_allowed import plain_clingo_allowed
+
+    out, _ = die_run
+    scene = ROOT / "scenes" / "die_table.toml"
+    new = tmp_path / "cert.lp"
+    r = cli("certify", out / "nbins.lp", scene, "-n", 400, "--seed", 3, "-o", new,
+            "--precision", "0.97", "--jobs", 2)
+    assert r.returncode == 0, r.stderr + r.stdout
+    assert re.search(r"certified \d+ of \d+ candidate boxes at target 0.97", r.stdout)
+    assert pq.read_table(tmp_path / "cert.certify.parquet").num_rows == 400
+    res = read_results(new)
+    c = res.safe["certification"]
+    assert c["prefix"] >= 1 and c["attempts"] == 2 and c["alpha"] == 0.025
+    assert res.safety is None                    # the run's fresh figures are dropped
+    # 1200 states inside and around the limits: ASP (plain clingo) == Python
+    sb = res.safe_model()
+    lim = np.asarray(sb.limits)
+    rng = np.random.default_rng(4)
+    X = rng.integers(lim[:, 0] - 20, lim[:, 1] + 21, size=(1200, 12))
+    inside = rng.integers(0, 1200, size=600)
+    X[inside] = np.asarray(read_training_ints(tmp_path / "cert.certify.parquet"))[
+        rng.integers(0, 400, size=600)]
+    key = f"{res.action},{res.object1},{res.object2}"
+    got = plain_clingo_allowed(new, X, key, "safe", tmp_path)
+    expected = res.predict_safe(X).astype(bool)
+    assert 50 < expected.sum() < len(X) - 50
+    assert got == set(np.flatnonzero(expected).tolist())
+    # qsrsim allowed names the certification of the box that admits a state
+    k = int(np.flatnonzero(expected)[0])
+    state = ",".join(f"{p}={v / 1000}" for p, v in zip(res.parameters, X[k]))
+    a = cli("allowed", new, "--state", state)
+    assert a.returncode == 0 and "certified: box" in a.stdout, a.stdout + a.stderr
+    assert re.search(r"took \d+ certification releases drawn inside the candidate region, "
+                     r"\d+ failed", a.stdout)
+
+    # a dataset drawn for other boxes (round 2's straddle region) is refused
+    other = tmp_path / "other.lp"
+    shutil.copy(out / "explore.parquet", tmp_path / "other.certify.parquet")
+    r = cli("certify", out / "nbins.lp", scene, "-n", 50, "-o", other, "--jobs", 1)
+    assert r.returncode == 2 and "drawn for region" in r.stderr and "Traceback" not in r.stderr
+    # an in-region dataset is no training or calibration data
+    r = cli("fit", out / "dataset.parquet", "--calibration", tmp_path / "cert.certify.parquet",
+            "-o", tmp_path / "fit.lp")
+    assert r.returncode == 2 and "drawn inside candidate region" in r.stderr
+    # -o may not be the results it reads
+    r = cli("certify", new, scene, "-n", 50, "-o", new)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+
+    # a region that failed is refused without --fresh, then paid for
+    failed = tmp_path / "failed.lp"
+    r = cli("certify", new, scene, "-n", 60, "--seed", 5, "-o", failed, "--precision",
+            "0.9999", "--jobs", 2)
+    assert r.returncode == 3 and "nothing allowed at 0.9999" in r.stdout, r.stdout + r.stderr
+    again = tmp_path / "again.lp"
+    r = cli("certify", failed, scene, "-n", 60, "--seed", 6, "-o", again, "--jobs", 2)
+    assert r.returncode == 2 and "--fresh" in r.stderr and "3 attempt(s)" in r.stderr
+    r = cli("certify", failed, scene, "-n", 60, "--seed", 6, "-o", again, "--jobs", 2,
+            "--fresh", "--precision", "0.9")
+    assert r.returncode in (0, 3), r.stderr
+    c = read_results(again).safe["certification"]
+    assert c["attempts"] == 4 and c["alpha"] == pytest.approx(0.05 / 4)
+
+
+def read_training_ints(path):
+    from qsrsim.sample.dataset import load_training
+    import numpy as np
+    return np.rint(load_training(path).X * 1000).astype(np.int64)

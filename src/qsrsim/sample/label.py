@@ -414,8 +414,8 @@ def _touchdown_meta(scene: Scene, limits: Limits) -> dict:
     return out
 
 
-_IDENTITY = ("scene_hash", "seed", "vocabulary_hash", "label_aspects", "consts", "sampler",
-             "region")
+_IDENTITY = ("scene_hash", "region", "sampler", "seed", "vocabulary_hash", "label_aspects",
+             "consts")
 
 
 def _same_run(old: dict, new: dict, where: Path) -> None:
