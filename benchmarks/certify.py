@@ -139,12 +139,18 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "certify")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--oracle", action="store_true")
+    ap.add_argument("--report", action="store_true",
+                    help="only print the table of the runs already finished")
     args = ap.parse_args()
     budgets = [int(b) for b in args.budgets.split(",")]
     rows = []
     for scene in scenes_of(args.scenes):
         for b in budgets:
-            res = run_one(scene, b, args.out / scene.stem / str(b), args.jobs)
+            folder = args.out / scene.stem / str(b)
+            if args.report and not (folder / "bench.json").exists():
+                continue
+            res = run_one(scene, b, folder, args.jobs)
+            res["stage_seconds"] = res.get("seconds")
             if args.oracle and scene.stem in ORACLE_SCENES:
                 cache = args.out / scene.stem / "oracle.json"
                 if not cache.exists():
@@ -166,6 +172,15 @@ def main() -> None:
         print(f"| `{r['scene']}` | {r['budget']} | {st.get('explore1')} / {st.get('explore2')} / "
               f"{st.get('certify')} | {prec} | {up} | {r['coverage'] or 0:.3f} | "
               f"{r['clingo_agrees_with_python']} | {r['exit']} | {orc} |")
+    for b in budgets:
+        mine = [r for r in rows if r["budget"] == b]
+        n = sum(r["allowed"] for r in mine)
+        k = sum(r["allowed_desired"] for r in mine)
+        if n:
+            from qsrsim.core.stats import wilson_interval
+            lo, hi = wilson_interval(k, n)
+            print(f"\npooled at budget {b} over {len(mine)} scenes: {k} of {n} allowed fresh "
+                  f"releases desired, precision {k / n:.4f} [{lo:.4f}, {hi:.4f}]")
 
 
 if __name__ == "__main__":
