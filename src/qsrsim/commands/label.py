@@ -29,5 +29,6 @@ def run(args) -> int:
           f"{res.desired} desired, {res.undesired} undesired, {res.unusable} unusable; "
           f"{res.seconds:.2f} s, {rate:.0f} instances/s"
           + ("" if res.start_match is None
-             else f"; starts matching S_init {res.start_match:.1%}"))
+             else f"; starts matching S_init {res.start_match:.1%}")
+          + (f"; {res.redraws} penetrating starts drawn again" if res.redraws else ""))
     return 0

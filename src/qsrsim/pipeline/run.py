@@ -164,7 +164,8 @@ def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
                         progress=progress, description=d, fresh=fresh, executor=executor)
     share = "" if lab.start_match is None else f"; starts matching S_init {lab.start_match:.1%}"
     log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
-        f"{lab.unusable} unusable ({lab.seconds:.1f} s){share}")
+        f"{lab.unusable} unusable ({lab.seconds:.1f} s){share}"
+        + (f"; {lab.redraws} penetrating starts drawn again" if lab.redraws else ""))
     return finish_run(scene, d, lab, out, seed, record=record, log=log, t0=t0, files=files,
                       jobs=jobs, executor=executor, progress=progress, fresh=fresh,
                       precision=precision, budget=stages.budget,

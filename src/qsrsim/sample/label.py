@@ -48,6 +48,9 @@ from qsrsim.world.scene import Scene
 #: :data:`qsrsim.learn.certify.SAMPLER_VERSION`)
 SAMPLER_VERSION = 2
 
+#: redraws of one penetrating start at most (then the row stays unusable)
+MAX_REDRAWS = 100
+
 #: instances per clingo grounding and per part file
 BATCH = 500
 #: the most instances one dataset may hold (-n): the sampled states alone
@@ -84,6 +87,10 @@ class Simulated:
     settled: bool
     facts: str | None = None
     compact: tuple | None = None
+    #: the state released when the drawn one penetrated a solid (redrawn)
+    state: np.ndarray | None = None
+    #: how many times the start was drawn again (0: the drawn state)
+    redraws: int = 0
 
 
 @dataclass
@@ -103,6 +110,9 @@ class ChunkTask:
     #: (k, f) physical factors of these instances (domain randomisation,
     #: columns in ``factor_names(scene.uncertainty)`` order), or None
     factors: np.ndarray | None = None
+    #: ``(limits, seed)``: a start that penetrates a solid is drawn again
+    #: (:func:`redraw_seed`) from these limits; None: it stays unusable
+    redraw: tuple | None = None
 
 
 @dataclass
@@ -113,6 +123,8 @@ class ChunkResult:
     dataset: int
     start: int
     table: pa.Table
+    #: starts drawn again in this chunk because the first draw penetrated
+    redraws: int = 0
 
     @property
     def rows(self) -> list[dict]:
@@ -126,6 +138,7 @@ class ChunkResult:
 def simulate_chunk(task: ChunkTask) -> list[Simulated]:
     """Simulate a chunk in this worker's world of its scene, measure each final state."""
     w = worker_scene(task.scene)
+    redrawn: dict[int, tuple] = {}
     if task.factors is None:
         rollouts = [w.sim.release(params) for params in task.states]
     else:                           # each instance in its own drawn physics
@@ -134,6 +147,19 @@ def simulate_chunk(task: ChunkTask) -> list[Simulated]:
         for params, f in zip(task.states, task.factors):
             w.sim.set_physics(dict(zip(names, f.tolist())))
             rollouts.append(w.sim.release(params))
+    if task.redraw is not None:
+        limits, seed = task.redraw
+        for k, r in enumerate(rollouts):
+            if r.reason != "penetrating":
+                continue
+            for a in range(MAX_REDRAWS):   # a start of its own stream, never this worker's past
+                params = limits.sample(1, redraw_seed(seed, task.start + k, a))[0]
+                r = w.sim.release(params)
+                if r.reason != "penetrating":
+                    break
+            rollouts[k] = r
+            redrawn[k] = (params, a + 1)
+    if task.factors is not None:
         w.sim.set_physics(None)
     ok = [task.start + k for k, r in enumerate(rollouts) if r.ok]
     # the final states and the starts, both compact (measured/23), one
@@ -145,8 +171,18 @@ def simulate_chunk(task: ChunkTask) -> list[Simulated]:
         measure_table(w.model, [r.initial for r in rollouts if r.ok]),
         lambda j: schema.term_initial(ok[j])))
     return [Simulated(task.start + k, r.reason, r.steps, r.settled,
-                      compact=(next(finals), next(starts)) if r.ok else None)
+                      compact=(next(finals), next(starts)) if r.ok else None,
+                      state=redrawn[k][0] if k in redrawn else None,
+                      redraws=redrawn[k][1] if k in redrawn else 0)
             for k, r in enumerate(rollouts)]
+
+
+def redraw_seed(seed: int, instance: int, attempt: int) -> int:
+    """Seed of the ``attempt``-th redraw of ``instance``'s start: a function of
+    the dataset's seed and the row alone (any worker, any executor)."""
+    a, b = np.random.SeedSequence([int(seed), 5, int(instance), int(attempt)]) \
+        .generate_state(2, np.uint32)
+    return (int(a) << 31) ^ int(b)
 
 
 def process_chunk(task: ChunkTask) -> ChunkResult:
@@ -160,9 +196,16 @@ def process_chunk(task: ChunkTask) -> ChunkResult:
     results = simulate_chunk(task)
     w = worker_scene(task.scene)
     labels = label_batch(w.scene, w.base, results)
+    states = task.states
+    if any(r.state is not None for r in results):
+        states = np.array(states, dtype=float, copy=True)
+        for r in results:
+            if r.state is not None:
+                states[r.instance - task.start] = r.state
     return ChunkResult(task.dataset, task.start,
-                       chunk_table(task.states, results, labels, task.start, task.factors,
-                                   factor_names(w.scene.uncertainty)))
+                       chunk_table(states, results, labels, task.start, task.factors,
+                                   factor_names(w.scene.uncertainty)),
+                       redraws=sum(r.redraws for r in results))
 
 
 # ----------------------------------------------------------------------
@@ -372,6 +415,8 @@ class LabelResult:
     limits: Limits
     #: share of usable rows whose start matches S_init (None: no such column)
     start_match: float | None = None
+    #: starts drawn again because their first draw penetrated a solid
+    redraws: int = 0
 
 
 def _parts_dir(out: Path) -> Path:
@@ -431,6 +476,15 @@ def _same_run(old: dict, new: dict, where: Path) -> None:
                     }[key]
             raise InputError(f"{where}: holds a run of {what}; refusing to mix it with "
                              f"this one (use another output, or --fresh to start over)")
+
+
+def _redraws_of(table: pa.Table) -> int:
+    """The redraw count a dataset or part file records in its metadata."""
+    md = table.schema.metadata or {}
+    try:
+        return int(json.loads(md.get(b"qsrsim", b"{}")).get("redraws", 0))
+    except (ValueError, TypeError):
+        return 0
 
 
 def _read_parts(parts: Path) -> list[pa.Table]:
@@ -544,6 +598,9 @@ class LabelRun:
                              f"nothing is cut away (use -n {len(done)} or more, another "
                              f"output, or --fresh)")
         self.states = self.limits.sample(n, seed) if draw is None else draw(n, seed)
+        # over the limits a penetrating start is drawn again; inside a region
+        # it is rejected (an unusable row, topped up by the caller)
+        self.redraw = draw is None
         if len(self.states) < n:        # a region the sampler (almost) never reaches
             if not len(self.states):
                 raise InputError(f"{out}: the sampler drew no release inside the region "
@@ -557,6 +614,8 @@ class LabelRun:
         self.resumed = len(done & set(range(n)))
         self._schema = dataset_schema(meta).remove_metadata()
         self._done_tables = done_tables       # verified on reading
+        self.redraws = sum(_redraws_of(t) for t in done_tables)
+        self._pending_redraws = 0
         self._written: list[pa.Table] = []    # the part files this run wrote
         self._pending: list[pa.Table] = []
         self._pending_rows = 0
@@ -573,15 +632,16 @@ class LabelRun:
         gets several, large enough that each grounding (in the worker) is
         mostly instances."""
         f = self.factors
+        redraw = (self.limits, self.seed) if self.redraw else None
         return [ChunkTask(ref, start, self.states[start:start + count], dataset,
-                          None if f is None else f[start:start + count])
+                          None if f is None else f[start:start + count], redraw)
                 for start, count in _guided_chunks(self.todo, workers)]
 
     def accept(self, rows: list[dict]) -> None:
         """Rows (dicts) of one finished chunk; see :meth:`accept_table`."""
         self.accept_table(rows_to_table(rows, self.meta).replace_schema_metadata(None))
 
-    def accept_table(self, table: pa.Table) -> None:
+    def accept_table(self, table: pa.Table, redraws: int = 0) -> None:
         """The rows of one finished chunk (a table of consecutive instances,
         in order); each instance must come exactly once."""
         if not table.num_rows:
@@ -592,6 +652,7 @@ class LabelRun:
             raise RuntimeError(f"instances {sorted(twice)[:5]} came back twice from the "
                                "executor")
         self._received.update(ids.tolist())
+        self._pending_redraws += int(redraws)
         self._pending.append(table)
         self._pending_rows += table.num_rows
         if self._pending_rows >= self.batch:
@@ -601,7 +662,9 @@ class LabelRun:
         """Write the rows not yet in a part file (also when interrupted)."""
         if self._pending:
             part = _sorted_concat(self._pending, self._schema)
-            _write_part(part, self.parts, self.meta)
+            _write_part(part, self.parts, {**self.meta, "redraws": self._pending_redraws})
+            self.redraws += self._pending_redraws
+            self._pending_redraws = 0
             self._written.append(part)
             self._pending, self._pending_rows = [], 0
 
@@ -623,6 +686,7 @@ class LabelRun:
             raise InputError(f"{out}: the finished run holds {len(got)} instances, not the "
                              f"{self.n} of -n {self.n}; nothing was replaced (the parts in "
                              f"{parts} are kept; rerun the same command to complete them)")
+        meta = {**meta, "redraws": self.redraws}
         write_table(merged.replace_schema_metadata(dataset_schema(meta).metadata), out)
         shutil.rmtree(parts, ignore_errors=True)
 
@@ -632,7 +696,8 @@ class LabelRun:
                            undesired=int(np.sum(labels == 0)),
                            unusable=int(np.sum(np.isnan(labels))), resumed=self.resumed,
                            seconds=time.perf_counter() - self.t0, limits=self.limits,
-                           start_match=sum(matches) / len(matches) if matches else None)
+                           start_match=sum(matches) / len(matches) if matches else None,
+                           redraws=self.redraws)
 
 
 def _sorted_concat(tables: list[pa.Table], target: pa.Schema) -> pa.Table:
@@ -681,7 +746,7 @@ def run_chunks(executor: Executor, runs: list[LabelRun], progress: bool | None =
     bar = _progress(total, sum(r.resumed for r in runs), progress)
     try:
         for res in executor.map_unordered(process_chunk, tasks):
-            runs[res.dataset].accept_table(res.table)
+            runs[res.dataset].accept_table(res.table, res.redraws)
             bar.update(res.table.num_rows)
     finally:
         try:
