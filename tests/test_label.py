@@ -158,29 +158,46 @@ def test_extending_a_finished_dataset(tmp_path):
     assert out.read_bytes() == before
 
 
-def test_unusable_instances_kept_with_reason_not_labelled(tmp_path):
-    # a 30 cm block on the table: releases 1-6 cm above the top over it start inside it
+def _blocked(tmp_path, size, name):
+    """The die scene with a block of clutter of ``size`` (m) on the table's middle."""
     text = "\n".join(l for l in DIE.read_text().splitlines()
                      if not l.startswith(("operator", "problem")))
-    text += """
+    text += f"""
 [[clutter]]
 name = "block"
-shapes = [ { type = "box", size = [0.4, 0.3, 0.3], offset = [0.0, 0.0, 0.9] } ]
+shapes = [ {{ type = "box", size = {list(size)}, offset = [0.0, 0.0, 0.9] }} ]
 """
-    scene_file = tmp_path / "blocked.toml"
+    scene_file = tmp_path / f"{name}.toml"
     scene_file.write_text(text)
+    return scene_file
+
+
+def test_unusable_instances_kept_with_reason_not_labelled(tmp_path):
+    # a 30 cm block over the whole table: every start 1-10 cm above the top,
+    # and every redraw of it, lies inside the block
     out = tmp_path / "b.parquet"
-    r = _run("label", scene_file, "-n", 200, "--seed", 2, "-o", out)
+    r = _run("label", _blocked(tmp_path, (1.2, 0.8, 0.3), "covered"), "-n", 20, "--seed", 2,
+             "-o", out)
     assert r.returncode == 0, r.stderr
     rows = pq.read_table(out).to_pylist()
-    bad = [row for row in rows if row["reason"]]
-    assert bad and all(row["reason"] == "penetrating" for row in bad)
-    assert all(row["label"] is None and row["p1"] is None for row in bad)
-    for row in bad:  # each one really starts inside the block's footprint
-        assert abs(row["x"]) < 0.2 + 0.03 and abs(row["y"]) < 0.15 + 0.03
-    good = [row for row in rows if not row["reason"]]
-    assert all(row["label"] in (0, 1) for row in good)
-    assert len(load_training(out).y) == len(good)
+    assert rows and all(row["reason"] == "penetrating" for row in rows)
+    assert all(row["label"] is None and row["p1"] is None for row in rows)
+    assert len(load_training(out).y) == 0
+
+
+def test_penetrating_starts_drawn_again_outside_the_block(tmp_path):
+    # a 30 cm block on the table: releases 1-10 cm above the top over it start
+    # inside it, and are drawn again until they do not
+    out = tmp_path / "b.parquet"
+    r = _run("label", _blocked(tmp_path, (0.4, 0.3, 0.3), "blocked"), "-n", 200, "--seed", 2,
+             "-o", out)
+    assert r.returncode == 0, r.stderr
+    assert "penetrating starts drawn again" in r.stdout
+    rows = pq.read_table(out).to_pylist()
+    assert all(row["reason"] == "" for row in rows)
+    for row in rows:  # no start lies inside the block's footprint now
+        assert abs(row["x"]) > 0.2 - 0.03 or abs(row["y"]) > 0.15 - 0.03
+    assert all(row["label"] in (0, 1) for row in rows)
 
 
 def test_progress_bar_on_a_terminal_only(tmp_path):
