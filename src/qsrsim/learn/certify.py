@@ -294,7 +294,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         n, k = _leaf_counts(sb, X[~grow], y[~grow]) if (~grow).any() \
             else _leaf_counts(sb, X, y)
         mass = box_mass(sb, mc_X)
-        rank = order_slabs(rank, j, n, k, mass)
+        rank = order_pieces(rank, n, k, mass)
     m = mass[Region(sb, rank).order]
     start = start_prefix(m, n_cert, target, alpha)
     sb.train_n, sb.train_desired = n.tolist(), k.tolist()
@@ -381,18 +381,23 @@ def peel_region(sb: SafeBoxes, rank, frac: float = PEEL) -> tuple[SafeBoxes, np.
     return out, new_rank
 
 
-def order_slabs(rank, n_cores: int, n, k, mass) -> np.ndarray:
-    """Reorder the slabs after the cores by their honest evidence (one-sided
-    Wilson lower bound of their scoring rows, then mass): failures gather
-    along some faces, and the test stops at the first prefix that fails,
-    so the slabs the exploration saw fail go last."""
+def order_pieces(rank, n, k, mass) -> np.ndarray:
+    """Order the pieces of the region by their own honest evidence: the
+    one-sided Wilson lower bound of their scoring rows, then their mass,
+    then the order :func:`peel_region` gave (cores before slabs).
+
+    Failures gather along some faces, and small boxes whose few scoring
+    rows all landed well are often no better than their neighbours: the
+    test stops at the first prefix that fails, so the pieces with the
+    least evidence go last, whatever box they come from."""
     rank = np.asarray(rank, dtype=np.int64).copy()
-    slabs = np.flatnonzero(rank > n_cores)
-    if slabs.size:
-        lower, _ = wilson_interval(np.asarray(k)[slabs], np.asarray(n)[slabs], Z_LOWER)
-        lower = np.where(np.asarray(n)[slabs] > 0, lower, 0.0)
-        order = slabs[np.lexsort((rank[slabs], -np.asarray(mass)[slabs], -lower))]
-        rank[order] = np.arange(n_cores + 1, n_cores + 1 + slabs.size)
+    idx = np.flatnonzero(rank > 0)
+    if idx.size:
+        n, k = np.asarray(n)[idx], np.asarray(k)[idx]
+        lower, _ = wilson_interval(k, n, Z_LOWER)
+        lower = np.where(n > 0, lower, 0.0)
+        order = idx[np.lexsort((rank[idx], -np.asarray(mass)[idx], -lower))]
+        rank[order] = np.arange(1, idx.size + 1)
     return rank
 
 
