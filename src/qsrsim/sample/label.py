@@ -1,12 +1,12 @@
-"""Step 2b: sample releases inside the limits, simulate them in parallel,
-describe their final states and label them in ASP, batch by batch.
+"""Step 2b: a labelled dataset of sampled releases, simulated in parallel.
 
-The work runs on an executor (:mod:`qsrsim.core.executor`: a local
-process pool or a Dask cluster) as :class:`ChunkTask` records, each
-carrying its scene (:mod:`qsrsim.sample.worker`).  A worker simulates the
-chunk in its world of that scene (built once per scene), measures the
-final states and labels the chunk in one clingo grounding; the client
-collects the rows and appends them to the dataset's part folder.  An
+A :class:`LabelRun` is one dataset being labelled: it draws every state up
+front (the scene's sampler, or a given draw such as one inside a region),
+resumes what an interrupted run finished, cuts the rest into chunks
+(:mod:`qsrsim.sample.chunks`: what a worker does with one, labelling in
+ASP by :mod:`qsrsim.sample.labelling`) that run on an executor
+(:mod:`qsrsim.core.executor`: a local process pool or a Dask cluster), and
+appends their rows to the dataset's part folder.  An
 interrupted run keeps every finished batch; the same command resumes it.
 Same seed, same rows, whatever the executor and the number of workers.
 """
@@ -21,36 +21,30 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
 
-import clingo
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from qsrsim import __version__
-from qsrsim.core import asp
-from qsrsim.core.params import ASPECTS, DEFAULT_LABEL_ASPECTS, PARAMETERS, UNIT_SCALE
-from qsrsim.describe import schema
-from qsrsim.sample.dataset import (read_meta, read_verified, rows_to_table, table_schema,
-                                   write_table)
-from qsrsim.sample.dataset import schema as dataset_schema
 from qsrsim.core.errors import InputError
 from qsrsim.core.executor import Executor, LocalExecutor, check_jobs
+from qsrsim.core.params import UNIT_SCALE
 from qsrsim.core.util import write_text_atomic
+from qsrsim.sample.chunks import (CHUNK, MAX_REDRAWS, MIN_CHUNK, ChunkResult,  # noqa: F401
+                                  ChunkTask, Simulated, _guided_chunks, chunk_table,
+                                  process_chunk, redraw_seed, simulate_chunk)
+from qsrsim.sample.dataset import read_meta, read_verified, rows_to_table, write_table
+from qsrsim.sample.dataset import schema as dataset_schema
+from qsrsim.sample.labelling import (Described, describe_rollouts, label_batch,  # noqa: F401
+                                     label_facts, label_symbols)
 from qsrsim.sample.limits import Limits
-from qsrsim.sample.uncertainty import draw_factors, factor_column, factor_names
-from qsrsim.world.measure import measure_table
-from qsrsim.sample.worker import SceneRef, scene_ref, worker_scene
+from qsrsim.sample.uncertainty import draw_factors, factor_names
+from qsrsim.sample.worker import SceneRef, scene_ref
 from qsrsim.world.scene import Scene
 
 #: version of the release sampler, part of every dataset's identity (see
 #: :data:`qsrsim.learn.certify.SAMPLER_VERSION`)
 SAMPLER_VERSION = 2
-
-#: redraws of one penetrating start at most (then the row stays unusable)
-MAX_REDRAWS = 100
-
 #: instances per clingo grounding and per part file
 BATCH = 500
 #: the most instances one dataset may hold (-n): the sampled states alone
@@ -58,350 +52,7 @@ BATCH = 500
 MAX_INSTANCES = 1_000_000
 #: seeds are numpy SeedSequence entropy: non-negative, at most 64 bits
 MAX_SEED = 2**64 - 1
-#: instances per task sent to a worker at most (simulated, then labelled
-#: there in one grounding): a grounding has a fixed cost (parsing the
-#: vocabulary, the scene's own facts) of about a quarter of a 250-instance one
-CHUNK = 1000
-#: instances per task at least (the last tasks of a run)
-MIN_CHUNK = 25
 
-
-# ----------------------------------------------------------------------
-# records handed between the functions below
-
-@dataclass
-class Simulated:
-    """One release simulated in a worker.
-
-    facts : measurement facts of the final state (and the start) as ASP
-        text, or None
-    compact : the compact measurements (``schema.measured_values``) of the
-        final state and of the start, ``(final, initial)``, or None; the
-        workers give these (labelled through clingo's backend, no text)
-    Both None when the simulation went wrong (``reason`` says how).
-    """
-
-    instance: int
-    reason: str
-    steps: int
-    settled: bool
-    facts: str | None = None
-    compact: tuple | None = None
-    #: the state released when the drawn one penetrated a solid (redrawn)
-    state: np.ndarray | None = None
-    #: how many times the start was drawn again (0: the drawn state)
-    redraws: int = 0
-
-
-@dataclass
-class ChunkTask:
-    """Consecutive instances of one dataset, for one worker.
-
-    ``scene`` names (by content digest) and carries the scene the states
-    belong to; ``dataset`` tells the client which dataset of a run the rows
-    go to (a campaign labels several at once).  Fields added later (such
-    as per-instance physics factors) must have defaults.
-    """
-
-    scene: SceneRef
-    start: int
-    states: np.ndarray            # (k, 12) SI, instances start .. start+k-1
-    dataset: int = 0
-    #: (k, f) physical factors of these instances (domain randomisation,
-    #: columns in ``factor_names(scene.uncertainty)`` order), or None
-    factors: np.ndarray | None = None
-    #: ``(limits, seed)``: a start that penetrates a solid is drawn again
-    #: (:func:`redraw_seed`) from these limits; None: it stays unusable
-    redraw: tuple | None = None
-
-
-@dataclass
-class ChunkResult:
-    """The labelled rows of one :class:`ChunkTask`, as one Arrow table
-    (columns of :func:`qsrsim.sample.dataset.table_schema`, instance order)."""
-
-    dataset: int
-    start: int
-    table: pa.Table
-    #: starts drawn again in this chunk because the first draw penetrated
-    redraws: int = 0
-
-    @property
-    def rows(self) -> list[dict]:
-        """The rows as dicts (column -> value)."""
-        return self.table.to_pylist()
-
-
-# ----------------------------------------------------------------------
-# worker side
-
-def simulate_chunk(task: ChunkTask) -> list[Simulated]:
-    """Simulate a chunk in this worker's world of its scene, measure each final state."""
-    w = worker_scene(task.scene)
-    redrawn: dict[int, tuple] = {}
-    if task.factors is None:
-        rollouts = [w.sim.release(params) for params in task.states]
-    else:                           # each instance in its own drawn physics
-        names = factor_names(w.scene.uncertainty)
-        rollouts = []
-        for params, f in zip(task.states, task.factors):
-            w.sim.set_physics(dict(zip(names, f.tolist())))
-            rollouts.append(w.sim.release(params))
-    if task.redraw is not None:
-        limits, seed = task.redraw
-        for k, r in enumerate(rollouts):
-            if r.reason != "penetrating":
-                continue
-            for a in range(MAX_REDRAWS):   # a start of its own stream, never this worker's past
-                params = limits.sample(1, redraw_seed(seed, task.start + k, a))[0]
-                r = w.sim.release(params)
-                if r.reason != "penetrating":
-                    break
-            rollouts[k] = r
-            redrawn[k] = (params, a + 1)
-    if task.factors is not None:
-        w.sim.set_physics(None)
-    ok = [task.start + k for k, r in enumerate(rollouts) if r.ok]
-    # the final states and the starts, both compact (measured/23), one
-    # measurement table each
-    finals = iter(schema.measured_rows(
-        measure_table(w.model, [r.final for r in rollouts if r.ok]),
-        lambda j: schema.term_final(ok[j])))
-    starts = iter(schema.measured_rows(
-        measure_table(w.model, [r.initial for r in rollouts if r.ok]),
-        lambda j: schema.term_initial(ok[j])))
-    return [Simulated(task.start + k, r.reason, r.steps, r.settled,
-                      compact=(next(finals), next(starts)) if r.ok else None,
-                      state=redrawn[k][0] if k in redrawn else None,
-                      redraws=redrawn[k][1] if k in redrawn else 0)
-            for k, r in enumerate(rollouts)]
-
-
-def redraw_seed(seed: int, instance: int, attempt: int) -> int:
-    """Seed of the ``attempt``-th redraw of ``instance``'s start: a function of
-    the dataset's seed and the row alone (any worker, any executor)."""
-    a, b = np.random.SeedSequence([int(seed), 5, int(instance), int(attempt)]) \
-        .generate_state(2, np.uint32)
-    return (int(a) << 31) ^ int(b)
-
-
-def process_chunk(task: ChunkTask) -> ChunkResult:
-    """Simulate a chunk and label it in one grounding: its dataset rows.
-
-    Labelling runs in the worker, so the parent only collects rows: on two
-    cores a parent grounding would take its time from the simulations.
-    The rows travel as one Arrow table (columns, not dicts: cheap to build,
-    to pickle and to append to a part file).
-    """
-    results = simulate_chunk(task)
-    w = worker_scene(task.scene)
-    labels = label_batch(w.scene, w.base, results)
-    states = task.states
-    if any(r.state is not None for r in results):
-        states = np.array(states, dtype=float, copy=True)
-        for r in results:
-            if r.state is not None:
-                states[r.instance - task.start] = r.state
-    return ChunkResult(task.dataset, task.start,
-                       chunk_table(states, results, labels, task.start, task.factors,
-                                   factor_names(w.scene.uncertainty)),
-                       redraws=sum(r.redraws for r in results))
-
-
-# ----------------------------------------------------------------------
-# labelling
-
-def label_facts(scene: Scene, results: list[Simulated]) -> str:
-    """The ASP input of one batch: instances and their final states.
-
-    The instances are written as ranges (``instance(0..24;26..499).``);
-    the states are the results' text (:func:`label_symbols` gives those
-    of the results' compact measurements).
-    """
-    done = [(r.instance, r.facts) for r in results if not r.reason]
-    parts = [_instance_ranges([i for i, _ in done])]
-    parts += [facts for _, facts in done if facts]
-    if tuple(scene.label_aspects) != DEFAULT_LABEL_ASPECTS:  # the scene's own replace the defaults
-        parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
-    return "".join(parts)
-
-
-def label_symbols(results: list[Simulated]) -> list:
-    """The facts ``measured/23`` of final(I) and initial(I) of the results
-    with compact measurements, as clingo symbols (see :func:`label_facts`)."""
-    states = []
-    for r in results:
-        if not r.reason and r.compact is not None:
-            final, initial = r.compact
-            states.append(("final", r.instance, final))
-            if initial is not None:
-                states.append(("initial", r.instance, initial))
-    return schema.measured_symbols(states)
-
-
-def _runs(indices: list[int]) -> list[tuple[int, int]]:
-    """Maximal runs of consecutive integers in sorted ``indices``: (first, last)."""
-    runs = []
-    for i in indices:
-        if runs and i == runs[-1][1] + 1:
-            runs[-1] = (runs[-1][0], i)
-        else:
-            runs.append((i, i))
-    return runs
-
-
-def _instance_ranges(indices: list[int]) -> str:
-    """``instance/1`` facts for ``indices`` as one pooled fact of ranges."""
-    if not indices:
-        return ""
-    return "instance(" + ";".join(f"{a}..{b}" if a != b else f"{a}"
-                                  for a, b in _runs(indices)) + ").\n"
-
-
-
-def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict[int, dict]:
-    """Label a batch in one grounding: {index: {"label": 0|1, "p1".."p5": text}}.
-
-    An aspect with several predicates (possible only with odd constants)
-    reports the greatest in clingo's symbol order, as a sorted listing of
-    the holds/3 atoms would last.
-    """
-    from qsrsim.describe.vocabulary import BATCH_FILES, COMPACT_TUPLE_FILES
-    # a scene's own rules may read the tuples of the compact states too
-    files = BATCH_FILES + (COMPACT_TUPLE_FILES if scene.logic else [])
-    # the output is that of logic/show/batch_rows.lp: (I, (L, P1..P5), M)
-    # per instance, else (I, L, 0), (I, A, P) and (I, start, M)
-    symbols = asp.solve(asp.encoding_paths(files, scene.logic),
-                        base_facts + label_facts(scene, results), scene.consts,
-                        sort=False, symbols=label_symbols(results))
-    out: dict[int, dict] = {}
-    # the text "(L,P1,..,P5),M" of a row and its start -> {"label": L,
-    # "p1": ..., "p5": ...[, "start_match"]}: one clingo call (str) per
-    # shown term, the row decoded once per outcome
-    decoded: dict[str, tuple[dict, object]] = {}   # ... and the row symbol
-    rows: dict[int, object] = {}    # instance -> its (first) row symbol
-    others: list[tuple[int, list]] = []
-    starts: dict[int, int] = {}     # instance -> start_match (1 | 0), shown apart
-    for sym in symbols:
-        text = str(sym)
-        if not text.startswith("("):    # shown by a scene's own logic file
-            continue
-        comma = text.find(",")
-        known = decoded.get(text[comma + 1:-1]) if comma > 0 else None
-        if known is not None:
-            i = int(text[1:comma])
-            if i not in rows:
-                out[i], rows[i] = dict(known[0]), known[1]
-            else:                       # a further row of the same instance
-                others.append((i, sym.arguments))
-            continue
-        args = sym.arguments
-        if not args or args[0].type != clingo.SymbolType.Number:
-            continue                    # a scene's own tuple
-        i = args[0].number
-        if len(args) == 3:
-            if _is_row(args[1]):
-                decoded[text[comma + 1:-1]] = known = (_decode_row(args[1], args[2]), args[1])
-                if i not in rows:
-                    out[i], rows[i] = dict(known[0]), known[1]
-                else:
-                    others.append((i, args))
-                continue
-            if args[1].type == clingo.SymbolType.Function and args[1].name == "start":
-                starts[i] = min(starts.get(i, 1), args[2].number)
-                continue
-        others.append((i, args))
-    if others:                      # several rows of one state, or no row
-        best: dict[tuple[int, str], object] = {}
-        for i, row in rows.items():
-            best.update(((i, a), p) for a, p in zip(ASPECTS, row.arguments[1:]))
-        for i, args in others:
-            entry = out.setdefault(i, {})
-            if _is_row(args[1]):     # a further row
-                label_, *preds = args[1].arguments
-                entry["label"] = label_.number
-                pairs = list(zip(ASPECTS, preds))
-            elif args[2].type == clingo.SymbolType.Number:   # (I, L, 0)
-                entry["label"] = args[1].number
-                pairs = []
-            else:                    # (I, A, P)
-                pairs = [(str(args[1]), args[2])]
-            for aspect, pred in pairs:
-                old = best.get((i, aspect))
-                if old is None or old < pred:
-                    best[i, aspect] = pred
-                    entry[aspect] = str(pred)
-    for i, m in starts.items():
-        if i in out:
-            out[i]["start_match"] = bool(m)
-    return out
-
-
-def _is_row(sym) -> bool:
-    """Whether a shown term's second argument is a row (L, P1, ..., P5)."""
-    return (sym.type == clingo.SymbolType.Function and sym.name == ""
-            and len(sym.arguments) == 1 + len(ASPECTS))
-
-
-def _decode_row(row, match) -> dict:
-    label_, *preds = row.arguments
-    out = {"label": label_.number, **{a: str(p) for a, p in zip(ASPECTS, preds)}}
-    if match.type == clingo.SymbolType.Number:      # else none: no start given
-        out["start_match"] = bool(match.number)
-    return out
-
-
-def chunk_table(states: np.ndarray, results: list[Simulated], labels: dict[int, dict],
-                start: int = 0, factors: np.ndarray | None = None, names=()) -> pa.Table:
-    """Dataset rows of simulated instances, as a table of
-    :func:`~qsrsim.sample.dataset.table_schema` (no metadata).
-
-    ``states[i - start]`` is instance i's state (and ``factors[i - start]``
-    its physical factors, columns ``names``).  A usable instance that the
-    grounding gave no label is ``undescribed`` (never silently labelled).
-    """
-    ids = np.fromiter((r.instance for r in results), dtype=np.int64, count=len(results))
-    rows = ids - start
-    st = np.asarray(states, dtype=float).reshape(-1, len(PARAMETERS))[rows]
-    reason, label_ = [], []
-    preds = {a: [] for a in ASPECTS}
-    match = []
-    for r in results:
-        got = labels.get(r.instance, {}) if not r.reason else {}
-        if r.reason or "label" not in got:
-            reason.append(r.reason or "undescribed")
-            label_.append(None)
-            match.append(None)
-            for a in ASPECTS:
-                preds[a].append(None)
-        else:
-            reason.append("")
-            label_.append(got["label"])
-            match.append(got.get("start_match"))
-            for a in ASPECTS:
-                preds[a].append(got.get(a))
-    cols = {"instance": _numeric(ids, pa.int64())}
-    cols.update((p, _numeric(st[:, j], pa.float64())) for j, p in enumerate(PARAMETERS))
-    cols.update(label=label_, reason=reason, steps=[r.steps for r in results],
-                settled=[r.settled for r in results], **preds, start_match=match)
-    if factors is not None:
-        f = np.asarray(factors, dtype=float)[rows]
-        cols.update((factor_column(n), _numeric(f[:, k], pa.float64()))
-                    for k, n in enumerate(names))
-    sch = table_schema(names if factors is not None else ())
-    return pa.Table.from_pydict({f.name: cols[f.name] for f in sch}, schema=sch)
-
-
-def _numeric(values: np.ndarray, type_: pa.DataType) -> pa.Array:
-    """A numpy column (no nulls) as an Arrow array of ``type_``, sharing a
-    contiguous copy's buffer.  (``pa.array`` of an ndarray would first import
-    numpy.ma, some 20 ms in every worker process.)"""
-    v = np.ascontiguousarray(values, dtype=type_.to_pandas_dtype())
-    return pa.Array.from_buffers(type_, len(v), [None, pa.py_buffer(v)])
-
-
-# ----------------------------------------------------------------------
-# the run
 
 @dataclass
 class LabelResult:
@@ -834,67 +485,7 @@ def check_sampling(n: int, seed: int, jobs: int | None = None) -> None:
         raise InputError(f"--jobs {jobs}: must be positive")
 
 
-def _guided_chunks(indices: list[int], workers: int) -> list[tuple[int, int]]:
-    """Runs of consecutive indices cut into tasks: (start, length).
-
-    Guided sizes: each task takes half of the remaining instances' share
-    per worker, between :data:`MIN_CHUNK` and :data:`CHUNK`.  Large tasks
-    first (few groundings, each mostly instances), then smaller and
-    smaller ones, so that the workers finish at about the same time.  Each
-    task costs one grounding's fixed part (parsing the vocabulary and
-    grounding its scene rules, some 25 ms), so the halving (16 tasks for
-    3000 instances on 2 workers; a third gave 23) is a compromise between
-    that cost and the workers' idle time at the end.  The rows do not
-    depend on the cut (a release does not depend on what its world
-    simulated before).
-    """
-    remaining = len(indices)
-    per = 2 * max(1, workers)
-    out = []
-    for first, last in _runs(indices):
-        start = first
-        while start <= last:
-            size = max(MIN_CHUNK, min(CHUNK, -(-remaining // per)))
-            count = min(size, last + 1 - start)
-            out.append((start, count))
-            start += count
-            remaining -= count
-    return out
-
-
 def _write_part(table: pa.Table, parts: Path, meta: dict) -> None:
     first = table.column("instance")[0].as_py()
     write_table(table.replace_schema_metadata(dataset_schema(meta).metadata),
                 parts / f"part-{first:09d}.parquet")
-
-
-class Described(NamedTuple):
-    """A finished rollout described in ASP: holds of its initial and final
-    state ({aspect: predicate}) and its label (None when unusable)."""
-
-    initial: dict
-    final: dict
-    label: int | None
-
-
-def describe_rollouts(scene: Scene, description, rollouts) -> list[Described]:
-    """Describe and label finished rollouts (outside a dataset) in one grounding.
-
-    Returns, per rollout, (initial-state holds, final-state holds, label);
-    the label is None for a rollout whose simulation went wrong.
-    """
-    from qsrsim.describe.example import holds_by_state
-    from qsrsim.describe.vocabulary import LABEL_FILES
-    model = description.model
-    results = [Simulated(i, r.reason, r.steps, r.settled,
-                         schema.state_facts(schema.term_final(i), model, r.final)
-                         if r.ok else None)
-               for i, r in enumerate(rollouts)]
-    parts = [description.label_base(), label_facts(scene, results)]
-    parts += [schema.state_facts(schema.term_initial(i), model, r.initial)
-              for i, r in enumerate(rollouts)]
-    symbols = asp.solve(asp.encoding_paths(LABEL_FILES, scene.logic), "".join(parts), scene.consts)
-    holds = holds_by_state(symbols)
-    labels = {s.arguments[0].number: s.arguments[1].number for s in asp.atoms(symbols, "label", 2)}
-    return [Described(holds.get(schema.term_initial(i), {}), holds.get(schema.term_final(i), {}),
-                      labels.get(i) if r.ok else None) for i, r in enumerate(rollouts)]
