@@ -60,7 +60,7 @@ def test_slanted_tray_interior_is_its_floor(tray):
 def test_limits_inside_follow_the_interior(tray):
     _, d, lim = tray
     # x, y: the floor shrunk by the brick's reach (its corner is
-    # sqrt(30^2 + 15^2 + 15^2) = 36.74 mm from its centre, rounded up to 37)
+    # sqrt(15^2 + 15^2 + 30^2) = 36.74 mm from its centre, rounded up to 37)
     assert lim.lo[0] == -150 + 37 and lim.hi[0] == 150 - 37
     assert lim.lo[1] == -100 + 37 and lim.hi[1] == 100 - 37
     # lowest point from the floor + z_above_lo (10 mm) to just under the rim
@@ -138,3 +138,23 @@ def test_urdf_tray_with_slanted_walls_rim_and_floor(tray):
         assert half + out - 1e-3 <= hi <= half + out + 0.008 + 1e-3
         assert -half - out - 0.008 - 1e-3 <= lo <= -half - out + 1e-3
     assert s.floor == pytest.approx(0.01, abs=1e-6)
+
+
+def test_svals_start_inside_the_tray_matches_s_init(tray, tmp_path):
+    # label 400 releases (physics), fit N-Bins, and describe sVal's start
+    # (no physics) with the vocabulary
+    from qsrsim.core.params import UNIT_SCALE
+    from qsrsim.learn.results import fit_training
+    from qsrsim.sample.dataset import load_training
+    from qsrsim.sample.label import label_dataset
+    scene, d, _ = tray
+    out = tmp_path / "d.parquet"
+    result = label_dataset(scene, n=400, seed=0, jobs=1, out=out, progress=False)
+    data = load_training(out)
+    assert 0 < data.y.sum() < len(data.y)          # both outcomes occur
+    model = fit_training(data)
+    sval = np.asarray(model.suggest().sval, float) / UNIT_SCALE    # SI
+    assert sval.shape == (12,)
+    holds = start_holds(d, sval[None, :])[0]
+    assert all(holds.get(a) == d.s_init[a] for a in ASPECTS), (holds, d.s_init)
+    assert result.start_match == 1.0      # labelling's own column agrees

@@ -2,7 +2,7 @@
 <!-- A tray with slanted walls (issue 22): a 30 x 20 cm floor 1 cm thick on
      the ground and four walls 7 cm high, 8 mm thick, leaning outwards by
      20 degrees from the floor's edges; the links are joined by fixed joints.
-     Made by tests/test_containers.py's comment recipe (hand-placed boxes). -->
+     Boxes placed by hand for tests/test_containers.py. -->
 <robot name="tray_slanted">
   <link name="floor">
     <collision>
