@@ -365,7 +365,10 @@ def _shapes(path: Path, r: _Reader, dynamic: bool = False) -> tuple[tuple[Shape,
                 shapes.append(item)
             else:
                 urdfs.append(item)
-                shapes += [dict(d, concave=None if dynamic else False) if d["type"] == "mesh"
+                # object1: decided from the solid; a static body (object2,
+                # clutter) collides with a URDF mesh's own triangles, as a
+                # tray or a basket needs (a convex one loses nothing)
+                shapes += [dict(d, concave=None if dynamic else True) if d["type"] == "mesh"
                            else dict(d) for d in item.shapes]
     return shapes, urdfs
 
