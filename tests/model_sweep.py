@@ -4,14 +4,15 @@ item 8).  Used by tests/test_model_sets.py.
 
 The model list is built from the files, not by hand:
 - URDFs at pybullet_data's top level and one folder down (its object
-  folders), and random_urdfs/000-019, kept when pybullet can load them as
+  folders), and random_urdfs/000-039, kept when pybullet can load them as
   one rigid body (at least one link, every joint fixed);
 - the OBJ files those URDFs use for collision, at the URDF's scale;
 - top-level OBJ files at most MAX_OBJ_SIZE across.
 
 Each model is object1 over a box table (TABLE_SIZE x TABLE_SIZE), placed
 in its own frame (rpy 0) with its lowest point DROP above the middle of
-the top.  A model without an ``<inertial>`` mass gets MASS.
+the top; the table resists rolling a little (ROLLING).  A model without an
+``<inertial>`` mass gets MASS.
 """
 
 from __future__ import annotations
@@ -36,6 +37,12 @@ TABLE_TOP = 0.75
 DROP = 0.035
 #: s of the example (a model that tips over may take a while to rest)
 DURATION = 6.0
+#: rolling and spinning friction of the table: a real top resists rolling
+#: (pybullet's default, 0, lets a round link roll for ever); the value of
+#: pybullet's own examples' contact blocks
+ROLLING = 0.002
+#: random_urdfs/000 .. RANDOM - 1 (the issue asks for at least 000-019)
+RANDOM = 40
 #: kg, for models that give no mass
 MASS = 0.1
 #: top-level OBJ files larger than this (m, largest side) are not objects to release
@@ -97,7 +104,7 @@ def models() -> list[Model]:
     d = data_path()
     urdfs = sorted(d.glob("*.urdf")) + sorted(
         p for p in d.glob("*/*.urdf") if p.parent.name != "random_urdfs")
-    urdfs += [d / "random_urdfs" / f"{i:03d}" / f"{i:03d}.urdf" for i in range(20)]
+    urdfs += [d / "random_urdfs" / f"{i:03d}" / f"{i:03d}.urdf" for i in range(RANDOM)]
     out, meshes = [], {}
     for u in urdfs:
         try:
@@ -160,6 +167,8 @@ name = "model"
 {mass}shapes = [ {shape} ]
 [object2]
 name = "table"
+rolling_friction = {ROLLING}
+spinning_friction = {ROLLING}
 shapes = [ {{ type = "box", size = [{TABLE_SIZE}, {TABLE_SIZE}, 0.04], offset = [0, 0, {TABLE_TOP - 0.02}] }} ]
 [example]
 z = {z!r}
