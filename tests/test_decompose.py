@@ -227,3 +227,25 @@ def test_a_concave_piece_is_not_taken_as_convex(tmp_path):
     path.write_text(scene_text('{ type = "mesh", file = "ub.obj" }'))
     sc = load_scene(path)
     assert sc.object1.shapes[0].parts_from == "coacd"
+
+
+def test_without_coacd_the_hull_unless_concave_is_asked_for(tmp_path, monkeypatch):
+    # CoACD absent (as without the decompose extra): the same rule as past
+    # the caps; the package's metadata is what qsrsim asks first
+    from qsrsim.core.errors import SceneError
+
+    def absent():
+        raise ImportError("coacd is not installed")
+    monkeypatch.setattr(decompose, "coacd_version", absent)
+    u_solid().export(tmp_path / "u.obj")
+    path = tmp_path / "s.toml"
+    path.write_text(scene_text('{ type = "mesh", file = "u.obj" }'))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sc = load_scene(path)
+    ours = [str(w.message) for w in caught if issubclass(w.category, GeometryWarning)]
+    assert len(ours) == 1 and "CoACD is not installed" in ours[0] and "u.obj" in ours[0]
+    assert not sc.object1.shapes[0].concave
+    path.write_text(scene_text('{ type = "mesh", file = "u.obj", concave = true }'))
+    with pytest.raises(SceneError, match="needs CoACD"):
+        load_scene(path)
