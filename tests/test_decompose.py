@@ -86,7 +86,8 @@ def test_child_past_its_caps_fails_within_them(tmp_path, monkeypatch):
         decompose.convex_parts(m.vertices, m.faces, SMALL)
     assert time.monotonic() - start < SMALL.time_s + 2
     assert not list((tmp_path / "coacd").glob("*.npz"))     # failures are not cached
-    with pytest.raises(decompose.DecompositionFailed):    # 64 MB: not even numpy loads
+    # 64 MB of address space: the child cannot even map numpy's libraries
+    with pytest.raises(decompose.DecompositionFailed, match=r"ran out of memory \(64 MB\)"):
         decompose.run_child(m.vertices, m.faces, decompose.Caps(64, 5))
 
 
