@@ -15,7 +15,6 @@ writes docs/model-sets.md.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -87,13 +86,11 @@ def test_ci_subset_of_pybullet_data(all_models, tmp_path):
 
 @pytest.mark.slow
 def test_full_sweep_of_pybullet_data(all_models, tmp_path):
-    import pybullet
     outcomes, bad = sweep(all_models, tmp_path)
     write_table(outcomes, ROOT / "docs" / "model-sets.md", pybullet_version())
     assert not bad, "\n".join(bad)
     failed = [o for o in outcomes if o.code == 2]
     assert len(failed) <= 0.1 * len(outcomes), [(o.model, o.reason) for o in failed]
-    assert pybullet is not None
 
 
 def pybullet_version() -> str:
