@@ -41,12 +41,6 @@ def torus() -> trimesh.Trimesh:
     return trimesh.creation.torus(0.05, 0.015, major_sections=128, minor_sections=64)
 
 
-def u_soup() -> trimesh.Trimesh:
-    """The same three boxes as one mesh, overlapping where they meet: not a
-    solid (CoACD does not finish on it within minutes)."""
-    return trimesh.util.concatenate(_u_parts())
-
-
 def scene_text(mesh_line: str, extra: str = "") -> str:
     return f'''name = "s"
 {extra}
@@ -80,7 +74,7 @@ def test_child_under_small_caps_decomposes_a_small_concave_mesh(tmp_path, monkey
 
 def test_child_past_its_caps_fails_within_them(tmp_path, monkeypatch):
     monkeypatch.setenv("QSRSIM_CACHE", str(tmp_path))
-    m = u_soup()
+    m = torus()
     start = time.monotonic()
     with pytest.raises(decompose.DecompositionFailed, match="ran out of time"):
         decompose.convex_parts(m.vertices, m.faces, SMALL)
