@@ -158,3 +158,36 @@ def test_svals_start_inside_the_tray_matches_s_init(tray, tmp_path):
     holds = start_holds(d, sval[None, :])[0]
     assert all(holds.get(a) == d.s_init[a] for a in ASPECTS), (holds, d.s_init)
     assert result.start_match == 1.0      # labelling's own column agrees
+
+
+def test_walls_leaning_in_narrow_the_interior_to_the_opening(tmp_path):
+    # a 20 x 20 cm box bin (floor 1 cm, walls 1 cm thick, 10 cm high) with a
+    # 3 cm lip inwards at the top: the opening, and so the free floor, is
+    # 12 x 12 cm (the walls take 1 cm on each side, the lip 3 cm more)
+    from qsrsim.world.geometry import object2_surface
+    walls = []
+    for sx, sy, size in ((1, 0, "[0.01, 0.2, 0.1]"), (0, 1, "[0.2, 0.01, 0.1]")):
+        for s in (1, -1):
+            walls.append(f'{{ type = "box", size = {size}, '
+                         f'offset = [{s * sx * 0.095}, {s * sy * 0.095}, 0.06] }}')
+    for sx, sy, size in ((1, 0, "[0.03, 0.2, 0.01]"), (0, 1, "[0.2, 0.03, 0.01]")):
+        for s in (1, -1):
+            walls.append(f'{{ type = "box", size = {size}, '
+                         f'offset = [{s * sx * 0.075}, {s * sy * 0.075}, 0.115] }}')
+    path = tmp_path / "s.toml"
+    path.write_text(f'''name = "s"
+[object1]
+name = "die"
+mass = 0.02
+shapes = [ {{ type = "box", size = [0.02, 0.02, 0.02] }} ]
+[object2]
+name = "bin"
+kind = "container"
+shapes = [ {{ type = "box", size = [0.2, 0.2, 0.01], offset = [0, 0, 0.005] }},
+           {", ".join(walls)} ]
+[example]
+z = 0.04
+''')
+    s = object2_surface(load_scene(path).object2)
+    assert s.floor == pytest.approx(0.01, abs=1e-9) and s.height == pytest.approx(0.12)
+    assert s.interior.bounds == pytest.approx((-0.06, -0.06, 0.06, 0.06), abs=1e-6)
