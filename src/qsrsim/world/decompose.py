@@ -147,6 +147,9 @@ def run_child(vertices: np.ndarray, faces: np.ndarray, caps: Caps) -> tuple:
             raise DecompositionFailed(f"ran out of memory ({caps.memory_mb:g} MB)")
         if done.returncode in (-9, -24, 137, 152):      # killed: CPU limit
             raise DecompositionFailed(f"ran out of time ({caps.time_s:g} s)")
+        if done.returncode in (-11, 139):   # CoACD's own crash, often a failed allocation
+            raise DecompositionFailed(f"crashed (segmentation fault, under the "
+                                      f"{caps.memory_mb:g} MB cap)")
         last = err.strip().splitlines()[-1] if err.strip() else f"exit {done.returncode}"
         raise DecompositionFailed(f"failed ({last[:160]})")
     try:
