@@ -41,12 +41,6 @@ def torus() -> trimesh.Trimesh:
     return trimesh.creation.torus(0.05, 0.015, major_sections=128, minor_sections=64)
 
 
-def u_soup() -> trimesh.Trimesh:
-    """The same three boxes as one mesh, overlapping where they meet: not a
-    solid (CoACD does not finish on it within minutes)."""
-    return trimesh.util.concatenate(_u_parts())
-
-
 def scene_text(mesh_line: str, extra: str = "") -> str:
     return f'''name = "s"
 {extra}
@@ -80,13 +74,14 @@ def test_child_under_small_caps_decomposes_a_small_concave_mesh(tmp_path, monkey
 
 def test_child_past_its_caps_fails_within_them(tmp_path, monkeypatch):
     monkeypatch.setenv("QSRSIM_CACHE", str(tmp_path))
-    m = u_soup()
+    m = torus()
     start = time.monotonic()
     with pytest.raises(decompose.DecompositionFailed, match="ran out of time"):
         decompose.convex_parts(m.vertices, m.faces, SMALL)
     assert time.monotonic() - start < SMALL.time_s + 2
     assert not list((tmp_path / "coacd").glob("*.npz"))     # failures are not cached
-    with pytest.raises(decompose.DecompositionFailed):    # 64 MB: not even numpy loads
+    # 64 MB of address space: the child cannot even map numpy's libraries
+    with pytest.raises(decompose.DecompositionFailed, match=r"ran out of memory \(64 MB\)"):
         decompose.run_child(m.vertices, m.faces, decompose.Caps(64, 5))
 
 
@@ -227,3 +222,25 @@ def test_a_concave_piece_is_not_taken_as_convex(tmp_path):
     path.write_text(scene_text('{ type = "mesh", file = "ub.obj" }'))
     sc = load_scene(path)
     assert sc.object1.shapes[0].parts_from == "coacd"
+
+
+def test_without_coacd_the_hull_unless_concave_is_asked_for(tmp_path, monkeypatch):
+    # CoACD absent (as without the decompose extra): the same rule as past
+    # the caps; the package's metadata is what qsrsim asks first
+    from qsrsim.core.errors import SceneError
+
+    def absent():
+        raise ImportError("coacd is not installed")
+    monkeypatch.setattr(decompose, "coacd_version", absent)
+    u_solid().export(tmp_path / "u.obj")
+    path = tmp_path / "s.toml"
+    path.write_text(scene_text('{ type = "mesh", file = "u.obj" }'))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sc = load_scene(path)
+    ours = [str(w.message) for w in caught if issubclass(w.category, GeometryWarning)]
+    assert len(ours) == 1 and "CoACD is not installed" in ours[0] and "u.obj" in ours[0]
+    assert not sc.object1.shapes[0].concave
+    path.write_text(scene_text('{ type = "mesh", file = "u.obj", concave = true }'))
+    with pytest.raises(SceneError, match="needs CoACD"):
+        load_scene(path)
