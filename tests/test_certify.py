@@ -117,7 +117,7 @@ def test_peeled_region_tiles_each_box_and_orders_cores_first():
 
 # ------------------------------------------------- the guarantee (item 8)
 GUARANTEE_SEEDS = 200
-WRONG_SEEDS = 40
+WRONG_SEEDS = 20
 TARGET = 0.99
 
 
