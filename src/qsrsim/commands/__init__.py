@@ -41,13 +41,18 @@ def add_sampling_arguments(p, n_default: int | None = 3000, n_help: str | None =
     p.add_argument("--seed", type=int, default=0,
                    help="random seed, 0 to 2**64-1 (default 0)")
     add_executor_arguments(p)
+    add_progress_arguments(p)
+    p.add_argument("--fresh", action="store_true",
+                   help="discard an existing dataset (or interrupted run) and start over; "
+                        "by default a run resumes, and refuses a dataset of another run")
+
+
+def add_progress_arguments(p) -> None:
+    """``--progress`` / ``--no-progress`` (every verb that simulates many releases)."""
     p.add_argument("--progress", dest="progress", action="store_true", default=None,
                    help="show the progress bar even when stderr is not a terminal")
     p.add_argument("--no-progress", dest="progress", action="store_false",
                    help="never show the progress bar")
-    p.add_argument("--fresh", action="store_true",
-                   help="discard an existing dataset (or interrupted run) and start over; "
-                        "by default a run resumes, and refuses a dataset of another run")
 
 
 def add_example_arguments(p) -> None:

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from qsrsim.commands import add_executor_arguments, load_scene_arg, share_arg
+from qsrsim.commands import (add_executor_arguments, add_progress_arguments, load_scene_arg,
+                             share_arg)
 
 HELP = "certify the candidate region of results with releases drawn inside it"
 
@@ -37,10 +38,7 @@ def add_arguments(p) -> None:
                    help="target precision (default 0.99)")
     p.add_argument("--seed", type=int, default=1, help="seed of the draws (default 1)")
     add_executor_arguments(p)
-    p.add_argument("--progress", dest="progress", action="store_true", default=None,
-                   help="show the progress bar even when stderr is not a terminal")
-    p.add_argument("--no-progress", dest="progress", action="store_false",
-                   help="never show the progress bar")
+    add_progress_arguments(p)
     p.add_argument("--fresh", action="store_true",
                    help="start the in-region dataset over, and certify a region whose "
                         "certification failed again (at level 0.05 / attempts)")
