@@ -68,9 +68,11 @@ TERMS = [
     "- **safe_box**: the default rule of allowed/3: the state lies inside the step-2 "
     "limits and in a box (a decision-tree leaf, over the parameters and the touchdown "
     "point td_x, td_y where the release comes down through object2's surface height, and "
-    "td_margin, how far inside the outline of that surface it comes down) "
-    "whose success, calibrated on releases the model was not fitted on, reaches the aim "
-    "1 - (1 - target)/2 as a one-sided 95 % lower bound.",
+    "td_margin, how far inside the outline of that surface it comes down, or a core or "
+    "face slab of one) that belongs to the certified prefix of the candidate region: "
+    "releases drawn inside the region, never used to choose it, showed the target as an "
+    "exact one-sided 95 % lower bound (results of `qsrsim fit`: a score threshold "
+    "calibrated on other releases instead).",
     "- **precision / coverage**: on fresh releases, the share of allowed ones that landed "
     "desired (with its Wilson 95 % interval) / the share of desired ones that are allowed.",
 ]
@@ -130,7 +132,7 @@ def run_report_md(run) -> str:
             else:
                 L.append(f"No plan computed: {plan}.")
     L += ["", "The default rule (`safe_box`) allows a state only inside the step-2 limits "
-              "and in a box of the state space whose measured success reaches the target; "
+              "and in a box of the state space certified at the target precision; "
               "the paper's Conditions 1-3 stay available with `-c allowed_mode=paper`."]
     if getattr(run, "safety", None):
         from qsrsim.present.safety import safety_md
