@@ -9,12 +9,14 @@ and 2 GB, exit 0, or exit 2 with one line for a listed reason; at most
 10 % exit 2; no line of a third-party parser reaches the output.
 
 The CI subset is every SUBSET_STEP-th model of the list (20 models, 58 s
-measured); the full sweep (139 models, about 6 minutes) is marked slow and
-writes docs/model-sets.md.
+measured); the full sweep (139 models, about 6 minutes) is marked slow,
+runs when QSRSIM_FULL_SWEEP=1 is set (``QSRSIM_FULL_SWEEP=1 pytest -m slow
+tests/test_model_sets.py``) and writes docs/model-sets.md.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -85,6 +87,9 @@ def test_ci_subset_of_pybullet_data(all_models, tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(not os.environ.get("QSRSIM_FULL_SWEEP"),
+                    reason="the full sweep of pybullet_data takes about 6 minutes, which "
+                           "CI's 30 cannot spare: QSRSIM_FULL_SWEEP=1 runs it")
 def test_full_sweep_of_pybullet_data(all_models, tmp_path):
     outcomes, bad = sweep(all_models, tmp_path)
     write_table(outcomes, ROOT / "docs" / "model-sets.md", pybullet_version())
@@ -111,7 +116,7 @@ def write_table(outcomes, path: Path, version: str) -> None:
         "# Model sets: a sweep over pybullet_data",
         "",
         "Written by `tests/test_model_sets.py::test_full_sweep_of_pybullet_data` "
-        "(`pytest -m slow tests/test_model_sets.py`); do not edit by hand.",
+        "(`QSRSIM_FULL_SWEEP=1 pytest -m slow tests/test_model_sets.py`); do not edit by hand.",
         "",
         f"pybullet {version} (its pybullet_data); {len(outcomes)} models: "
         f"{len(ok)} described (exit 0), {len(failed)} refused (exit 2). Each model is "
