@@ -192,3 +192,65 @@ def test_certifying_on_the_exploration_data_breaks_the_guarantee(guarantee_runs)
     _, wrong = guarantee_runs
     below = sum(1 for prec, _ in wrong if prec is not None and prec < TARGET)
     assert below >= 0.25 * WRONG_SEEDS, below
+
+
+# ------------------------------------------- certified results in ASP
+@pytest.fixture(scope="module")
+def certified_results(tmp_path_factory):
+    """Results whose default rule was certified (no physics: the die-like
+    world of test_safe_allowed, its sampler uniform over its limits)."""
+    from qsrsim import PARAMETERS
+    from qsrsim.learn.nbins import NBinsClassifier
+    from qsrsim.learn.results import UNIT_SCALE, write_results
+    from test_allowed import LIM as DIE_LIM
+    from test_safe_allowed import LIM_INT, world
+
+    def die_sample(k, seed):
+        rng = np.random.default_rng(seed)
+        return rng.uniform(DIE_LIM[:, 0], DIE_LIM[:, 1], size=(k, 12))
+
+    def die_label(X):
+        Xi = np.rint(X * UNIT_SCALE).astype(np.int64)
+        fail = (np.abs(Xi[:, 0]) > 380) | (np.abs(Xi[:, 1]) > 200) \
+            | ((Xi[:, 2] > 880) & (np.abs(Xi[:, 3]) > 120))
+        return np.where(fail, 0.0, 1.0)
+
+    o = C.explore_and_certify(die_sample, die_label, LIM_INT, 3000, 0, 0.99,
+                              leaf_sizes=(10, 50), mc_draws=3000)
+    assert o.certification["prefix"] >= 1
+    X, y = world(3000, 1)
+    model = NBinsClassifier(limits=DIE_LIM * UNIT_SCALE, moment_scale=1e-3).fit(X, y)
+    lp = tmp_path_factory.mktemp("cert") / "nbins.lp"
+    result = write_results(model, PARAMETERS, "release", "die", "table", lp, safe=o.model)
+    return result, lp
+
+
+def test_plain_clingo_agrees_on_certified_results(certified_results, tmp_path):
+    from test_allowed import KEY
+    from test_safe_allowed import assert_plain_clingo_agrees, edge_states
+    result, lp = certified_results
+    assert "safe_certified(release,die,table," in lp.read_text()
+    assert "safe_threshold_permille" not in lp.read_text()
+    X = edge_states(result, np.random.default_rng(8), 1200)
+    assert_plain_clingo_agrees(result, lp, X, KEY, "safe", tmp_path)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_asp_agrees_with_python_on_certified_results(certified_results, seed):
+    from qsrsim import PARAMETERS
+    from qsrsim.allow.query import allowed_batch
+    from test_safe_allowed import edge_states
+    result, _ = certified_results
+    X = edge_states(result, np.random.default_rng(seed), 30)
+    batch = allowed_batch(result, [dict(zip(PARAMETERS, map(int, r))) for r in X])
+    assert [bool(b) for b in batch] == result.predict_safe(X).astype(bool).tolist()
+
+
+def test_read_back_certified_results_keep_their_region(certified_results):
+    from qsrsim.learn.results import read_results
+    result, lp = certified_results
+    back = read_results(lp).safe_model()
+    sb = result.safe_model()
+    assert back.rank == sb.rank and back.certification["prefix"] == sb.certification["prefix"]
+    assert C.region_digest(back, back.rank) == sb.certification["region"]
