@@ -349,6 +349,20 @@ refused_box_bound(A,O1,O2,P,Lo,Hi) :- refused_in_box(A,O1,O2,B,_,_,_),
 refused_box_bound(A,O1,O2,F,Lo,Hi) :- refused_in_box(A,O1,O2,B,_,_,_),
     box(A,O1,O2,B,F,Lo,Hi), safe_feature_limit(A,O1,O2,F,L,H), (Lo,Hi) != (L,H).
 
+%*! admitted_by(A,O1,O2,B,D,F)
+The given state is allowed by certified box B: D certification releases
+fell in B, and F of them did not land desired (safe_boxes.lp).
+*%
+admitted_by(A,O1,O2,B,D,F) :- admitted_by(given,A,O1,O2,B,D,F).
+
+%*! certification(A,O1,O2,K,D,S,L,T)
+Mode safe, certified results: the first K boxes of the candidate region
+are certified, D releases drawn inside them, S desired, exact lower bound
+L permille, the T-th certification of the region.
+*%
+certification(A,O1,O2,K,D,S,L,T) :- safe_certified(A,O1,O2,K,D,S,L,T),
+                                     allowed_mode = safe.
+
 %*! touchdown_point(A,O1,O2,F,V)
 The given state comes down through object2's surface height at F = V (mm),
 F in td_x, td_y, and td_margin its distance inside the outline (only when
@@ -378,9 +392,8 @@ Shown in mode safe: the results hold no safe box, so nothing is allowed
 #show refused_in_box/7.
 #show refused_box_bound/6.
 #show touchdown_point/5.
-#show admitted_by(A,O1,O2,B,D,F) : admitted_by(given,A,O1,O2,B,D,F).
-#show certification(A,O1,O2,K,D,S,L,T) : safe_certified(A,O1,O2,K,D,S,L,T),
-                                          allowed_mode = safe.
+#show admitted_by/6.
+#show certification/8.
 #show no_safe_model(A,O1,O2) : no_safe_model(A,O1,O2), allowed_mode = safe.
 #show unknown_mode/1.
 #show unknown_parameter(A,O1,O2,P) : unknown_parameter(given,A,O1,O2,P).
