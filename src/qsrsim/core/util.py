@@ -157,6 +157,15 @@ def _same_file(a: Path, b: Path) -> bool:
     return os.path.realpath(a) == os.path.realpath(b)
 
 
+def stream_seed(*entropy: int) -> int:
+    """A 63-bit seed from integers (``numpy.random.SeedSequence`` of them):
+    the seed of one stream of a run, e.g. (seed, salt, block) or (seed,
+    salt, row, attempt)."""
+    import numpy as np
+    a, b = np.random.SeedSequence([int(e) for e in entropy]).generate_state(2, np.uint32)
+    return (int(a) << 31) ^ int(b)
+
+
 def refuse_overwriting_inputs(outputs, inputs) -> None:
     """InputError when an output path is one of the command's inputs.
 

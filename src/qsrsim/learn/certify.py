@@ -37,8 +37,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from qsrsim.learn.safe import (LEAF_SIZES, SafeBoxes, fit_safe_boxes, wilson_interval,
-                               Z_LOWER)
+from qsrsim.core.util import stream_seed
+from qsrsim.learn.safe import (LEAF_SIZES, SafeBoxes, feature_variants, fit_safe_boxes,
+                               wilson_interval, Z_LOWER)
 
 __all__ = ["ALPHA", "SAMPLER_VERSION", "cp_lower", "cp_upper", "draws_needed",
            "propose", "straddle_region", "fixed_sequence", "certify_boxes",
@@ -152,15 +153,6 @@ def region_digest(model: SafeBoxes, rank) -> str:
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _leaf_counts(sb: SafeBoxes, X, y) -> tuple[np.ndarray, np.ndarray]:
-    box = sb.box_of(X)
-    L = len(sb.boxes)
-    ok = box >= 0
-    n = np.bincount(box[ok], minlength=L)
-    k = np.bincount(box[ok], weights=(np.asarray(y)[ok] == 1), minlength=L)
-    return n.astype(np.int64), k.astype(np.int64)
-
-
 def honest_split(n: int) -> np.ndarray:
     """Mask of the exploration rows that grow the trees (rows ``i % 3 != 0``);
     the others score the leaves."""
@@ -174,16 +166,6 @@ def box_mass(sb: SafeBoxes, mc_X) -> np.ndarray:
     return np.bincount(box[ok], minlength=len(sb.boxes)) / max(len(mc_X), 1)
 
 
-def _variants(touchdown_at):
-    """The feature sets tried: touchdown point and margin, the point alone, none."""
-    out = [None]
-    if touchdown_at is not None:
-        out = [tuple(touchdown_at[:2]), None]
-        if len(touchdown_at) > 2 and touchdown_at[2] is not None:
-            out.insert(0, tuple(touchdown_at))
-    return out
-
-
 FAILURE_WEIGHTS = (1.0, 10.0)
 """Weights of an undesired release in the proposal trees' splits: 1 (the
 tree of today's box model) and 10, which cuts failures away from the
@@ -193,7 +175,7 @@ boxes' faces (a split placed where one class is ten times dearer)."""
 def _trees(X, y, limits_int, touchdown_at, leaf_sizes, random_state=0, weights=None):
     """Fitted box models of every variant (no calibration)."""
     weights = FAILURE_WEIGHTS if weights is None else weights
-    for td_at, msl, w in ((t, m, w) for t in _variants(touchdown_at)
+    for td_at, msl, w in ((t, m, w) for t in feature_variants(touchdown_at)
                           for w in weights for m in leaf_sizes):
             sb = fit_safe_boxes(X, y, limits_int, X[:0], y[:0], min_samples_leaf=msl,
                                 random_state=random_state, touchdown_at=td_at,
@@ -269,11 +251,11 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     grow = honest_split(len(y)) if honest else np.ones(len(y), dtype=bool)
     if len(set(y[grow].tolist())) < 2:
         grow = np.ones(len(y), dtype=bool)        # too few rows to split: grow on all
+    score = ~grow if (~grow).any() else grow      # the rows that score the leaves
     best = None
     tried = []
     for sb in _trees(X[grow], y[grow], limits_int, touchdown_at, leaf_sizes):
-        n, k = _leaf_counts(sb, X[~grow], y[~grow]) if (~grow).any() \
-            else _leaf_counts(sb, X, y)
+        n, k = sb.counts(X[score], y[score])
         mass = box_mass(sb, mc_X)
         order, j, val, prec = _plan(n, k, mass, n_cert, target, alpha)
         tried.append({"min_samples_leaf": sb.min_samples_leaf,
@@ -291,8 +273,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     rank[order[:j]] = np.arange(1, j + 1)
     if peel > 0:
         sb, rank = peel_region(sb, rank, peel)
-        n, k = _leaf_counts(sb, X[~grow], y[~grow]) if (~grow).any() \
-            else _leaf_counts(sb, X, y)
+        n, k = sb.counts(X[score], y[score])
         mass = box_mass(sb, mc_X)
         rank = order_pieces(rank, n, k, mass)
     m = mass[Region(sb, rank).order]
@@ -430,7 +411,7 @@ def straddle_region(X, y, limits_int, target: float, touchdown_at=None,
     y = np.asarray(y)
     best = None
     for sb in _trees(X, y, limits_int, touchdown_at, leaf_sizes):
-        n, k = _leaf_counts(sb, X, y)
+        n, k = sb.counts(X, y)
         _, upper = wilson_interval(k, n, Z_LOWER)
         keep = (n > 0) & (np.asarray(upper) >= target)
         score = int(k[keep].sum())
@@ -450,8 +431,7 @@ def straddle_region(X, y, limits_int, target: float, touchdown_at=None,
 
 def block_seed(seed: int, salt: int, block: int) -> int:
     """A 63-bit seed for block ``block`` of a stream (seed, salt)."""
-    s = np.random.SeedSequence([int(seed), int(salt), int(block)]).generate_state(2, np.uint32)
-    return int((int(s[0]) << 31) ^ int(s[1]))
+    return stream_seed(seed, salt, block)
 
 
 def draw_in_region(sample, region, n: int, seed: int, salt: int, unit_scale: int = 1000,
@@ -522,12 +502,7 @@ def certify_boxes(sb: SafeBoxes, rank, X_cert, y_cert, start: int, target: float
     rank = np.asarray(rank, dtype=np.int64)
     region = Region(sb, rank)
     order = region.order
-    box = sb.box_of(X_cert)
-    yc = np.asarray(y_cert)
-    L = len(sb.boxes)
-    ok = box >= 0
-    dn = np.bincount(box[ok], minlength=L)
-    dk = np.bincount(box[ok], weights=(yc[ok] == 1), minlength=L).astype(np.int64)
+    dn, dk = sb.counts(X_cert, y_cert)
     level = alpha / max(int(attempts), 1)
     k, tests = fixed_sequence(dn[order], dk[order], start, target, level)
     inside = int(dn[order].sum())

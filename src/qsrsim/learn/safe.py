@@ -467,6 +467,16 @@ class SafeBoxes:
             out[start:start + 2048] = np.where(inside.any(axis=1), inside.argmax(axis=1), -1)
         return out
 
+    def counts(self, X, y) -> tuple[np.ndarray, np.ndarray]:
+        """Per box, the integer states ``X`` in it and how many of them are
+        labelled desired in ``y``: two (n_boxes,) int64 arrays."""
+        box = self.box_of(X)
+        ok = box >= 0
+        L = len(self.boxes)
+        n = np.bincount(box[ok], minlength=L)
+        k = np.bincount(box[ok], weights=(np.asarray(y)[ok] == 1), minlength=L)
+        return n.astype(np.int64), k.astype(np.int64)
+
     def inside_limits(self, X) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
         lim = np.asarray(self.limits, dtype=np.float64)
@@ -657,10 +667,7 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     model._leaf_index = np.full(tree.tree_.node_count, -1)
     model._leaf_index[ids] = np.arange(len(ids))
     # counts from the integer boxes themselves (the rule that ASP applies)
-    box = model.box_of(X)
-    L = len(boxes)
-    n = np.bincount(box[box >= 0], minlength=L)
-    k = np.bincount(box[box >= 0], weights=(y[box >= 0] == 1), minlength=L)
+    n, k = model.counts(X, y)
     lower, _ = wilson_interval(k, n)
     model.train_n = n.astype(int).tolist()
     model.train_desired = k.astype(int).tolist()
@@ -675,6 +682,18 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     model.calibration = {"n": int(len(y_cal)), "allowed": allowed, "desired": desired,
                          "lower": lb, "aim": aim, "source": str(source)}
     return model
+
+
+def feature_variants(touchdown_at) -> list:
+    """The feature sets a family of trees is grown on: the touchdown point and
+    its margin (when ``touchdown_at`` holds the outline's edges), the point
+    alone, and the twelve parameters only."""
+    out = [None]
+    if touchdown_at is not None:
+        out = [tuple(touchdown_at[:2]), None]
+        if len(touchdown_at) > 2 and touchdown_at[2] is not None:
+            out.insert(0, tuple(touchdown_at))
+    return out
 
 
 def select_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECISION,
@@ -694,12 +713,7 @@ def select_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PR
     candidate's figures are kept in ``calibration["candidates"]``.
     """
     tried, best, best_key = [], None, None
-    variants = [None]
-    if touchdown_at is not None:
-        variants = [tuple(touchdown_at[:2]), None]
-        if len(touchdown_at) > 2 and touchdown_at[2] is not None:
-            variants.insert(0, tuple(touchdown_at))
-    for td_at in variants:
+    for td_at in feature_variants(touchdown_at):
         for msl in leaf_sizes:
             sb = fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target=target,
                                 min_samples_leaf=msl, source=source,

@@ -16,6 +16,7 @@ import numpy as np
 import pyarrow as pa
 
 from qsrsim.core.params import ASPECTS, PARAMETERS
+from qsrsim.core.util import stream_seed
 from qsrsim.describe import schema
 from qsrsim.sample.dataset import table_schema
 from qsrsim.sample.labelling import Simulated, _runs, label_batch  # noqa: F401
@@ -117,9 +118,7 @@ def simulate_chunk(task: ChunkTask) -> list[Simulated]:
 def redraw_seed(seed: int, instance: int, attempt: int) -> int:
     """Seed of the ``attempt``-th redraw of ``instance``'s start: a function of
     the dataset's seed and the row alone (any worker, any executor)."""
-    a, b = np.random.SeedSequence([int(seed), 5, int(instance), int(attempt)]) \
-        .generate_state(2, np.uint32)
-    return (int(a) << 31) ^ int(b)
+    return stream_seed(seed, 5, instance, attempt)
 
 
 def process_chunk(task: ChunkTask) -> ChunkResult:
