@@ -325,3 +325,42 @@ def test_cli_bad_input_exit_2_one_line_out_untouched(tmp_path, make, args, words
     assert out.read_text() == "keep me\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         {"out.pddl"} | ({"in.pddl"} if dom.exists() else set()))
+
+
+# ---------------------------------------------- the grammar built once
+
+def _pddl_files() -> list[Path]:
+    return sorted((ROOT / "scenes").glob("*.pddl")) + sorted(DATA.glob("*.pddl"))
+
+
+@pytest.mark.parametrize("path", _pddl_files(), ids=lambda p: p.name)
+def test_parse_with_one_grammar_equals_pddl_parsers(path):
+    """``allow.pddl`` builds the pddl grammar once and gives each text a
+    fresh transformer: the result is what pddl's own parser classes give,
+    and a second text does not see what the first declared."""
+    from qsrsim.allow.pddl import parse_domain_text, parse_problem_text
+    text = path.read_text()
+    kind = "domain" if "(domain " in text.split("(:")[0] else "problem"
+    ours, theirs = ((parse_domain_text, DomainParser()) if kind == "domain"
+                    else (parse_problem_text, ProblemParser()))
+    try:
+        expected = theirs(text)
+    except Exception:
+        with pytest.raises(Exception):
+            ours(text)
+        return
+    assert ours(text) == expected
+    assert ours(text) == expected          # the same again: no state kept
+
+
+def test_one_grammar_keeps_no_constants_between_domains():
+    from qsrsim.allow.pddl import parse_domain_text
+    with_constant = """(define (domain a) (:requirements :strips :typing)
+      (:types thing) (:constants c - thing) (:predicates (p ?x - thing))
+      (:action go :parameters (?x - thing) :precondition (p c) :effect (not (p ?x))))"""
+    without = with_constant.replace("(:constants c - thing) ", "")
+    assert {str(c) for c in parse_domain_text(with_constant).constants} == {"c"}
+    with pytest.raises(Exception):
+        DomainParser()(without)               # pddl refuses the undeclared constant
+    with pytest.raises(Exception):
+        parse_domain_text(without)            # and so do we, after the first domain

@@ -32,10 +32,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
 
+import functools
+
+from lark import Lark
 from pddl.logic.base import And
 from pddl.logic.predicates import Predicate
-from pddl.parser.domain import DomainParser
-from pddl.parser.problem import ProblemParser
+from pddl.parser import GRAMMAR_FILE, PARSERS_DIRECTORY
+from pddl.parser.domain import DomainTransformer
+from pddl.parser.problem import ProblemTransformer
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.util import write_text_atomic
@@ -200,9 +204,33 @@ class OperatorEdit:
         return self.declaration is not None or self.literal is not None
 
 
+@functools.cache
+def _grammar(start: str) -> Lark:
+    """The pddl package's LALR grammar for ``start`` (``domain`` or
+    ``problem``), built once per process.
+
+    ``pddl``'s own parser classes build it anew for every instance (about
+    0.2 s each), and their transformer keeps what it read (constants,
+    predicates) between texts, so one parser cannot safely be reused.  The
+    grammar holds no such state; each text gets a fresh transformer.
+    """
+    return Lark(GRAMMAR_FILE.read_text(), parser="lalr", import_paths=[PARSERS_DIRECTORY],
+                start=start)
+
+
+def parse_domain_text(text: str):
+    """A :class:`pddl.core.Domain` from PDDL text (raises as lark and pddl do)."""
+    return DomainTransformer().transform(_grammar("domain").parse(text))
+
+
+def parse_problem_text(text: str):
+    """A :class:`pddl.core.Problem` from PDDL text (raises as lark and pddl do)."""
+    return ProblemTransformer().transform(_grammar("problem").parse(text))
+
+
 def _parse_domain(text: str, source: str):
     try:
-        return DomainParser()(text)
+        return parse_domain_text(text)
     except Exception as exc:  # lark and pddl raise many kinds
         raise InputError(
             f"{source}: not a PDDL domain the pddl parser accepts: "
@@ -477,7 +505,7 @@ def add_init_facts(problem_text: str, facts: Iterable[Sequence[str]],
     again; the rest of the text is kept as it is.
     """
     try:
-        problem = ProblemParser()(problem_text)
+        problem = parse_problem_text(problem_text)
     except Exception as exc:
         raise InputError(f"{source}: not a PDDL problem the pddl parser "
                          f"accepts: {_one_line(exc)}") from None
@@ -512,7 +540,7 @@ def add_init_facts(problem_text: str, facts: Iterable[Sequence[str]],
     pos, ins = _insertion(problem_text, init, ["(" + " ".join(a) + ")" for a in new])
     text = _apply(problem_text, [(pos, pos, ins)])
     try:
-        ProblemParser()(text)
+        parse_problem_text(text)
     except Exception as exc:
         raise AssertionError(f"edited problem does not parse: {exc}") from None
     return text
