@@ -219,6 +219,12 @@ def _plan(n, k, mass, n_cert, target, alpha):
     return order, best_j, best_val, float(share[best_j - 1])
 
 
+def _passes(precision: float, n_cert: int, target: float, alpha: float) -> bool:
+    """Whether ``n_cert`` draws landing desired at the predicted
+    ``precision`` would pass the test (:func:`_plan`'s criterion)."""
+    return cp_lower(int(math.floor(n_cert * precision)), n_cert, alpha) >= target
+
+
 def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
             alpha: float = ALPHA, touchdown_at=None, leaf_sizes=LEAF_SIZES,
             source: str = "", peel: float | None = None,
@@ -265,7 +271,8 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
                       "boxes": len(sb.boxes), "region_boxes": int(j),
                       "predicted_desired_mass": round(val, 5),
                       "predicted_precision": round(prec, 5)})
-        key = (val, -len(sb.boxes))
+        # a tree predicted to pass beats every tree that is not, then the most mass
+        key = (_passes(prec, n_cert, target, alpha), val, -len(sb.boxes))
         if best is None or key > best[0]:
             best = (key, sb, n, k, mass, order, j, prec)
     _, sb, n, k, mass, order, j, prec = best
