@@ -159,9 +159,24 @@ def honest_split(n: int) -> np.ndarray:
     return (np.arange(n) % 3) != 0
 
 
-def box_mass(sb: SafeBoxes, mc_X) -> np.ndarray:
-    """Share of the sampler's draws ``mc_X`` (integer states) in each box."""
-    box = sb.box_of(mc_X)
+class FeatureCache:
+    """The features of a few fixed arrays of states, computed once per
+    feature set (a family of trees shares three)."""
+
+    def __init__(self, **arrays):
+        self.arrays, self.done = arrays, {}
+
+    def __call__(self, sb: SafeBoxes, name: str) -> np.ndarray:
+        key = (name, sb.feature_key)
+        if key not in self.done:
+            self.done[key] = sb.features(self.arrays[name])
+        return self.done[key]
+
+
+def box_mass(sb: SafeBoxes, mc_X, features=None) -> np.ndarray:
+    """Share of the sampler's draws ``mc_X`` (integer states) in each box
+    (``features``: their features, if known)."""
+    box = sb.box_of(mc_X, features)
     ok = box >= 0
     return np.bincount(box[ok], minlength=len(sb.boxes)) / max(len(mc_X), 1)
 
@@ -175,16 +190,23 @@ boxes' faces (a split placed where one class is ten times dearer)."""
 def _trees(X, y, limits_int, touchdown_at, leaf_sizes, random_state=0, weights=None):
     """Fitted box models of every variant (no calibration)."""
     weights = FAILURE_WEIGHTS if weights is None else weights
-    for td_at, msl, w in ((t, m, w) for t in feature_variants(touchdown_at)
-                          for w in weights for m in leaf_sizes):
-            sb = fit_safe_boxes(X, y, limits_int, X[:0], y[:0], min_samples_leaf=msl,
-                                random_state=random_state, touchdown_at=td_at,
-                                failure_weight=w)
-            if td_at is not None and (sb.touchdown is None or (
-                    len(td_at) > 2 and not sb.touchdown.get("edges"))):
-                continue                       # would overflow: the next variant follows
-            sb.failure_weight = w
-            yield sb
+    for td_at in feature_variants(touchdown_at):
+        F = None                               # the variant's features of X, once
+        for w in weights:
+            for msl in leaf_sizes:
+                sb = fit_safe_boxes(X, y, limits_int, X[:0], y[:0], min_samples_leaf=msl,
+                                    random_state=random_state, touchdown_at=td_at,
+                                    failure_weight=w, features=F)
+                if td_at is not None and (sb.touchdown is None or (
+                        len(td_at) > 2 and not sb.touchdown.get("edges"))):
+                    break                      # would overflow: the next variant follows
+                if F is None:
+                    F = sb.features(X)
+                sb.failure_weight = w
+                yield sb
+            else:
+                continue
+            break
 
 
 def _plan(n, k, mass, n_cert, target, alpha):
@@ -260,9 +282,10 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     score = ~grow if (~grow).any() else grow      # the rows that score the leaves
     best = None
     tried = []
+    cache = FeatureCache(score=X[score], mc=mc_X)
     for sb in _trees(X[grow], y[grow], limits_int, touchdown_at, leaf_sizes):
-        n, k = sb.counts(X[score], y[score])
-        mass = box_mass(sb, mc_X)
+        n, k = sb.counts(X[score], y[score], cache(sb, "score"))
+        mass = box_mass(sb, mc_X, cache(sb, "mc"))
         order, j, val, prec = _plan(n, k, mass, n_cert, target, alpha)
         tried.append({"min_samples_leaf": sb.min_samples_leaf,
                       "failure_weight": sb.failure_weight,
@@ -417,8 +440,9 @@ def straddle_region(X, y, limits_int, target: float, touchdown_at=None,
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
     best = None
+    cache = FeatureCache(all=X)
     for sb in _trees(X, y, limits_int, touchdown_at, leaf_sizes):
-        n, k = sb.counts(X, y)
+        n, k = sb.counts(X, y, cache(sb, "all"))
         _, upper = wilson_interval(k, n, Z_LOWER)
         keep = (n > 0) & (np.asarray(upper) >= target)
         score = int(k[keep].sum())

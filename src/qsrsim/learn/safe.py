@@ -40,6 +40,8 @@ Inputs are integers (the states of ``allowed``); the Python rule compares
 
 from __future__ import annotations
 
+import json
+
 import math
 from dataclasses import dataclass, field
 
@@ -413,13 +415,19 @@ class SafeBoxes:
                                            else [])
 
     @property
+    def feature_key(self) -> str:
+        """Models with equal keys compute equal :meth:`features`."""
+        return json.dumps(self.touchdown, sort_keys=True)
+
+    @property
     def n_features(self) -> int:
         """Features the boxes bound: 12, 14 with the touchdown point, 15 with its margin."""
         return len(self.limits) + len(self.derived)
 
     def features(self, X) -> np.ndarray:
         """(n, n_features) int64: the states, then their touchdown point
-        and its margin if used."""
+        and its margin if used (the same for every model of one
+        :attr:`feature_key`)."""
         X = np.atleast_2d(np.asarray(X))
         Xi = np.rint(X).astype(np.int64)
         if not self.touchdown:
@@ -429,15 +437,18 @@ class SafeBoxes:
             return np.column_stack([Xi, td])
         return np.column_stack([Xi, td, touchdown_margin(td, self.touchdown["edges"])])
 
-    def box_of(self, X) -> np.ndarray:
+    def box_of(self, X, features=None) -> np.ndarray:
         """Index of the box holding each integer state (``-1``: none).
+
+        ``features``: ``self.features(X)`` when the caller has it already
+        (models of one feature set share it).
 
         A model just fitted keeps its tree: inside the root box (the limits
         and the derived features' ranges) the box of a state is its leaf
         (``tree.apply``, the same integers: a split ``v <= t`` holds for an
         integer v exactly when ``v <= floor(t)``).  Otherwise every box is
         compared."""
-        F = self.features(X).astype(np.float64)
+        F = (self.features(X) if features is None else features).astype(np.float64)
         tree = getattr(self, "_tree", None)
         if not F.shape[0]:
             return np.zeros(0, dtype=np.int64)
@@ -467,10 +478,11 @@ class SafeBoxes:
             out[start:start + 2048] = np.where(inside.any(axis=1), inside.argmax(axis=1), -1)
         return out
 
-    def counts(self, X, y) -> tuple[np.ndarray, np.ndarray]:
+    def counts(self, X, y, features=None) -> tuple[np.ndarray, np.ndarray]:
         """Per box, the integer states ``X`` in it and how many of them are
-        labelled desired in ``y``: two (n_boxes,) int64 arrays."""
-        box = self.box_of(X)
+        labelled desired in ``y``: two (n_boxes,) int64 arrays
+        (``features`` as for :meth:`box_of`)."""
+        box = self.box_of(X, features)
         ok = box >= 0
         L = len(self.boxes)
         n = np.bincount(box[ok], minlength=L)
@@ -618,7 +630,7 @@ class SafeBoxes:
 def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECISION,
                    min_samples_leaf: int = DEFAULT_MIN_LEAF, source: str = "",
                    random_state: int = 0, touchdown_at: tuple | None = None,
-                   failure_weight: float = 1.0) -> SafeBoxes:
+                   failure_weight: float = 1.0, features=None) -> SafeBoxes:
     """Grow the tree on ``X, y`` and calibrate the threshold on ``X_cal, y_cal``.
 
     All states in integer units; ``limits_int`` from :func:`int_limits`.
@@ -630,7 +642,8 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     bound of at least :func:`calibration_aim` of the target.
     ``failure_weight`` weighs the undesired releases in the tree's splits
     (the certification's proposals use more than 1, so that splits cut
-    failures away from the pure parts).
+    failures away from the pure parts).  ``features``: the model's
+    features of ``X`` when the caller has them (trees of one feature set).
     """
     from sklearn.tree import DecisionTreeClassifier
 
@@ -655,7 +668,7 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
                       train_n=[], train_desired=[], score_permille=[],
                       threshold_permille=None, target=float(target),
                       min_samples_leaf=int(min_samples_leaf), touchdown=td)
-    F = model.features(X).astype(np.float64)
+    F = (model.features(X) if features is None else features).astype(np.float64)
     root = limits_int if td is None else np.vstack([limits_int, np.asarray(td["limits"])])
     weight = None if failure_weight == 1.0 else {0: float(failure_weight), 1: 1.0}
     tree = DecisionTreeClassifier(min_samples_leaf=int(min_samples_leaf),
@@ -667,7 +680,7 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     model._leaf_index = np.full(tree.tree_.node_count, -1)
     model._leaf_index[ids] = np.arange(len(ids))
     # counts from the integer boxes themselves (the rule that ASP applies)
-    n, k = model.counts(X, y)
+    n, k = model.counts(X, y, F)
     lower, _ = wilson_interval(k, n)
     model.train_n = n.astype(int).tolist()
     model.train_desired = k.astype(int).tolist()
