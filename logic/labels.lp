@@ -66,3 +66,32 @@ labelling aspect), 0 undesired.
 *%
 label(I,1) :- instance(I), not mismatched(I).
 label(I,0) :- instance(I), mismatched(I).
+
+% --- plans of several releases (issue 23) ----------------------------
+% A step of a plan releases object1 in the world that the earlier steps
+% left: their objects lie where they came to rest.  A release of the
+% step is desired only when every such object still holds its goal
+% atoms at the end.  Input: kept_goal(K,A,P) (object K's goal atom P of
+% aspect A) and kept_holds(I,K,A,P) (the vocabulary's description of
+% object K at the end of instance I, derived in a grounding of its own
+% pair: qsrsim.sample.kept).
+
+#defined kept_goal/3.
+#defined kept_holds/4.
+
+%*! kept_goal(K,A,P)
+Input: object K, placed by an earlier release of the plan, must hold
+predicate P of aspect A (its goal atom).
+*%
+
+%*! kept_holds(I,K,A,P)
+Input: at the end of instance I, earlier-placed object K holds
+predicate P of aspect A (described over its own target).
+*%
+
+%*! kept_broken(I,K)
+Instance I left earlier-placed object K without one of its goal atoms.
+*%
+kept_broken(I,K) :- instance(I), kept_goal(K,A,P), not kept_holds(I,K,A,P).
+
+mismatched(I) :- kept_broken(I,_).

@@ -17,3 +17,4 @@
 #defined limit/3.
 #defined limit_error/1.
 #defined start_match/2.
+#show kept_broken/2.

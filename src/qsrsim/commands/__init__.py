@@ -6,7 +6,7 @@ Each module defines ``HELP`` (one line), ``add_arguments(parser)`` and
 """
 
 VERBS = ("describe", "vocabulary", "limits", "label", "fit", "certify", "allowed",
-         "operator", "record", "run", "evaluate", "robustness", "campaign")
+         "operator", "record", "run", "evaluate", "robustness", "campaign", "plan")
 
 
 def add_executor_arguments(p, what: str = "simulation") -> None:

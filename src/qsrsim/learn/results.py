@@ -81,6 +81,8 @@ FORMAT_VERSION = 1
 _SI_UNIT = dict(zip(UNITS_ASP, UNITS_SI))
 _ASP_UNIT = dict(zip(PARAMETERS, UNITS_ASP))
 _IDENT = re.compile(r"^_*[a-z][A-Za-z0-9_']*$")
+#: a function term of constants: the action of a pair learnt in a plan's world
+_WORLD_TERM = re.compile(r"^[a-z][A-Za-z0-9_]*\((?:[a-z][A-Za-z0-9_]*)(?:,[a-z][A-Za-z0-9_]*)*\)$")
 
 
 def asp_unit(name: str) -> str:
@@ -94,8 +96,10 @@ def si_unit(name: str) -> str:
 
 
 def asp_term(name: str) -> str:
-    """``name`` as an ASP constant when it is one, else as a quoted string."""
-    if _IDENT.match(name):
+    """``name`` as an ASP constant when it is one (or a function term of
+    constants, such as the ``release(w_3f2a...)`` of a plan's world), else
+    as a quoted string."""
+    if _IDENT.match(name) or _WORLD_TERM.match(name):
         return name
     return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
 

@@ -19,6 +19,7 @@ from qsrsim.core.params import ASPECTS, PARAMETERS
 from qsrsim.core.util import stream_seed
 from qsrsim.describe import schema
 from qsrsim.sample.dataset import table_schema
+from qsrsim.sample.kept import kept_facts
 from qsrsim.sample.labelling import Simulated, _runs, label_batch  # noqa: F401
 from qsrsim.sample.uncertainty import factor_column, factor_names
 from qsrsim.sample.worker import SceneRef, worker_scene
@@ -108,7 +109,11 @@ def simulate_chunk(task: ChunkTask) -> list[Simulated]:
     starts = iter(schema.measured_rows(
         measure_table(w.model, [r.initial for r in rollouts if r.ok]),
         lambda j: schema.term_initial(ok[j])))
+    # the objects earlier releases of a plan left: described in ASP, their
+    # holds handed to the labelling grounding (issue 23)
+    kept = kept_facts(w.scene, rollouts, task.start) if w.scene.placed else {}
     return [Simulated(task.start + k, r.reason, r.steps, r.settled,
+                      facts=kept.get(task.start + k) or None,
                       compact=(next(finals), next(starts)) if r.ok else None,
                       state=redrawn[k][0] if k in redrawn else None,
                       redraws=redrawn[k][1] if k in redrawn else 0)

@@ -27,7 +27,8 @@ class Simulated:
     """One release simulated in a worker.
 
     facts : measurement facts of the final state (and the start) as ASP
-        text, or None
+        text, or None; for a plan step (issue 23) the ``kept_holds/4``
+        facts of the objects earlier releases left
     compact : the compact measurements (``schema.measured_values``) of the
         final state and of the start, ``(final, initial)``, or None; the
         workers give these (labelled through clingo's backend, no text)
@@ -58,6 +59,9 @@ def label_facts(scene: Scene, results: list[Simulated]) -> str:
     parts += [facts for _, facts in done if facts]
     if tuple(scene.label_aspects) != DEFAULT_LABEL_ASPECTS:  # the scene's own replace the defaults
         parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
+    if getattr(scene, "placed", ()):  # a plan step: earlier objects' goal atoms
+        from qsrsim.sample.kept import kept_goal_facts
+        parts.append(kept_goal_facts(scene))
     return "".join(parts)
 
 

@@ -153,6 +153,27 @@ class Uncertainty:
 
 
 @dataclass(frozen=True)
+class Placed:
+    """An object an earlier release of a plan left in the world (issue 23).
+
+    It is a dynamic body at rest at ``position`` (m) and ``orientation``
+    (quaternion x, y, z, w) whenever object1 is released.  ``model`` (a
+    :class:`qsrsim.world.measure.SceneModel` of this object over its own
+    target) and ``facts`` (that pair's scene facts) let the labelling
+    describe where it ends in the vocabulary; ``goal`` holds its goal atoms
+    as ``(aspect, predicate)`` texts, which must still hold for a release
+    to be desired (``logic/labels.lp``, ``kept_goal/3``).
+    """
+
+    body: Body
+    position: tuple[float, float, float]
+    orientation: tuple[float, float, float, float]
+    model: object = field(default=None, compare=False, repr=False)
+    facts: str = ""
+    goal: tuple[tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True)
 class Scene:
     """A loaded, validated scene file."""
 
@@ -174,6 +195,9 @@ class Scene:
 
     #: go on with an example that did not go right (``--accept-unsettled``)
     accept_unsettled: bool = False
+    #: objects earlier releases of a plan left (dynamic, at rest; issue 23);
+    #: like clutter, only the updated model (sampling) holds them
+    placed: tuple[Placed, ...] = ()
 
     @property
     def input_files(self) -> list[tuple[str, Path]]:

@@ -57,6 +57,8 @@ class Rollout:
     reason: str = ""
     trajectory: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
     end_penetration: float = 0.0
+    #: the final states of the scene's ``placed`` objects (issue 23), in order
+    others: tuple = ()
 
     @property
     def ok(self) -> bool:
@@ -96,6 +98,12 @@ class Simulator(Client):
         if updated:
             for body in scene.clutter:
                 self.clutter_ids += self._static_body(body)
+        #: the placed objects' bodies and frames (id, com, com_R, offset)
+        self.placed: list[tuple] = []
+        if updated:
+            for item in scene.placed:
+                bid = self._dynamic_body(item.body)
+                self.placed.append((bid, self._com, self._com_R, self._offset))
         self.object1 = self._dynamic_body(scene.object1)
         self._physics_now: dict = {}
         inertia = pb.getDynamicsInfo(self.object1, -1, physicsClientId=c)[2]
@@ -308,6 +316,7 @@ class Simulator(Client):
         duration = ph.max_duration if duration is None else duration
         v = np.asarray(params, dtype=float)
         initial = BodyState.from_params(v)
+        self._reset_placed()
         self._reset(v, initial.orientation)
         # the quaternion of finite angles is finite: the state is finite
         # when its parameters are
@@ -336,6 +345,10 @@ class Simulator(Client):
                 lin, ang = pb.getBaseVelocity(obj, physicsClientId=c)
                 l2 = lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2]
                 a2 = ang[0] * ang[0] + ang[1] * ang[1] + ang[2] * ang[2]
+                for other in self.placed:   # the world is at rest when all are
+                    lo, ao = pb.getBaseVelocity(other[0], physicsClientId=c)
+                    l2 = max(l2, lo[0] * lo[0] + lo[1] * lo[1] + lo[2] * lo[2])
+                    a2 = max(a2, ao[0] * ao[0] + ao[1] * ao[1] + ao[2] * ao[2])
                 if l2 != l2 or a2 != a2:
                     reason = "nan"
                     break
@@ -358,7 +371,36 @@ class Simulator(Client):
         traj = None
         if record:
             traj = (np.array(times), np.array(poses), np.array(orns))
-        return Rollout(initial, final, steps, settled, reason, traj)
+        return Rollout(initial, final, steps, settled, reason, traj,
+                       others=self.placed_states())
+
+    # -- placed objects (issue 23) -------------------------------------
+    def _reset_placed(self) -> None:
+        """Put every placed object back at its rest pose, at rest."""
+        c = self.client
+        for item, (bid, com, com_R, offset) in zip(self.scene.placed, self.placed):
+            pos = np.asarray(item.position, dtype=float)
+            orn = np.asarray(item.orientation, dtype=float)
+            if offset:
+                R = quat_to_matrix(orn)
+                pos, orn = pos + R @ com, _matrix_quat(R @ com_R)
+            pb.resetBasePositionAndOrientation(bid, pos.tolist(), orn.tolist(),
+                                               physicsClientId=c)
+            pb.resetBaseVelocity(bid, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+
+    def placed_states(self) -> tuple:
+        """The placed objects' current states (their own frames)."""
+        out = []
+        saved = self._com, self._com_R, self._offset
+        try:
+            for bid, com, com_R, offset in self.placed:
+                self._com, self._com_R, self._offset = com, com_R, offset
+                pos, orn = pb.getBasePositionAndOrientation(bid, physicsClientId=self.client)
+                lin, ang = pb.getBaseVelocity(bid, physicsClientId=self.client)
+                out.append(self._to_frame(pos, orn, lin, ang))
+        finally:
+            self._com, self._com_R, self._offset = saved
+        return tuple(out)
 
 
 # ----------------------------------------------------------------------
@@ -379,7 +421,7 @@ def keep_spare(sim: Simulator) -> bool:
     the process.  Returns whether ``sim`` was kept (else the caller closes
     it).
     """
-    if sim.scene.clutter or sim._physics_now or sim.client is None:
+    if sim.scene.clutter or sim.scene.placed or sim._physics_now or sim.client is None:
         return False
     old = getattr(_SPARE, "world", None)
     _SPARE.world = (_scene_key(sim.scene), sim)
@@ -393,7 +435,7 @@ def take_spare(scene: Scene) -> Simulator | None:
     clutter, none), else None.  The world is handed over: the caller owns
     it.  Releases do not depend on what the world simulated before."""
     spare = getattr(_SPARE, "world", None)
-    if spare is None or scene.clutter or spare[1].client is None:
+    if spare is None or scene.clutter or scene.placed or spare[1].client is None:
         return None
     if spare[0] != _scene_key(scene):
         return None
