@@ -385,12 +385,20 @@ def write_problem(task, worlds: dict, knowledge: dict, path: Path) -> dict:
 
 
 def find_plan(domain: Path, problem: Path) -> list[tuple[str, ...]] | None:
-    """pyperplan's plan (breadth-first search) as tuples of words, or None."""
-    from pyperplan.planner import search_plan
+    """pyperplan's breadth-first plan as tuples of words, or None.
+
+    pyperplan grounds through sets, whose order follows Python's string
+    hashing (another in every process); the ground operators are sorted
+    by name before the search, so the same problem gives the same plan in
+    every process: among the shortest plans, the first in that order.
+    """
+    from pyperplan.planner import _ground, _parse
     from pyperplan.search import breadth_first_search
     logging.disable(logging.CRITICAL)
     try:
-        found = search_plan(str(domain), str(problem), breadth_first_search, None)
+        task = _ground(_parse(str(domain), str(problem)))
+        task.operators = sorted(task.operators, key=lambda op: op.name)
+        found = breadth_first_search(task)
     finally:
         logging.disable(logging.NOTSET)
     if found is None:
