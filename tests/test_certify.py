@@ -254,3 +254,25 @@ def test_read_back_certified_results_keep_their_region(certified_results):
     sb = result.safe_model()
     assert back.rank == sb.rank and back.certification["prefix"] == sb.certification["prefix"]
     assert C.region_digest(back, back.rank) == sb.certification["region"]
+
+
+def test_plain_clingo_agrees_on_results_keyed_by_a_plan_world(certified_results, tmp_path):
+    """A pair learnt in a plan's world (issue 23) carries the world in its
+    action term, release(w_<digest>): logic/allowed.lp answers it unchanged,
+    plain clingo as Python, and the same facts under another world answer
+    nothing for this one."""
+    import dataclasses
+
+    from qsrsim.learn.results import write_result
+    from test_safe_allowed import assert_plain_clingo_agrees, edge_states, plain_clingo_allowed
+    result, _ = certified_results
+    keyed = dataclasses.replace(result, action="release(w_0123456789ab)")
+    lp = tmp_path / "world.lp"
+    write_result(keyed, lp)
+    text = lp.read_text()
+    assert "safe_certified(release(w_0123456789ab),die,table," in text
+    X = edge_states(keyed, np.random.default_rng(23), 600)
+    assert_plain_clingo_agrees(keyed, lp, X, "release(w_0123456789ab),die,table", "safe",
+                               tmp_path)
+    assert plain_clingo_allowed(lp, X, "release(w_ffffffffffff),die,table", "safe",
+                                tmp_path) == set()

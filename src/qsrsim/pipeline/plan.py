@@ -330,6 +330,7 @@ def learn_pair(task, name: str, placed: list, out: Path, *, budget: int, precisi
             kn.after = [list(map(_listify, t)) for t in moved + [(name, *round_pose(rollout.final))]]
     kn.seconds = time.perf_counter() - t0
     write_text_atomic(cached, json.dumps(asdict(kn), indent=1) + "\n")
+    _log_pair(kn, log)
     return kn
 
 
@@ -500,7 +501,6 @@ def _plan_locked(task, out, seed, budget, precision, jobs, executor, k, target, 
                                 precision=precision, seed=seed, jobs=jobs, executor=executor,
                                 log=log)
                 knowledge[(digest, o)] = kn
-                _log_pair(kn, log)
             if not kn.usable:
                 att.stopped = kn.reason or "no allowed release"
                 att.world = world_name(digest)
@@ -576,6 +576,7 @@ def _write_outputs(task, res: PlanResult, knowledge, seed, budget, precision, ta
     out = res.out
     data = {
         "task": str(task.path), "task_digest": task.digest, "seed": seed, "budget": budget,
+        "initial_world": world_name(world_digest(task, [])),
         "precision": precision, "target": target,
         "plan": res.plan, "actions": res.actions,
         "attempts": [asdict(a) for a in res.attempts],
