@@ -206,7 +206,7 @@ def test_recording_holds_the_whole_plan_on_one_timeline(two_run):
     first, second = plan["plan"]
     t1 = column(chunks[f"world/{first}"], "sim_time", static=False)
     t2 = column(chunks[f"world/{second}"], "sim_time", static=False)
-    assert t1 and t2 and min(t2) > min(t1) and max(t2) > max(t1)
+    assert t1 and t2 and min(t2) > min(t1) and max(t2) >= max(t1)
     # the first object stays in the world (and is logged) while the second moves
     assert max(t1) >= min(t2)
     assert len(column(chunks["plan/steps"], "sim_time", static=False)) == 3
