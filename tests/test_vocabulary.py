@@ -569,7 +569,7 @@ VOCABULARY_LP = ["schema.lp", "state_input.lp", "params.lp", "rcc8.lp", "connect
 # the output interfaces of the vocabulary (show.lp) and of the Python calls
 SHOW_LP = ["show.lp", "show/batch_rows.lp", "show/bounds.lp", "show/vocabulary.lp"]
 # loaded directly by users (`python -m clingo logic/allowed.lp RESULTS.lp ...`)
-TOP_LEVEL_LP = ["allowed.lp", "repair.lp"]
+TOP_LEVEL_LP = ["allowed.lp", "repair.lp", "plan.lp"]   # plan.lp: qsrsim plan's goal check
 # included by a top-level file, no #show of their own
 PART_LP = ["safe_boxes.lp", "touchdown.lp"]
 

@@ -17,7 +17,8 @@ HELP = "plan several releases (PDDL), learn each in the world the earlier ones l
 
 
 def add_arguments(p) -> None:
-    from qsrsim.pipeline.plan import DEFAULT_BUDGET, DEFAULT_TARGET
+    from qsrsim.core.params import PLAN_BUDGET as DEFAULT_BUDGET
+    from qsrsim.core.params import PLAN_TARGET as DEFAULT_TARGET
     p.add_argument("task", metavar="TASK.toml", help="the task file (see the README)")
     p.add_argument("--out", required=True, type=Path, metavar="DIR",
                    help="folder of the artefacts (locked while the command runs; a rerun "

@@ -40,16 +40,15 @@ from pathlib import Path
 import numpy as np
 
 from qsrsim.core.errors import InputError
-from qsrsim.core.params import PARAMETERS, UNIT_SCALE
+from qsrsim.core.params import PARAMETERS, PLAN_BUDGET, PLAN_TARGET, UNIT_SCALE
 from qsrsim.core.util import output_lock, prepare_folder, stream_seed, write_text_atomic
 from qsrsim.world.scene import Placed
 
 #: exit status when no order reaches the goal or the verification misses its target
 EXIT_FAILED = 3
-#: default verification target: met by 49 successes of 50 (0.98)
-DEFAULT_TARGET = 0.98
-#: default budget of one pair's learning (simulations: explore and certify)
-DEFAULT_BUDGET = 6000
+#: default verification target (met by 49 successes of 50) and budget of one
+#: pair's learning (simulations: explore and certify)
+DEFAULT_TARGET, DEFAULT_BUDGET = PLAN_TARGET, PLAN_BUDGET
 #: objects a task may place at most (the planner's worlds grow as n!)
 MAX_OBJECTS = 5
 #: replanning rounds at most
