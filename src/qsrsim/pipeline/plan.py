@@ -478,7 +478,7 @@ def _plan_locked(task, out, seed, budget, precision, jobs, executor, k, target, 
     log(f"task {task.name}: {len(names)} objects ({', '.join(f'{o.body.name} -> {o.target}' for o in task.objects)}); "
         f"goal {', '.join(g.text for g in task.goal)}")
     for rnd in range(1, MAX_ROUNDS + 1):
-        write_problem(task, worlds, knowledge, out / "problem.pddl")
+        named = write_problem(task, worlds, knowledge, out / "problem.pddl")
         found = find_plan(out / "domain.pddl", out / "problem.pddl")
         if found is None:
             res.problems.append("no order of the releases reaches the goal with what was learnt")
@@ -512,7 +512,10 @@ def _plan_locked(task, out, seed, budget, precision, jobs, executor, k, target, 
             placed_of.setdefault(nxt, after)
             att.reached = j + 1
         else:
-            res.plan, res.actions = order, [" ".join(a) for a in found]
+            # the worlds the plan met, by digest (planned as u<k> when not met yet)
+            met = {w: world_name(worlds[pre]) for w, pre in named.items() if pre in worlds}
+            res.plan = order
+            res.actions = [" ".join(met.get(x, x) for x in a) for a in found]
             res.steps = [knowledge[(worlds[tuple(order[:j])], o)] for j, o in enumerate(order)]
             log(f"  order {' then '.join(order)} reached the goal in simulation")
             break
