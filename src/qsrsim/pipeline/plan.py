@@ -521,6 +521,11 @@ def _plan_locked(task, out, seed, budget, precision, jobs, executor, k, target, 
             break
     else:
         res.problems.append(f"no plan after {MAX_ROUNDS} rounds")
+    if attempts:
+        log("orders tried: " + "; ".join(
+            f"{i}. {' then '.join(a.order)}: "
+            + (f"stopped at step {a.reached + 1} in {a.world} ({a.stopped})" if a.stopped
+               else "reached the goal") for i, a in enumerate(attempts, 1)))
     res.worlds = {world_name(dg): placed_of.get(dg, []) for dg in set(worlds.values())}
     files = ["domain.pddl", "problem.pddl"]
     files.append(_write_kb(out, knowledge))
