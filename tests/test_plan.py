@@ -210,3 +210,20 @@ def test_recording_holds_the_whole_plan_on_one_timeline(two_run):
     # the first object stays in the world (and is logged) while the second moves
     assert max(t1) >= min(t2)
     assert len(column(chunks["plan/steps"], "sim_time", static=False)) == 3
+
+
+@pytest.mark.slow
+def test_same_seed_same_plan_on_dask(two_run, tmp_path):
+    """The same task and seed on a local Dask cluster: the same orders, worlds,
+    release states and verification as on the local pool."""
+    pytest.importorskip("distributed")
+    out, _ = two_run
+    dask_out = tmp_path / "dask"
+    proc = run_cli("plan", TWO, "--out", dask_out, *SMALL, "--executor", "dask",
+                   timeout=900)
+    a = json.loads((out / "plan.json").read_text())
+    b = json.loads((dask_out / "plan.json").read_text())
+    assert proc.returncode in (0, 3), proc.stderr
+    for key in ("plan", "actions", "attempts", "worlds", "verification"):
+        assert a[key] == b[key], key
+    assert [s["state"] for s in a["steps"]] == [s["state"] for s in b["steps"]]
