@@ -132,7 +132,8 @@ def placed_items(task, placed) -> tuple[Placed, ...]:
                           position=tuple(v / UNIT_SCALE for v in pos),
                           orientation=tuple(float(q) for q in
                                             euler_to_quat([v / UNIT_SCALE for v in rpy])),
-                          model=model, facts=schema.scene_facts(model), goal=goal))
+                          model=model, facts=schema.scene_facts(model), goal=goal,
+                          consts=dict(scene.consts)))
     return tuple(out)
 
 

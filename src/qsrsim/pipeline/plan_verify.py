@@ -54,8 +54,10 @@ def describe_ends(task, ends: list[dict]) -> tuple[list[bool], list[list], list[
     facts += [f"goal_atom({g.subject},{g.aspect},{g.text}).\n" for g in task.goal]
     for o in task.objects:
         name = o.body.name
-        model = SceneModel.from_scene(task.pair_scene(name))
-        got = describe_states(model, schema.scene_facts(model), [e[name] for e in ends], runs)
+        scene = task.pair_scene(name)
+        model = SceneModel.from_scene(scene)
+        got = describe_states(model, schema.scene_facts(model), [e[name] for e in ends], runs,
+                              scene.consts)
         for r, h in got.items():
             holds[r][name] = h
             facts += [f"end_holds({r},{name},{a},{p}).\n" for a, p in sorted(h.items())]

@@ -55,8 +55,8 @@ def describe_placed(scene, states_by_object, instances) -> dict:
     """
     out: dict = {}
     for item, states in zip(scene.placed, states_by_object):
-        got = describe_states(item.model, item.facts, states, instances, scene.consts,
-                              scene.logic)
+        got = describe_states(item.model, item.facts, states, instances,
+                              item.consts, scene.logic)
         out.update(((i, item.body.name), h) for i, h in got.items())
     return out
 

@@ -171,6 +171,8 @@ class Placed:
     model: object = field(default=None, compare=False, repr=False)
     facts: str = ""
     goal: tuple[tuple[str, str], ...] = ()
+    #: the ASP constants of this object's own pair (its description's thresholds)
+    consts: dict = field(default_factory=dict, compare=False)
 
 
 @dataclass(frozen=True)
