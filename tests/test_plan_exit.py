@@ -40,3 +40,16 @@ def test_no_order_reaches_the_goal_exits_3(tmp_path):
     # the refusals are in the knowledge base's report and in plan.json
     assert all(not p["allowed"] for p in plan["pairs"])
     assert "## Orders tried" in (out / "report.md").read_text()
+
+
+def test_out_is_locked_while_a_plan_writes_it(tmp_path):
+    """A second qsrsim plan on the same DIR is refused (exit 2, one line)."""
+    from qsrsim.core.util import output_lock
+    out = tmp_path / "out"
+    out.mkdir()
+    with output_lock(out, "--out"):
+        proc = run_cli("plan", TWO, "--out", out, "--budget", "300", timeout=120)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    line, = proc.stderr.strip().splitlines()
+    assert "another qsrsim run is writing" in line and str(out) in line
+    assert not (out / "plan.json").exists()
