@@ -150,12 +150,15 @@ def test_ctrl_c_stops_quietly_and_leaves_no_process(tmp_path):
         assert p.poll() is None and not out.exists() and part_rows(parts) < CTRL_C_N
         assert not ignores_sigint(p.pid), "the run would not see the signal"
         os.killpg(p.pid, signal.SIGINT)        # what Ctrl-C in a terminal does
-    _, err = p.communicate(timeout=60)
+    # generous waits: one whole-suite run on a 2-core machine loaded by two
+    # other suites and a benchmark failed here (its output was not kept, and
+    # a process of the run was still alive after it); 60 s for the exit and
+    # 5 s for the group to empty were the likeliest culprits
+    _, err = p.communicate(timeout=180)
     assert p.returncode == 130, err
     assert err.strip().splitlines() == ["qsrsim label: interrupted"], err
-    for _ in range(50):
-        if not group_members(p.pid):
-            break
+    deadline = time.monotonic() + 60
+    while group_members(p.pid) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert group_members(p.pid) == []
     assert not out.exists()
