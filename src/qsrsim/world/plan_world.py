@@ -27,17 +27,8 @@ class PlanWorld(Simulator):
         self.task = task
         self.physics = task.physics
         Client.__init__(self, prefix="qsrsim-mesh-")
+        self._empty_world(task.physics)
         c = self.client
-        pb.resetSimulation(physicsClientId=c)
-        pb.setGravity(0, 0, task.physics.gravity, physicsClientId=c)
-        pb.setPhysicsEngineParameter(fixedTimeStep=task.physics.time_step,
-                                     numSolverIterations=task.physics.solver_iterations,
-                                     numSubSteps=0, deterministicOverlappingPairs=1,
-                                     physicsClientId=c)
-        plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
-        self.ground = pb.createMultiBody(0, plane, physicsClientId=c)
-        pb.changeDynamics(self.ground, -1, lateralFriction=1.0, restitution=1.0,
-                          physicsClientId=c)
         self.surface_ids = {s.name: self._static_body(s) for s in task.surfaces}
         for body in task.clutter:
             self._static_body(body)

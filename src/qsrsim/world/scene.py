@@ -517,6 +517,66 @@ def _urdf_files(raw: dict, path: Path) -> set:
     return out
 
 
+def clutter_body(path: Path, table: dict, i: int) -> Body:
+    """The ``i``-th ``[[clutter]]`` table of a scene or task file: a static
+    body (name, shapes, colour, friction, restitution)."""
+    cr = _Reader(path, table, f"clutter[{i}]")
+    cname = cr.string("name", f"clutter{i}", ident=True)
+    shapes = tuple(Shape(**d) for d in _shapes(path, cr)[0])
+    color = _color(cr, (0.3, 0.45, 0.8, 1.0))
+    friction = cr.number("friction", 1.0, nonnegative=True)
+    restitution = cr.number("restitution", 1.0, nonnegative=True)
+    cr.finish()
+    return Body(name=cname, shapes=shapes, color=color, friction=friction,
+                restitution=restitution)
+
+
+def read_physics(ph: "_Reader | None") -> Physics:
+    """The ``[physics]`` table of a scene or task file (defaults when
+    absent): time step (within ``MIN_TIME_STEP`` .. ``MAX_TIME_STEP``),
+    solver iterations, rest thresholds and the longest rollout."""
+    physics = Physics()
+    if ph is None:
+        return physics
+    time_step = ph.number("time_step", physics.time_step, positive=True)
+    if not MIN_TIME_STEP <= time_step <= MAX_TIME_STEP:
+        ph.fail("time_step", f"expected a time step between {MIN_TIME_STEP:g} and "
+                             f"{MAX_TIME_STEP:g} s, got {time_step:g}")
+    physics = Physics(
+        time_step=time_step,
+        solver_iterations=ph.integer("solver_iterations", physics.solver_iterations, minimum=1),
+        rest_speed=ph.number("rest_speed", physics.rest_speed, positive=True),
+        rest_spin=ph.number("rest_spin", physics.rest_spin, positive=True),
+        rest_time=ph.number("rest_time", physics.rest_time, positive=True),
+        max_duration=ph.number("max_duration", physics.max_duration, positive=True),
+    )
+    ph.finish()
+    try:
+        check_steps(physics.max_duration, physics.time_step, "max_duration")
+    except ValueError as exc:
+        ph.fail("max_duration", str(exc))
+    return physics
+
+
+def read_toml(path: Path, what: str) -> tuple[dict, bytes]:
+    """The TOML table of a scene or task file and the file's bytes (its
+    digest); :class:`SceneError` naming the file when it is missing,
+    unreadable, not UTF-8 or not TOML (``what``: "scene file", "task
+    file")."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise SceneError(path, None, f"no such {what}") from None
+    except OSError as exc:
+        raise SceneError(path, None, f"cannot read ({exc.strerror})") from None
+    try:
+        return tomllib.loads(data.decode("utf-8")), data
+    except UnicodeDecodeError:
+        raise SceneError(path, None, "not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(path, None, f"invalid TOML: {exc}") from None
+
+
 def load_scene(path: str | Path) -> Scene:
     """Load and validate a scene file.
 
@@ -527,19 +587,7 @@ def load_scene(path: str | Path) -> Scene:
         of the wrong type or range, or a missing mesh file.
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise SceneError(path, None, "no such scene file") from None
-    except OSError as exc:
-        raise SceneError(path, None, f"cannot read ({exc.strerror})") from None
-    try:
-        raw = tomllib.loads(data.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise SceneError(path, None, "not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(path, None, f"invalid TOML: {exc}") from None
-
+    raw, data = read_toml(path, "scene file")
     top = _Reader(path, raw, "")
     name = top.string("name", path.stem, ident=True)
     action = top.string("action", "release", ident=True)
@@ -573,41 +621,14 @@ def load_scene(path: str | Path) -> Scene:
     for i, c in enumerate(clutter_raw):
         if not isinstance(c, dict):
             top.fail("clutter", "expected [[clutter]] tables")
-        cr = _Reader(path, c, f"clutter[{i}]")
-        cname = cr.string("name", f"clutter{i}", ident=True)
-        shapes = tuple(Shape(**d) for d in _shapes(path, cr)[0])
-        color = _color(cr, (0.3, 0.45, 0.8, 1.0))
-        friction = cr.number("friction", 1.0, nonnegative=True)
-        restitution = cr.number("restitution", 1.0, nonnegative=True)
-        cr.finish()
-        clutter.append(Body(name=cname, shapes=shapes, color=color,
-                            friction=friction, restitution=restitution))
+        clutter.append(clutter_body(path, c, i))
 
     ex = top.table_of("example", required=True)
     state = tuple(ex.number(p, 0.0) for p in PARAMETERS)
     duration = ex.number("duration", 3.0, positive=True)
     ex.finish()
 
-    ph = top.table_of("physics")
-    physics = Physics()
-    if ph is not None:
-        time_step = ph.number("time_step", physics.time_step, positive=True)
-        if not MIN_TIME_STEP <= time_step <= MAX_TIME_STEP:
-            ph.fail("time_step", f"expected a time step between {MIN_TIME_STEP:g} and "
-                                 f"{MAX_TIME_STEP:g} s, got {time_step:g}")
-        physics = Physics(
-            time_step=time_step,
-            solver_iterations=ph.integer("solver_iterations", physics.solver_iterations, minimum=1),
-            rest_speed=ph.number("rest_speed", physics.rest_speed, positive=True),
-            rest_spin=ph.number("rest_spin", physics.rest_spin, positive=True),
-            rest_time=ph.number("rest_time", physics.rest_time, positive=True),
-            max_duration=ph.number("max_duration", physics.max_duration, positive=True),
-        )
-        ph.finish()
-        try:
-            check_steps(physics.max_duration, physics.time_step, "max_duration")
-        except ValueError as exc:
-            ph.fail("max_duration", str(exc))
+    physics = read_physics(top.table_of("physics"))
     try:
         check_steps(duration, physics.time_step, "duration")
     except ValueError as exc:

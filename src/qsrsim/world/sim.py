@@ -77,22 +77,29 @@ class Simulator(Client):
         updated model (True).
     """
 
-    def __init__(self, scene: Scene, updated: bool = True):
-        self.scene = scene
-        self.updated = updated
-        self.physics = scene.physics
-        super().__init__(prefix="qsrsim-mesh-")
+    def _empty_world(self, physics) -> None:
+        """Reset the client to an empty world: gravity, the engine's fixed
+        step and solver settings of ``physics``, and the ground plane
+        (``self.ground``)."""
         c = self.client
         pb.resetSimulation(physicsClientId=c)
-        pb.setGravity(0, 0, scene.physics.gravity, physicsClientId=c)
-        pb.setPhysicsEngineParameter(fixedTimeStep=scene.physics.time_step,
-                                     numSolverIterations=scene.physics.solver_iterations,
+        pb.setGravity(0, 0, physics.gravity, physicsClientId=c)
+        pb.setPhysicsEngineParameter(fixedTimeStep=physics.time_step,
+                                     numSolverIterations=physics.solver_iterations,
                                      numSubSteps=0, deterministicOverlappingPairs=1,
                                      physicsClientId=c)
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self.ground = pb.createMultiBody(0, plane, physicsClientId=c)
         pb.changeDynamics(self.ground, -1, lateralFriction=1.0, restitution=1.0,
                           physicsClientId=c)
+
+    def __init__(self, scene: Scene, updated: bool = True):
+        self.scene = scene
+        self.updated = updated
+        self.physics = scene.physics
+        super().__init__(prefix="qsrsim-mesh-")
+        self._empty_world(scene.physics)
+        c = self.client
         self.object2_ids = self._static_body(scene.object2)
         self.clutter_ids = []
         if updated:

@@ -32,7 +32,6 @@ file and the key (exit 2, one line).
 from __future__ import annotations
 
 import hashlib
-import tomllib
 from dataclasses import dataclass, field, replace
 from functools import cache
 from pathlib import Path
@@ -40,8 +39,8 @@ from pathlib import Path
 from qsrsim.core.errors import SceneError
 from qsrsim.core.params import PARAMETERS
 from qsrsim.world.scene import (Body, Example, Physics, Placed, Scene, Uncertainty, _Reader,
-                                _body, _color, _decomposition_caps, _shapes, _uncertainty,
-                                check_steps, Shape)
+                                _body, _decomposition_caps, _uncertainty, check_steps,
+                                clutter_body, read_physics, read_toml)
 
 #: verification runs of a plan when the task does not say (``k``)
 DEFAULT_K = 50
@@ -196,18 +195,7 @@ def _goal_atom(path: Path, key: str, text, objects: dict, surfaces: set) -> Goal
 def load_task(path: str | Path) -> Task:
     """Load and validate a task file (SceneError naming file and key)."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise SceneError(path, None, "no such task file") from None
-    except OSError as exc:
-        raise SceneError(path, None, f"cannot read ({exc.strerror})") from None
-    try:
-        raw = tomllib.loads(data.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise SceneError(path, None, "not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(path, None, f"invalid TOML: {exc}") from None
+    raw, data = read_toml(path, "task file")
     top = _Reader(path, raw, "")
     for key in raw:
         if key not in _KEYS:
@@ -231,18 +219,10 @@ def load_task(path: str | Path) -> Task:
                               (0.55, 0.4, 0.25, 1.0)))
     clutter = []
     for i, c in enumerate(tables("clutter", False)):
-        cr = _Reader(path, c, f"clutter[{i}]")
-        cname = cr.string("name", f"clutter{i}", ident=True)
-        shapes = tuple(Shape(**d) for d in _shapes(path, cr)[0])
-        color = _color(cr, (0.3, 0.45, 0.8, 1.0))
-        friction = cr.number("friction", 1.0, nonnegative=True)
-        restitution = cr.number("restitution", 1.0, nonnegative=True)
-        cr.finish()
-        clutter.append(Body(name=cname, shapes=shapes, color=color, friction=friction,
-                            restitution=restitution))
+        clutter.append(clutter_body(path, c, i))
     surface_names = [s.name for s in surfaces]
     objects = []
-    physics = _physics(top.table_of("physics"))
+    physics = read_physics(top.table_of("physics"))
     for i, t in enumerate(tables("object", True)):
         r = _Reader(path, t, f"object[{i}]")
         target = r.string("target", required=True, ident=True)
@@ -291,28 +271,6 @@ def _consts(path: Path, raw, key: str) -> dict:
     from qsrsim.core.asp import check_constants
     check_constants(raw, (), where=lambda c: f"{path}: {key}.{c}")
     return dict(raw)
-
-
-def _physics(ph) -> Physics:
-    """``[physics]`` as in scene files (time_step, solver_iterations,
-    rest_speed, rest_spin, rest_time, max_duration)."""
-    physics = Physics()
-    if ph is None:
-        return physics
-    time_step = ph.number("time_step", physics.time_step, positive=True)
-    physics = Physics(
-        time_step=time_step,
-        solver_iterations=ph.integer("solver_iterations", physics.solver_iterations, minimum=1),
-        rest_speed=ph.number("rest_speed", physics.rest_speed, positive=True),
-        rest_spin=ph.number("rest_spin", physics.rest_spin, positive=True),
-        rest_time=ph.number("rest_time", physics.rest_time, positive=True),
-        max_duration=ph.number("max_duration", physics.max_duration, positive=True))
-    ph.finish()
-    try:
-        check_steps(physics.max_duration, physics.time_step, "max_duration")
-    except ValueError as exc:
-        ph.fail("max_duration", str(exc))
-    return physics
 
 
 def with_placed(scene: Scene, placed) -> Scene:
