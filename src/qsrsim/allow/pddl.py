@@ -26,13 +26,12 @@ there is reused, and a literal that is already a conjunct is not added again.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence
-
-import functools
 
 from lark import Lark
 from pddl.logic.base import And

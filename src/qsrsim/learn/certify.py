@@ -191,22 +191,26 @@ def _trees(X, y, limits_int, touchdown_at, leaf_sizes, random_state=0, weights=N
     """Fitted box models of every variant (no calibration)."""
     weights = FAILURE_WEIGHTS if weights is None else weights
     for td_at in feature_variants(touchdown_at):
-        F = None                               # the variant's features of X, once
-        for w in weights:
-            for msl in leaf_sizes:
-                sb = fit_safe_boxes(X, y, limits_int, X[:0], y[:0], min_samples_leaf=msl,
-                                    random_state=random_state, touchdown_at=td_at,
-                                    failure_weight=w, features=F)
-                if td_at is not None and (sb.touchdown is None or (
-                        len(td_at) > 2 and not sb.touchdown.get("edges"))):
-                    break                      # would overflow: the next variant follows
-                if F is None:
-                    F = sb.features(X)
-                sb.failure_weight = w
-                yield sb
-            else:
-                continue
-            break
+        yield from _variant_trees(X, y, limits_int, td_at, leaf_sizes, weights, random_state)
+
+
+def _variant_trees(X, y, limits_int, td_at, leaf_sizes, weights, random_state):
+    """The trees of one feature set, which share its features of ``X``;
+    none when the set would overflow clingo's integers (that depends on
+    the limits alone, so the first tree shows it)."""
+    F = None
+    for w in weights:
+        for msl in leaf_sizes:
+            sb = fit_safe_boxes(X, y, limits_int, X[:0], y[:0], min_samples_leaf=msl,
+                                random_state=random_state, touchdown_at=td_at,
+                                failure_weight=w, features=F)
+            if td_at is not None and (sb.touchdown is None or (
+                    len(td_at) > 2 and not sb.touchdown.get("edges"))):
+                return                         # would overflow: the next variant follows
+            if F is None:
+                F = sb.features(X)
+            sb.failure_weight = w
+            yield sb
 
 
 def _plan(n, k, mass, n_cert, target, alpha):

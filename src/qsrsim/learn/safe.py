@@ -41,7 +41,6 @@ Inputs are integers (the states of ``allowed``); the Python rule compares
 from __future__ import annotations
 
 import json
-
 import math
 from dataclasses import dataclass, field
 
