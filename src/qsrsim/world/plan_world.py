@@ -16,7 +16,7 @@ import numpy as np
 
 from qsrsim.world._pybullet import Client, pb
 from qsrsim.world.measure import BodyState
-from qsrsim.world.sim import ESCAPE_DISTANCE, Simulator
+from qsrsim.world.sim import ESCAPE_DISTANCE, Simulator, max_speeds2
 from qsrsim.world.geometry import euler_to_quat
 
 
@@ -120,14 +120,9 @@ class PlanWorld(Simulator):
                 snap(steps * ph.time_step)
             if steps % check_rest:
                 continue
-            l2 = a2 = 0.0
-            far = False
-            for b, *_ in ids:
-                lin, ang = pb.getBaseVelocity(b, physicsClientId=c)
-                l2 = max(l2, sum(x * x for x in lin))
-                a2 = max(a2, sum(x * x for x in ang))
-                pos, _ = pb.getBasePositionAndOrientation(b, physicsClientId=c)
-                far = far or math.dist(pos, (0, 0, 0)) > ESCAPE_DISTANCE
+            l2, a2 = max_speeds2([b for b, *_ in ids], c)
+            far = any(math.dist(pb.getBasePositionAndOrientation(b, physicsClientId=c)[0],
+                                (0, 0, 0)) > ESCAPE_DISTANCE for b, *_ in ids)
             if l2 != l2 or a2 != a2 or far:
                 break
             if l2 < rest2 and a2 < spin2:

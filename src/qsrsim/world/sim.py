@@ -34,6 +34,22 @@ PENETRATION = 1e-3
 _SPARE = threading.local()
 
 
+def max_speeds2(bodies, client: int) -> tuple[float, float]:
+    """The largest squared linear (m²/s²) and angular (rad²/s²) speed of
+    the pybullet bodies ``bodies``; nan as soon as one is nan (a blown-up
+    simulation), which the rest checks test with ``v != v``."""
+    l2 = a2 = 0.0
+    for b in bodies:
+        lin, ang = pb.getBaseVelocity(b, physicsClientId=client)
+        v = lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2]
+        w = ang[0] * ang[0] + ang[1] * ang[1] + ang[2] * ang[2]
+        if v != v or v > l2:     # a nan stays: v > nan is false
+            l2 = v
+        if w != w or w > a2:
+            a2 = w
+    return l2, a2
+
+
 def _matrix_quat(R: np.ndarray) -> np.ndarray:
     """Quaternion (x, y, z, w) of a rotation matrix."""
     from scipy.spatial.transform import Rotation
@@ -341,6 +357,7 @@ class Simulator(Client):
             pos, orn = frame(*pb.getBasePositionAndOrientation(obj, physicsClientId=c))
             times.append(0.0); poses.append(pos); orns.append(orn)
         steps, settled, reason = 0, False, ""
+        bodies = [obj] + [other[0] for other in self.placed]
         step = pb.stepSimulation
         while steps < max_steps:
             step(physicsClientId=c)
@@ -349,13 +366,8 @@ class Simulator(Client):
                 pos, orn = frame(*pb.getBasePositionAndOrientation(obj, physicsClientId=c))
                 times.append(steps * ph.time_step); poses.append(pos); orns.append(orn)
             if steps % check_rest == 0:
-                lin, ang = pb.getBaseVelocity(obj, physicsClientId=c)
-                l2 = lin[0] * lin[0] + lin[1] * lin[1] + lin[2] * lin[2]
-                a2 = ang[0] * ang[0] + ang[1] * ang[1] + ang[2] * ang[2]
-                for other in self.placed:   # the world is at rest when all are
-                    lo, ao = pb.getBaseVelocity(other[0], physicsClientId=c)
-                    l2 = max(l2, lo[0] * lo[0] + lo[1] * lo[1] + lo[2] * lo[2])
-                    a2 = max(a2, ao[0] * ao[0] + ao[1] * ao[1] + ao[2] * ao[2])
+                # the world is at rest when object1 and every placed object are
+                l2, a2 = max_speeds2(bodies, c)
                 if l2 != l2 or a2 != a2:
                     reason = "nan"
                     break
