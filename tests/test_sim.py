@@ -90,6 +90,34 @@ def test_mesh_object_and_concave_container(tmp_path):
     sc = _scene(tmp_path, 'name = "cube"\nmass = 0.05\nshapes = [ { type = "mesh", file = "cube.stl" } ]',
                 'name = "tray"\nkind = "container"\nshapes = [ { type = "mesh", file = "tray.obj", concave = true } ]')
     with Simulator(sc) as sim:
+        assert sim._meshes > 0 and sim._tmp is None   # the OBJ files went with the build
         r = sim.release(np.array([0, 0, 0.2] + [0] * 9))
     # it lands on the tray's floor (1 cm), inside the walls: a hull would keep it on top (5 cm)
     assert r.settled and r.final.position[2] == pytest.approx(0.01 + 0.025, abs=3e-3)
+
+
+def test_terminated_pool_workers_leave_no_mesh_folders(tmp_path, monkeypatch):
+    """A pool's workers end without atexit; their worlds' OBJ files are gone
+    already, because a builder drops them as soon as pybullet has read them."""
+    import tempfile
+    from qsrsim.core.executor import LocalExecutor
+    trimesh.creation.icosphere(radius=0.03).export(tmp_path / "ball.obj")
+    sc = _scene(tmp_path, 'name = "ball"\nmass = 0.05\nshapes = [ { type = "mesh", file = "ball.obj" } ]',
+                TABLE)
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
+    with LocalExecutor(jobs=2) as ex:
+        heights = sorted(ex.map(_drop_height, [(sc, z) for z in (0.9, 1.0, 1.1, 1.2)]))
+    assert heights == pytest.approx([0.78] * 4, abs=3e-3)   # on the table top (0.75 + r)
+    assert list(temp.iterdir()) == []
+
+
+def _drop_height(task):
+    sc, z = task
+    sim = Simulator(sc)          # left open on purpose: the worker is ended with it
+    _KEEP.append(sim)
+    return float(sim.release(np.array([0, 0, z] + [0] * 9)).final.position[2])
+
+
+_KEEP: list = []

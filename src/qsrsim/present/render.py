@@ -63,6 +63,7 @@ class Renderer(Client):
         if axes:
             self.object1_ids += self._axes()
         self.surface = object2_surface(scene.object2)
+        self.drop_mesh_files()
 
     # -- building ------------------------------------------------------
     def _visual(self, shape: Shape, color) -> int:

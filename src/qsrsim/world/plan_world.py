@@ -41,6 +41,7 @@ class PlanWorld(Simulator):
             o.body.restitution) for o in task.objects}
         self.released: list[str] = []
         self.start()
+        self.drop_mesh_files()
 
     def _use(self, name: str) -> int:
         bid, self._com, self._com_R, self._offset = self.frames[name]

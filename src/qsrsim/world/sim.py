@@ -134,6 +134,7 @@ class Simulator(Client):
                               "friction": scene.object1.friction,
                               "restitution": scene.object1.restitution,
                               "support_friction": scene.object2.friction}
+        self.drop_mesh_files()
 
     # -- building ------------------------------------------------------
     def _mesh_file(self, shape: Shape) -> str:
