@@ -50,6 +50,43 @@ def test_fixed_sequence_worked_by_hand():
     assert C.fixed_sequence([300, 10, 5000], [300, 5, 5000], 1, 0.99)[0] == 1
 
 
+def test_max_failures_is_the_largest_count_that_passes():
+    draws = np.arange(0, 2501)
+    f = C.max_failures(draws, 0.99)
+    assert f[298] == -1 and f[299] == 0 and f[472] == 0 and f[473] == 1 and f[628] == 2
+    assert np.all(np.diff(f) >= 0)                       # more draws never pass less
+    for d in (299, 300, 473, 500, 628, 1000, 1777, 2500):
+        assert C.cp_lower(d - f[d], d) >= 0.99 > C.cp_lower(d - f[d] - 1, d)
+
+
+def test_extend_region_weighs_a_tail_box_against_the_draws_it_takes(monkeypatch):
+    order = np.array([0, 1])
+    # a good first box; a second box as good: both are worth certifying
+    n, k, mass = np.array([600, 600]), np.array([600, 600]), np.array([0.3, 0.3])
+    J, ev = C.extend_region(order, 1, n, k, mass, 2000, 0.99)
+    assert J == 2 and ev > 0.3 * 601 / 602 + 0.2       # well above the first box alone
+    # a bad second box would fail its test and only thin the first box's
+    # draws: the region stays one box
+    J, ev = C.extend_region(order, 1, n, np.array([600, 480]), mass, 2000, 0.99)
+    assert J == 1 and 0.28 < ev <= 0.3 * 601 / 602    # it passes alone nearly always
+    # a huge box behind a tiny one leaves the tiny one 20 draws, too few to
+    # be tested alone: the union is tested first, and it is worth it only
+    # when the huge box has a chance to pass
+    tiny_huge = np.array([0.01, 0.99])
+    assert C.extend_region(order, 1, n, np.array([600, 560]), tiny_huge, 2000, 0.99)[0] == 1
+    assert C.extend_region(order, 1, n, np.array([600, 599]), tiny_huge, 2000, 0.99)[0] == 2
+    # a gain within the simulation's noise is not worth a larger region
+    near = (order, 1, np.array([600, 600]), np.array([600, 600]), np.array([0.3, 0.003]), 2000, 0.99)
+    assert C.extend_region(*near)[0] == 1
+    monkeypatch.setattr(C, "PLAN_GAIN", 0.0)
+    assert C.extend_region(*near)[0] == 2
+    monkeypatch.setattr(C, "PLAN_GAIN", 0.02)
+    # never fewer boxes than asked, the same answer every time
+    n4, k4, m4 = np.array([400, 300, 200, 100]), np.array([399, 300, 199, 100]), np.full(4, 0.2)
+    runs = {C.extend_region(np.arange(4), j, n4, k4, m4, 3000, 0.99) for j in (3, 3, 3)}
+    assert len(runs) == 1 and next(iter(runs))[0] >= 3
+
+
 # ---------------------------------------------------------- the region
 LIM = np.array([[-500, 500]] * 12, dtype=np.int64)
 LIM[2] = [100, 300]

@@ -42,7 +42,8 @@ from qsrsim.learn.safe import (LEAF_SIZES, SafeBoxes, feature_variants, fit_safe
                                wilson_interval, Z_LOWER)
 
 __all__ = ["ALPHA", "SAMPLER_VERSION", "cp_lower", "cp_upper", "draws_needed",
-           "propose", "straddle_region", "fixed_sequence", "certify_boxes",
+           "max_failures", "extend_region", "propose", "straddle_region",
+           "fixed_sequence", "certify_boxes",
            "region_digest", "draw_in_region", "block_seed", "Region",
            "DEFAULT_SHARES", "split_budget", "nothing_certified_line"]
 
@@ -245,6 +246,113 @@ def _plan(n, k, mass, n_cert, target, alpha):
     return order, best_j, best_val, float(share[best_j - 1])
 
 
+PLAN_SIMS = 1000
+"""Simulated certifications of a candidate region in :func:`extend_region`."""
+
+PLAN_HOPE = 0.02
+""":func:`extend_region` considers prefixes whose predicted precision is
+at least the target minus this."""
+
+PLAN_GAIN = 0.02
+""":func:`extend_region` takes more boxes only when they are expected to
+certify at least this share more desired mass than :func:`_plan`'s
+region (a smaller gain is within the simulation's noise, and a larger
+region thins the draws of the prefixes tested first)."""
+
+PLAN_MAX_BOXES = 48
+""":func:`extend_region` considers at most this many boxes."""
+
+
+def max_failures(draws, target: float, alpha: float = ALPHA) -> np.ndarray:
+    """For each number of draws, the most failures among them that still
+    pass the test (:func:`cp_lower` of the successes reaches ``target``);
+    -1 where even no failure would not (fewer than :func:`draws_needed`).
+
+    draws : (m,) int.  A bisection over the failures for all of them at
+    once (the bound falls as the failures grow).
+    """
+    from scipy.special import betaincinv
+    d = np.asarray(draws, dtype=np.int64)
+    lo = np.full(d.shape, -1, dtype=np.int64)        # known to pass (or -1)
+    hi = d.copy()                                     # known to fail
+    while True:
+        open_ = hi - lo > 1
+        if not open_.any():
+            return lo
+        mid = (lo + hi) // 2
+        k = d - mid
+        with np.errstate(all="ignore"):
+            ok = (k > 0) & (betaincinv(np.maximum(k, 1), d - k + 1, alpha) >= target)
+        lo = np.where(open_ & ok, mid, lo)
+        hi = np.where(open_ & ~ok, mid, hi)
+
+
+def extend_region(order, j: int, n, k, mass, n_cert: int, target: float,
+                  alpha: float = ALPHA, sims: int = PLAN_SIMS, seed: int = 0):
+    """How many boxes of ``order`` the candidate region takes: at least
+    ``j`` (:func:`_plan`'s prefix), more when that is expected to certify
+    more desired mass.
+
+    The test keeps the prefix before the first one that fails, so a box at
+    the end of the order costs only the draws it takes from the boxes
+    before it: it may be worth adding although it is unlikely to pass.
+    The certification is simulated ``sims`` times (seeded, so the same
+    exploration gives the same region): each box's success rate is drawn
+    from its posterior Beta(k + 1, n - k + 1) on the honest scoring rows,
+    the ``n_cert`` draws are shared out by mass over a region of J boxes,
+    and the fixed-sequence test runs from that region's start prefix
+    (:func:`start_prefix`).  The J with the most expected certified desired
+    mass wins when it is more than ``j`` and beats ``j`` by
+    :data:`PLAN_GAIN` (:data:`PLAN_HOPE` and :data:`PLAN_MAX_BOXES` bound
+    the J tried; every J from 1 is simulated, one after the other from the
+    same random stream).  It reads exploration data only, so the guarantee
+    does not depend on it.
+    Returns ``(J, expected certified desired mass)``.
+    """
+    order = np.asarray(order)
+    if order.size == 0 or j <= 0:
+        return int(j), 0.0
+    n, k, mass = np.asarray(n, float), np.asarray(k, float), np.asarray(mass, float)
+    p = (k + 1.0) / (n + 2.0)
+    m = mass[order]
+    share = np.cumsum(m * p[order]) / np.maximum(np.cumsum(m), 1e-300)
+    hope = np.flatnonzero(share >= target - PLAN_HOPE)
+    L = min(max(j, int(hope[-1]) + 1 if hope.size else 1), len(order), max(j, PLAN_MAX_BOXES))
+    idx = order[:L]
+    rng = np.random.default_rng(seed)
+    q = 1.0 - rng.beta(k[idx] + 1.0, n[idx] - k[idx] + 1.0, size=(sims, L))
+    # the places of each box's first G failures in an endless run of its
+    # draws give its failures among its first d draws, for every d, from the
+    # same randomness (regions of different sizes are compared on the same
+    # simulated certifications); a box with G failures fails every prefix
+    # it is in, since no test of n_cert draws passes with G - 1
+    G = int(max_failures([n_cert], target, alpha)[0]) + 2
+    at = np.cumsum(rng.geometric(np.clip(q, 1e-12, 1.0)[..., None], size=(sims, L, G)),
+                   axis=2)
+    C = np.cumsum(m[:L])
+    good = np.concatenate([[0.0], np.cumsum(m[:L] * p[idx])])
+    need = draws_needed(target, alpha)
+    evs = []
+    best_J, best_ev = 1, -1.0
+    for J in range(1, L + 1):
+        d = np.floor(n_cert * m[:J] / C[J - 1] + 0.5).astype(np.int64)
+        D = np.cumsum(d)
+        start = int(min(max(np.searchsorted(D, need) + 1, 1), J))
+        F = np.cumsum((at[:, :J, :] <= d[None, :, None]).sum(axis=2), axis=1)   # (sims, J)
+        ok = F <= max_failures(D, target, alpha)
+        ok[:, :start - 1] = True                                  # prefixes not tested
+        first_bad = np.where(ok.all(axis=1), J, np.argmin(ok, axis=1))
+        kept = np.where(first_bad >= start, first_bad, 0)
+        ev = float(good[kept].mean())
+        evs.append(ev)
+        if ev > best_ev + 1e-12:
+            best_J, best_ev = J, ev
+    base = evs[j - 1] if j <= len(evs) else best_ev
+    if best_J <= j or best_ev < (1.0 + PLAN_GAIN) * base:
+        return int(j), float(base)
+    return int(best_J), best_ev
+
+
 def _passes(precision: float, n_cert: int, target: float, alpha: float) -> bool:
     """Whether ``n_cert`` draws landing desired at the predicted
     ``precision`` would pass the test (:func:`_plan`'s criterion)."""
@@ -303,6 +411,11 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         if best is None or key > best[0]:
             best = (key, sb, n, k, mass, order, j, prec)
     _, sb, n, k, mass, order, j, prec = best
+    planned = j
+    j, expected = extend_region(order, j, n, k, mass, n_cert, target, alpha)
+    if j > planned:                     # the predicted precision of the larger region
+        p_box = (k[order[:j]] + 1.0) / (n[order[:j]] + 2.0)
+        prec = float((mass[order[:j]] * p_box).sum() / max(float(mass[order[:j]].sum()), 1e-300))
     rank = np.zeros(len(sb.boxes), dtype=np.int64)
     rank[order[:j]] = np.arange(1, j + 1)
     if peel > 0:
@@ -318,7 +431,8 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         .astype(int).tolist()
     sb.target = float(target)
     sb.threshold_permille = None
-    prediction = {"start": start, "region_boxes": int(j),
+    prediction = {"start": start, "region_boxes": int(j), "planned_boxes": int(planned),
+                  "expected_certified_mass": round(float(expected), 6),
                   "box_mass": [round(float(v), 6) for v in mass],
                   "mass": float(m.sum()), "predicted_precision": prec,
                   "exploration": int(len(y)), "candidates": tried, "source": source}
