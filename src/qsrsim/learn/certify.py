@@ -362,7 +362,7 @@ def _passes(precision: float, n_cert: int, target: float, alpha: float) -> bool:
 def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
             alpha: float = ALPHA, touchdown_at=None, leaf_sizes=LEAF_SIZES,
             source: str = "", peel: float | None = None,
-            honest: bool = True) -> tuple[SafeBoxes, np.ndarray, dict]:
+            honest: bool = True, extend: bool = True) -> tuple[SafeBoxes, np.ndarray, dict]:
     """The candidate region from exploration data alone.
 
     X : (n, 12) int, y : (n,) 0/1
@@ -381,7 +381,8 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     leaf carved out of noise can look pure), so the order and the
     predictions use rows the tree never saw.  Each tree is planned by
     :func:`_plan` and the one with the most predicted certified desired
-    mass wins.  Returns ``(model, rank, prediction)``: the winner, the
+    mass wins; with ``extend``, :func:`extend_region` may then add boxes
+    to its region.  Returns ``(model, rank, prediction)``: the winner, the
     rank of each of its boxes (0: not in the region) and what the
     exploration predicts (``start``: the first prefix length to test).
     """
@@ -412,7 +413,8 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
             best = (key, sb, n, k, mass, order, j, prec)
     _, sb, n, k, mass, order, j, prec = best
     planned = j
-    j, expected = extend_region(order, j, n, k, mass, n_cert, target, alpha)
+    j, expected = (extend_region(order, j, n, k, mass, n_cert, target, alpha) if extend
+                   else (j, None))
     if j > planned:                     # the predicted precision of the larger region
         p_box = (k[order[:j]] + 1.0) / (n[order[:j]] + 2.0)
         prec = float((mass[order[:j]] * p_box).sum() / max(float(mass[order[:j]].sum()), 1e-300))
@@ -432,7 +434,8 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     sb.target = float(target)
     sb.threshold_permille = None
     prediction = {"start": start, "region_boxes": int(j), "planned_boxes": int(planned),
-                  "expected_certified_mass": round(float(expected), 6),
+                  "expected_certified_mass": (None if expected is None
+                                              else round(float(expected), 6)),
                   "box_mass": [round(float(v), 6) for v in mass],
                   "mass": float(m.sum()), "predicted_precision": prec,
                   "exploration": int(len(y)), "candidates": tried, "source": source}

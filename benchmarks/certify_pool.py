@@ -1,0 +1,106 @@
+"""The certification procedure replayed on the oracle's labelled releases.
+
+    python benchmarks/certify_pool.py SCENE [--oracle-dir bench/certify]
+        [--budget 6000] [--reps 12] [--variants plan,extend]
+
+No physics: ``benchmarks/certify.py --oracle`` has already labelled 30000
+releases of the run's sampler for SCENE (``oracle-fit``, ``-threshold``
+and ``-test`` parquet files under ``ORACLE_DIR/SCENE``).  Each repetition
+shuffles the first 25000 (seeded by the repetition) and runs the stages
+of ``qsrsim run --budget`` on them: round 1 is the first rows of the
+first 40 %, round 2 the next rows of that part inside the straddle
+region, and the certification the rows of the other 60 % that fall in
+the candidate region (the sampler conditioned on it by rejection, as
+``run`` draws it).  When the region holds too few of them, the
+certification resamples them with replacement; such repetitions are
+counted as ``short`` (their test is optimistic).  Precision and coverage
+are measured on the 5000 test releases.  It compares proposal variants
+on data that no benchmark run has seen:
+
+* ``plan``: the candidate region is the plan's prefix (no extension);
+* ``extend``: the default (:func:`qsrsim.learn.certify.extend_region`).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def load(scene: str, oracle_dir: Path):
+    """Pool (25000), test (5000), integer limits and touchdown of SCENE."""
+    from qsrsim.core.params import UNIT_SCALE
+    from qsrsim.learn.results import touchdown_at_of
+    from qsrsim.learn.safe import int_limits
+    from qsrsim.pipeline.certify import _stack
+    from qsrsim.sample.dataset import load_training
+
+    d = oracle_dir / scene
+    parts = [load_training(d / f"oracle-{n}.parquet") for n in ("fit", "threshold", "test")]
+    lim = int_limits(parts[0].limits * UNIT_SCALE)
+    Xp, yp = _stack(parts[:2])
+    Xt, yt = _stack(parts[2:])
+    return Xp, yp, Xt, yt, lim, touchdown_at_of(parts[0].meta)
+
+
+def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
+        target: float = 0.99) -> dict:
+    """One replay of the stages; its figures on the test releases."""
+    from qsrsim.learn import certify as cert
+
+    rng = np.random.default_rng(rep)
+    perm = rng.permutation(len(yp))
+    Xp, yp = Xp[perm], yp[perm]
+    cut = int(0.4 * len(yp))
+    XA, yA, XB, yB = Xp[:cut], yp[:cut], Xp[cut:], yp[cut:]
+    n1, n2, n3 = cert.split_budget(budget)
+    Xe, ye = XA[:n1], yA[:n1]
+    reg = cert.straddle_region(Xe, ye, lim, target, td)
+    if reg is not None and n2:
+        inside = reg.contains(XA[n1:])
+        Xe = np.vstack([Xe, XA[n1:][inside][:n2]])
+        ye = np.concatenate([ye, yA[n1:][inside][:n2]])
+    sb, rank, pred = cert.propose(Xe, ye, lim, Xp[:cert.MC_DRAWS], n3, target,
+                                  touchdown_at=td, extend=extend)
+    region = cert.Region(sb, rank)
+    inside = region.contains(XB)
+    Xc, yc = XB[inside], yB[inside]
+    short = len(yc) < n3
+    pick = rng.integers(0, len(yc), n3) if short and len(yc) else np.arange(min(n3, len(yc)))
+    res = cert.certify_boxes(sb, rank, Xc[pick], yc[pick], pred["start"], target)
+    allowed = np.isin(sb.box_of(Xt), region.order[:res["prefix"]])
+    desired = yt == 1
+    return {"coverage": float((allowed & desired).sum() / max(desired.sum(), 1)),
+            "precision": float(yt[allowed].mean()) if allowed.any() else None,
+            "pieces": int((rank > 0).sum()), "short": bool(short)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scene")
+    ap.add_argument("--oracle-dir", type=Path, default=ROOT / "bench" / "certify")
+    ap.add_argument("--budget", type=int, default=6000)
+    ap.add_argument("--reps", type=int, default=12)
+    ap.add_argument("--variants", default="plan,extend")
+    args = ap.parse_args()
+    data = load(args.scene, args.oracle_dir)
+    for variant in args.variants.split(","):
+        if variant not in ("plan", "extend"):
+            raise SystemExit(f"--variants: unknown variant {variant!r} (plan, extend)")
+        out = [one(*data, args.budget, r, extend=variant == "extend")
+               for r in range(args.reps)]
+        cov = np.array([o["coverage"] for o in out])
+        prec = [o["precision"] for o in out if o["precision"] is not None]
+        print(f"{args.scene} budget {args.budget} {variant}: coverage mean {cov.mean():.3f} "
+              f"median {np.median(cov):.3f}, nothing certified in {int((cov == 0).sum())} of "
+              f"{args.reps}, precision mean {np.mean(prec) if prec else float('nan'):.4f}, "
+              f"pieces {np.mean([o['pieces'] for o in out]):.1f}, short "
+              f"{sum(o['short'] for o in out)}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
