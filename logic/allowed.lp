@@ -365,7 +365,8 @@ certification(A,O1,O2,K,D,S,L,T) :- safe_certified(A,O1,O2,K,D,S,L,T),
 
 %*! touchdown_point(A,O1,O2,F,V)
 The given state comes down through object2's surface height at F = V (mm),
-F in td_x, td_y, and td_margin its distance inside the outline (only when
+F in td_x, td_y, td_margin its distance inside the outline and td_clear
+its distance outside the nearest clutter footprint (only when
 the box model bounds them and the state lies inside the step-2 limits; see
 touchdown.lp).
 *%

@@ -18,12 +18,20 @@
 % centre of object2's outline (safe_outline_centre/5) until it lies far
 % enough inside every edge (the margin is concave, so it only grows on
 % that way).
+% A region that narrows the clearance from the clutter (td_clear,
+% touchdown.lp) below its whole range is not a repair target: no move here
+% is known to keep the touchdown point far enough from every clutter
+% footprint, and a repair the model then refused would be wrong.  A region
+% whose td_clear bounds are the feature's whole range (safe_feature_limit/6)
+% constrains nothing (every state inside the limits meets them) and stays
+% a target.
 % =====================================================================
 
 #defined safe_limit/6.
 #defined safe_touchdown/5.
 #defined safe_outline_edge/7.
 #defined safe_outline_centre/5.
+#defined safe_feature_limit/6.
 
 %*! #const repair_margin_permille=100.
 Margin kept inside the target region, per side, in permille of its width
@@ -264,7 +272,9 @@ repair_target(A,O1,O2,R,y,Y-OY) :- margin_final(A,O1,O2,R,_,Y,_),
 Region R cannot take the state: a parameter has no target in it (its
 window, or the region shrunk by the margin, is empty; or the touchdown
 time is unknown); or, in a margin region, the move towards the centre
-ends outside the margin's bounds or outside x's or y's window.
+ends outside the margin's bounds or outside x's or y's window; or R
+narrows the clearance from the clutter (td_clear), which no move here
+keeps.
 *%
 repair_infeasible(A,O1,O2,R) :- repair_region(A,O1,O2,R), repair_from(A,O1,O2,P,_),
     region_bound(A,O1,O2,R,P,_,_), not repair_target(A,O1,O2,R,P,_).
@@ -280,6 +290,11 @@ repair_infeasible(A,O1,O2,R) :- repair_target(A,O1,O2,R,P,T), margin_region(A,O1
     touchdown_window(A,O1,O2,R,P,L,_), T < L.
 repair_infeasible(A,O1,O2,R) :- repair_target(A,O1,O2,R,P,T), margin_region(A,O1,O2,R),
     touchdown_window(A,O1,O2,R,P,_,U), T > U.
+
+repair_infeasible(A,O1,O2,R) :- region_bound(A,O1,O2,R,td_clear,Lo,_),
+    safe_feature_limit(A,O1,O2,td_clear,FL,_), Lo > FL.
+repair_infeasible(A,O1,O2,R) :- region_bound(A,O1,O2,R,td_clear,_,Hi),
+    safe_feature_limit(A,O1,O2,td_clear,_,FH), Hi < FH.
 
 %*! repair_feasible(A,O1,O2,R)
 Region R can take the state.

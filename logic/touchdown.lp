@@ -7,13 +7,18 @@
 %   safe_touchdown(A,O1,O2,H,G).   object2's surface height H (mm) and the
 %                                  gravity G (mm/s^2, > 0)
 %   safe_feature_limit(A,O1,O2,F,Lo,Hi).  the range of feature F (td_x,
-%                                  td_y, td_margin) over the step-2 limits
+%                                  td_y, td_margin, td_clear) over the
+%                                  step-2 limits
 %   safe_outline_edge(A,O1,O2,E,EA,EB,EC).  edge E of the convex outline of
 %                                  object2's surface: inward unit normal
 %                                  (EA,EB) times 1000, EC = EA x0 + EB y0
 %                                  (mm) at a point of the edge
 %   safe_outline_centre(A,O1,O2,X,Y).  the outline's centroid (mm), which
 %                                  repair.lp moves touchdown points towards
+%   safe_clutter_edge(A,O1,O2,C,E,EA,EB,EC).  edge E of the footprint (the
+%                                  convex hull of its xy projection) of
+%                                  clutter body C, in the convention of
+%                                  safe_outline_edge/7 (inward normal)
 % For a candidate inside the step-2 limits (so every term fits 32 bits, as
 % `qsrsim fit` checks), with dz = z - H and D = vz^2 + 2 G dz:
 %   T  = 1000 (vz + isqrt(D)) / G    ms of free flight down to height H
@@ -21,13 +26,19 @@
 %   td_x = x + vx T / 1000,  td_y = y + vy T / 1000     (mm)
 %   td_margin = min over the edges of (EA td_x + EB td_y - EC) / 1000
 %               (mm inside the outline, negative outside; only with edges)
+%   td_clear = min over the clutter bodies C of
+%              max over C's edges of (EC - EA td_x - EB td_y) / 1000
+%               (mm outside the nearest footprint: per body the farthest
+%               edge line the point lies beyond; negative inside one;
+%               only with clutter edges)
 % Divisions truncate toward zero, as in qsrsim.learn.safe.touchdown and
-% touchdown_margin.
+% touchdown_margin, touchdown_clearance.
 % =====================================================================
 
 #defined safe_touchdown/5.
 #defined safe_feature_limit/6.
 #defined safe_outline_edge/7.
+#defined safe_clutter_edge/8.
 
 % The number of Newton steps is the constant td_sqrt_steps of allowed.lp (a file
 % that others include defines no constant: loading logic/*.lp together
@@ -88,13 +99,26 @@ Candidate K's touchdown point lies D mm inside edge E of the outline
 td_edge_distance(K,A,O1,O2,E,(EA*X + EB*Y - EC)/1000) :- td_point(K,A,O1,O2,X,Y),
     safe_outline_edge(A,O1,O2,E,EA,EB,EC).
 
+%*! td_clutter_clearance(K,A,O1,O2,C,D)
+Candidate K's touchdown point lies D mm outside the footprint of clutter
+body C: the largest distance beyond one of its edge lines (negative: inside
+the footprint).
+*%
+td_clutter_clearance(K,A,O1,O2,C,D) :- td_point(K,A,O1,O2,X,Y),
+    safe_clutter_edge(A,O1,O2,C,_,_,_,_),
+    D = #max{ (EC - EA*X - EB*Y)/1000,E : safe_clutter_edge(A,O1,O2,C,E,EA,EB,EC) }.
+
 %*! feature_value(K,A,O1,O2,F,V)
 The features the boxes bound: every parameter's value, and for a candidate
-inside the limits its touchdown point td_x, td_y (mm) and, when the model
-has the outline, td_margin: how far inside its nearest edge (mm).
+inside the limits its touchdown point td_x, td_y (mm), when the model has
+the outline td_margin: how far inside its nearest edge (mm), and when it
+has clutter footprints td_clear: how far outside the nearest one (mm).
 *%
 feature_value(K,A,O1,O2,P,V) :- value(K,A,O1,O2,P,V).
 feature_value(K,A,O1,O2,td_x,X) :- td_point(K,A,O1,O2,X,_).
 feature_value(K,A,O1,O2,td_y,Y) :- td_point(K,A,O1,O2,_,Y).
 feature_value(K,A,O1,O2,td_margin,M) :- td_point(K,A,O1,O2,_,_),
     safe_outline_edge(A,O1,O2,_,_,_,_), M = #min{ D,E : td_edge_distance(K,A,O1,O2,E,D) }.
+feature_value(K,A,O1,O2,td_clear,M) :- td_point(K,A,O1,O2,_,_),
+    safe_clutter_edge(A,O1,O2,_,_,_,_,_),
+    M = #min{ D,C : td_clutter_clearance(K,A,O1,O2,C,D) }.

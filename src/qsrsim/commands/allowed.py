@@ -106,7 +106,9 @@ def format_answer(ans: dict) -> str:
         lines.append("  comes down through object2's surface height at "
                      + ", ".join(f"{f} = {td[f]:g} m" for f in ("td_x", "td_y") if f in td)
                      + (f", {td['td_margin']:g} m inside its outline"
-                        if "td_margin" in td else ""))
+                        if "td_margin" in td else "")
+                     + (f", {td['td_clear']:g} m outside the nearest clutter footprint"
+                        if "td_clear" in td else ""))
     why = ans["why_not"]
     if not ans["allowed"]:
         lines.append("  why not:")

@@ -39,6 +39,7 @@ import numpy as np
 
 from qsrsim.core.util import stream_seed
 from qsrsim.learn.safe import (LEAF_SIZES, SafeBoxes, feature_variants, fit_safe_boxes,
+                               variant_fits,
                                wilson_interval, Z_LOWER)
 
 __all__ = ["ALPHA", "SAMPLER_VERSION", "cp_lower", "cp_upper", "draws_needed",
@@ -205,8 +206,7 @@ def _variant_trees(X, y, limits_int, td_at, leaf_sizes, weights, random_state):
             sb = fit_safe_boxes(X, y, limits_int, X[:0], y[:0], min_samples_leaf=msl,
                                 random_state=random_state, touchdown_at=td_at,
                                 failure_weight=w, features=F)
-            if td_at is not None and (sb.touchdown is None or (
-                    len(td_at) > 2 and not sb.touchdown.get("edges"))):
+            if not variant_fits(td_at, sb):
                 return                         # would overflow: the next variant follows
             if F is None:
                 F = sb.features(X)
@@ -404,6 +404,8 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
                       "failure_weight": sb.failure_weight,
                       "touchdown": bool(sb.touchdown),
                       "margin": bool(sb.touchdown and sb.touchdown.get("edges")),
+                      **({"clear": True} if sb.touchdown and sb.touchdown.get("clutter")
+                         else {}),
                       "boxes": len(sb.boxes), "region_boxes": int(j),
                       "predicted_desired_mass": round(val, 5),
                       "predicted_precision": round(prec, 5)})

@@ -27,9 +27,13 @@ the outline of that surface (its convex hull as integer half-planes), a
 third feature ``td_margin`` is how far inside the outline the touchdown
 point lies (:func:`touchdown_margin`, mm, negative outside): one split on it
 follows a round or slanted edge that boxes over ``td_x, td_y`` only
-approximate by steps.  Both are measured in integer arithmetic that
-``logic/touchdown.lp`` repeats exactly, so a box may bound them like any
-parameter.
+approximate by steps.  When the scene's model update put clutter on the
+support (``[[clutter]]`` solids) and their footprints are known, a fourth
+feature ``td_clear`` is how far the touchdown point lies outside the
+nearest footprint (:func:`touchdown_clearance`, mm, negative inside one):
+one split on it keeps releases away from every solid at once.  All are
+measured in integer arithmetic that ``logic/touchdown.lp`` repeats
+exactly, so a box may bound them like any parameter.
 
 Integer boxes from the tree: a split ``v <= t`` (``t`` a float between two
 training values) sends an integer ``v`` left iff ``v <= floor(t)``, so the
@@ -48,7 +52,8 @@ import numpy as np
 
 __all__ = ["SafeBoxes", "wilson_interval", "fit_safe_boxes", "calibrate_threshold",
            "calibration_aim", "touchdown", "touchdown_fits", "TOUCHDOWN_FEATURES",
-           "MARGIN_FEATURE", "outline_edges", "outline_centre", "touchdown_margin",
+           "MARGIN_FEATURE", "CLEAR_FEATURE", "outline_edges", "outline_centre",
+           "touchdown_margin", "touchdown_clearance", "clearance_fits", "variant_fits",
            "select_safe_boxes", "LEAF_SIZES",
            "DEFAULT_PRECISION", "DEFAULT_MIN_LEAF", "DEFAULT_CALIBRATION_SHARE"]
 
@@ -73,6 +78,10 @@ TOUCHDOWN_FEATURES = ("td_x", "td_y")
 MARGIN_FEATURE = "td_margin"
 """Name of the third derived feature (mm), after ``td_x, td_y``: how far
 inside object2's outline the touchdown point lies."""
+
+CLEAR_FEATURE = "td_clear"
+"""Name of the fourth derived feature (mm), after ``td_margin``: how far
+outside the nearest clutter footprint the touchdown point lies."""
 
 ASP_INT_MAX = 2 ** 31 - 1
 """clingo's integers are 32-bit: touchdown terms must stay below this."""
@@ -168,6 +177,28 @@ def touchdown_margin(td, edges) -> np.ndarray:
     return _tdiv(_edge_values(td, edges), 1000).min(axis=1)
 
 
+def touchdown_clearance(td, clutter) -> np.ndarray:
+    """How far outside the nearest clutter footprint each touchdown point lies (mm).
+
+    td : (n, 2) int
+        Touchdown points (:func:`touchdown`), mm.
+    clutter : list of (m_c, 3) int
+        Per clutter body, the half-planes of its footprint
+        (:func:`outline_edges`: inward normals, positive inside).
+    returns : (n,) int64
+        ``min`` over the bodies of ``max`` over its edges of
+        ``trunc((c - a x - b y) / 1000)``: per body about the distance to
+        the farthest edge line the point lies beyond (positive outside the
+        footprint, negative inside), then the nearest body.
+        ``logic/touchdown.lp`` computes the same integers.
+    """
+    n = np.atleast_2d(np.asarray(td)).shape[0]
+    out = np.full(n, np.iinfo(np.int64).max, dtype=np.int64)
+    for edges in clutter:
+        out = np.minimum(out, _tdiv(-_edge_values(td, edges), 1000).max(axis=1))
+    return out
+
+
 def _edge_values(points, edges) -> np.ndarray:
     """(n, m) int64 ``a x + b y - c`` of each point (n, 2) for each edge (m, 3)."""
     p = np.atleast_2d(np.asarray(points, dtype=np.int64))
@@ -215,6 +246,35 @@ def margin_fits(td_ranges, edges):
         return None
     m = _tdiv(f, 1000)
     return [int(m.min(axis=1).min()), int(m.max(axis=0).min())]
+
+
+def clearance_fits(td_ranges, clutter):
+    """The range of ``td_clear`` over the touchdown box, or None on overflow.
+
+    td_ranges : [[lo, hi], [lo, hi]] of ``td_x, td_y`` (mm).
+    clutter : list of (m_c, 3) int, as for :func:`touchdown_clearance`.
+
+    Each edge's term ``trunc((c - a x - b y) / 1000)`` is linear before the
+    truncation, so over the box its extremes lie at corners.  The lower
+    end is the least term of any body, edge and corner (no clearance is
+    below it); the upper end is the least over the bodies of the body's
+    largest term at a corner (the clearance from that body never exceeds
+    it).  None without clutter, or when a term ``a x + b y - c`` could pass
+    half of clingo's 32 bits.
+    """
+    if not clutter:
+        return None
+    r = np.asarray(td_ranges, dtype=np.int64)
+    corners = [[x, y] for x in r[0] for y in r[1]]
+    lo, hi = None, None
+    for edges in clutter:
+        f = _edge_values(corners, edges)
+        if int(np.abs(f).max()) > ASP_INT_MAX // 2:
+            return None
+        g = _tdiv(-f, 1000)
+        lo = int(g.min()) if lo is None else min(lo, int(g.min()))
+        hi = int(g.max()) if hi is None else min(hi, int(g.max()))
+    return [lo, hi]
 
 
 def _corners(limits_int: np.ndarray, cols) -> np.ndarray:
@@ -339,6 +399,43 @@ def calibrate_threshold(scores: np.ndarray, y: np.ndarray, target: float):
     return float(s[i]), int(n[i]), int(k[i]), float(lower[i])
 
 
+def _int_triples(v, least: int) -> bool:
+    """``v`` is a list of at least ``least`` integer ``[a, b, c]``."""
+    return (isinstance(v, list) and len(v) >= least
+            and all(isinstance(e, list) and len(e) == 3
+                    and all(isinstance(x, int) and not isinstance(x, bool) for x in e)
+                    for e in v))
+
+
+def _check_touchdown(td) -> None:
+    """Raise ``ValueError`` unless ``td`` is a valid ``safe.touchdown``."""
+    msg = ("'safe.touchdown' must hold integer height, gravity > 0, integer [lo, hi] "
+           "limits (two; three with edges; four with clutter), optionally at least "
+           "three integer [a, b, c] edges with their integer [x, y] centre, and with "
+           "them optionally 'clutter': per clutter body at least three integer "
+           "[a, b, c] edges")
+    if not isinstance(td, dict):
+        raise ValueError(msg)
+    keys = set(td)
+    base = {"height", "gravity", "limits"}
+    if keys not in (base, base | {"edges", "centre"}, base | {"edges", "centre", "clutter"}):
+        raise ValueError(msg)
+    rows = 2 + ("edges" in keys) + ("clutter" in keys)
+    if not all(isinstance(td[k], int) and not isinstance(td[k], bool)
+               for k in ("height", "gravity")) or td["gravity"] <= 0:
+        raise ValueError(msg)
+    lim = np.asarray(td["limits"])
+    if lim.shape != (rows, 2) or lim.dtype.kind not in "iu":
+        raise ValueError(msg)
+    if "edges" in keys:
+        c = np.asarray(td["centre"])
+        if not _int_triples(td["edges"], 3) or c.shape != (2,) or c.dtype.kind not in "iu":
+            raise ValueError(msg)
+    if "clutter" in keys and not (isinstance(td["clutter"], list) and td["clutter"]
+                                  and all(_int_triples(b, 3) for b in td["clutter"])):
+        raise ValueError(msg)
+
+
 @dataclass
 class SafeBoxes:
     """The box model of the default ``allowed/3`` (integer units).
@@ -368,7 +465,9 @@ class SafeBoxes:
         ``td_x``, ``td_y`` over the limits) when the boxes also bound the
         touchdown point (:func:`touchdown`); with ``edges`` (the outline's
         half-planes, :func:`outline_edges`) also ``td_margin``, its range the
-        third row of ``limits``.  None: the twelve parameters only.
+        third row of ``limits``; with ``clutter`` too (per clutter body the
+        half-planes of its footprint) also ``td_clear``, the fourth row.
+        None: the twelve parameters only.
     """
 
     limits: list
@@ -410,8 +509,12 @@ class SafeBoxes:
         """Names of the features after the twelve parameters (maybe none)."""
         if not self.touchdown:
             return []
-        return list(TOUCHDOWN_FEATURES) + ([MARGIN_FEATURE] if self.touchdown.get("edges")
-                                           else [])
+        out = list(TOUCHDOWN_FEATURES)
+        if self.touchdown.get("edges"):
+            out.append(MARGIN_FEATURE)
+            if self.touchdown.get("clutter"):
+                out.append(CLEAR_FEATURE)
+        return out
 
     @property
     def feature_key(self) -> str:
@@ -420,13 +523,14 @@ class SafeBoxes:
 
     @property
     def n_features(self) -> int:
-        """Features the boxes bound: 12, 14 with the touchdown point, 15 with its margin."""
+        """Features the boxes bound: 12, 14 with the touchdown point, 15 with its
+        margin, 16 with the clearance from the clutter."""
         return len(self.limits) + len(self.derived)
 
     def features(self, X) -> np.ndarray:
         """(n, n_features) int64: the states, then their touchdown point
-        and its margin if used (the same for every model of one
-        :attr:`feature_key`)."""
+        its margin and its clearance from the clutter if used (the same for
+        every model of one :attr:`feature_key`)."""
         X = np.atleast_2d(np.asarray(X))
         Xi = np.rint(X).astype(np.int64)
         if not self.touchdown:
@@ -434,7 +538,10 @@ class SafeBoxes:
         td = touchdown(Xi, self.touchdown["height"], self.touchdown["gravity"])
         if not self.touchdown.get("edges"):
             return np.column_stack([Xi, td])
-        return np.column_stack([Xi, td, touchdown_margin(td, self.touchdown["edges"])])
+        cols = [Xi, td, touchdown_margin(td, self.touchdown["edges"])]
+        if self.touchdown.get("clutter"):
+            cols.append(touchdown_clearance(td, self.touchdown["clutter"]))
+        return np.column_stack(cols)
 
     def box_of(self, X, features=None) -> np.ndarray:
         """Index of the box holding each integer state (``-1``: none).
@@ -517,7 +624,9 @@ class SafeBoxes:
                     else dict(self.certification)}),
                 "touchdown": None if not self.touchdown else {
                     k: ([list(map(int, e)) for e in v] if k in ("limits", "edges")
-                        else list(map(int, v)) if k == "centre" else v)
+                        else list(map(int, v)) if k == "centre"
+                        else [[list(map(int, e)) for e in body] for body in v]
+                        if k == "clutter" else v)
                     for k, v in self.touchdown.items()}}
 
     @classmethod
@@ -533,26 +642,7 @@ class SafeBoxes:
         if lim.shape != (n_features, 2) or lim.dtype.kind not in "iu":
             raise ValueError(f"'safe.limits' must be {n_features} integer pairs")
         if sb.touchdown is not None:
-            td = sb.touchdown
-            edges = np.asarray(td.get("edges") or [[0, 0, 0]] * 3) \
-                if isinstance(td, dict) else None
-            rows = 3 if isinstance(td, dict) and td.get("edges") else 2
-            ok = (isinstance(td, dict)
-                  and set(td) in ({"height", "gravity", "limits"},
-                                  {"height", "gravity", "limits", "edges", "centre"})
-                  and np.asarray(td.get("centre", [0, 0])).shape == (2,)
-                  and np.asarray(td.get("centre", [0, 0])).dtype.kind in "iu"
-                  and all(isinstance(td[k], int) and not isinstance(td[k], bool)
-                          for k in ("height", "gravity")) and td["gravity"] > 0
-                  and np.asarray(td["limits"]).shape == (rows, 2)
-                  and np.asarray(td["limits"]).dtype.kind in "iu"
-                  and edges.ndim == 2 and edges.shape[1] == 3 and len(edges) >= 3
-                  and edges.dtype.kind in "iu")
-            if not ok:
-                raise ValueError("'safe.touchdown' must hold integer height, gravity > 0, "
-                                 "integer [lo, hi] limits (two, or three with edges) and "
-                                 "optionally at least three integer [a, b, c] edges with "
-                                 "their integer [x, y] centre")
+            _check_touchdown(sb.touchdown)
         nf = sb.n_features
         boxes = np.asarray(sb.boxes)
         if boxes.size and (boxes.ndim != 3 or boxes.shape[1:] != (nf, 2)
@@ -604,6 +694,9 @@ class SafeBoxes:
                 lines.append(f"safe_outline_edge({key},{k},{a},{b},{c}).")
             if td.get("centre"):
                 lines.append(f"safe_outline_centre({key},{td['centre'][0]},{td['centre'][1]}).")
+            for c, body in enumerate(td.get("clutter") or [], start=1):
+                for k, (a, b, cc) in enumerate(body, start=1):
+                    lines.append(f"safe_clutter_edge({key},{c},{k},{a},{b},{cc}).")
             features += self.derived
         c = self.certification
         if c is not None:
@@ -634,9 +727,10 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
 
     All states in integer units; ``limits_int`` from :func:`int_limits`.
     ``touchdown_at`` = ``(height mm, gravity mm/s²)`` adds the touchdown
-    features, and ``(height, gravity, edges)`` also ``td_margin`` (each
-    unless it could overflow clingo's integers, see :func:`touchdown_fits`,
-    :func:`margin_fits`).  The threshold is the lowest box score whose
+    features, ``(height, gravity, edges)`` also ``td_margin`` and
+    ``(height, gravity, edges, clutter)`` also ``td_clear`` (each unless it
+    could overflow clingo's integers, see :func:`touchdown_fits`,
+    :func:`margin_fits`, :func:`clearance_fits`).  The threshold is the lowest box score whose
     safe boxes hold calibration releases with a one-sided 95 % Wilson lower
     bound of at least :func:`calibration_aim` of the target.
     ``failure_weight`` weighs the undesired releases in the tree's splits
@@ -663,6 +757,11 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
                 td["limits"] = ranges + [margin]
                 td["edges"] = [list(map(int, e)) for e in edges]
                 td["centre"] = outline_centre(edges)
+                clutter = touchdown_at[3] if len(touchdown_at) > 3 else None
+                clear = None if not clutter else clearance_fits(ranges, clutter)
+                if clear is not None:
+                    td["limits"] = ranges + [margin, clear]
+                    td["clutter"] = [[list(map(int, e)) for e in body] for body in clutter]
     model = SafeBoxes(limits=limits_int.tolist(), boxes=[],
                       train_n=[], train_desired=[], score_permille=[],
                       threshold_permille=None, target=float(target),
@@ -697,15 +796,30 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
 
 
 def feature_variants(touchdown_at) -> list:
-    """The feature sets a family of trees is grown on: the touchdown point and
-    its margin (when ``touchdown_at`` holds the outline's edges), the point
-    alone, and the twelve parameters only."""
+    """The feature sets a family of trees is grown on: the touchdown point,
+    its margin and its clearance from the clutter (when ``touchdown_at`` =
+    ``(height, gravity, edges, clutter)`` holds the outline's edges and a
+    non-empty list of clutter footprints), the point and its margin (when
+    it holds the edges), the point alone, and the twelve parameters only."""
     out = [None]
     if touchdown_at is not None:
         out = [tuple(touchdown_at[:2]), None]
         if len(touchdown_at) > 2 and touchdown_at[2] is not None:
-            out.insert(0, tuple(touchdown_at))
+            out.insert(0, tuple(touchdown_at[:3]))
+            if len(touchdown_at) > 3 and touchdown_at[3]:
+                out.insert(0, tuple(touchdown_at[:4]))
     return out
+
+
+def variant_fits(td_at, sb: SafeBoxes) -> bool:
+    """Model ``sb``, fitted for the feature set ``td_at`` (an entry of
+    :func:`feature_variants`), has every feature the set asks for (none
+    was dropped because clingo could overflow)."""
+    if td_at is None:
+        return True
+    td = sb.touchdown
+    return bool(td) and (len(td_at) <= 2 or bool(td.get("edges"))) and (
+        len(td_at) <= 3 or bool(td.get("clutter")))
 
 
 def select_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECISION,
@@ -730,12 +844,13 @@ def select_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PR
             sb = fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target=target,
                                 min_samples_leaf=msl, source=source,
                                 random_state=random_state, touchdown_at=td_at)
-            if td_at is not None and (sb.touchdown is None or (
-                    len(td_at) > 2 and not sb.touchdown.get("edges"))):
+            if not variant_fits(td_at, sb):
                 break                          # would overflow: the next variant follows
             c = sb.calibration
             tried.append({"min_samples_leaf": int(msl), "touchdown": bool(sb.touchdown),
                           "margin": bool(sb.touchdown and sb.touchdown.get("edges")),
+                          **({"clear": True} if sb.touchdown and sb.touchdown.get("clutter")
+                             else {}),
                           "boxes": len(sb.boxes), "safe_boxes": int(sb.safe.sum()),
                           "allowed": int(c["allowed"]), "lower": float(c["lower"])})
             key = (int(c["allowed"]) if sb.threshold_permille is not None else -1,

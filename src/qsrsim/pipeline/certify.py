@@ -142,6 +142,20 @@ def _stack(datas) -> tuple[np.ndarray, np.ndarray]:
     return X, y.astype(int)
 
 
+def scene_touchdown_at(scene, meta) -> tuple | None:
+    """The derived features' inputs of a dataset's metadata
+    (:func:`~qsrsim.learn.results.touchdown_at_of`), with the footprints of
+    the scene's clutter as a fourth element when the metadata hold the
+    outline and the scene has clutter (the ``td_clear`` variant); otherwise
+    exactly what the metadata give."""
+    td_at = touchdown_at_of(meta)
+    if td_at is None or td_at[2] is None or not getattr(scene, "clutter", ()):
+        return td_at
+    from qsrsim.sample.limits import clutter_edges
+    clutter = clutter_edges(scene)
+    return (*td_at, clutter) if clutter else td_at
+
+
 def certified_safe(scene, d, round1: TrainingData, out: Path, stages: Stages,
                    target: float, *, jobs: int = 2, executor=None, progress=None,
                    fresh: bool = False, log=print) -> SafeBoxes:
@@ -149,7 +163,7 @@ def certified_safe(scene, d, round1: TrainingData, out: Path, stages: Stages,
     certified box model.  Writes ``explore.parquet`` and ``certify.parquet``
     in ``out``."""
     lim = int_limits(round1.limits * UNIT_SCALE)
-    td_at = touchdown_at_of(round1.meta)
+    td_at = scene_touchdown_at(scene, round1.meta)
     Xe, ye = _stack([round1])
     if len(set(ye.tolist())) < 2:
         raise InputError(f"{out / 'dataset.parquet'}: the box model needs both outcomes "

@@ -185,3 +185,30 @@ def sample(limits_si: np.ndarray, n: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
     u = rng.random((n, len(limits_si)))
     return limits_si[:, 0] + u * (limits_si[:, 1] - limits_si[:, 0])
+
+
+def clutter_footprints(scene) -> list[np.ndarray]:
+    """Per ``[[clutter]]`` body of the scene (the model update), the convex
+    hull of its shapes' vertices projected on xy: a list of (k, 2) float
+    arrays (mm, counter-clockwise, as :func:`_convex_outline_mm`).  A body
+    whose projection has no area is left out.  Clutter is static and placed
+    in the world frame, so each shape's mesh placed in its body's frame is
+    where the sampled releases meet it."""
+    from shapely.geometry import MultiPoint
+
+    from qsrsim.world.geometry import shape_mesh
+    out = []
+    for body in scene.clutter:
+        xy = np.vstack([np.asarray(shape_mesh(s).vertices)[:, :2] for s in body.shapes])
+        ring = _convex_outline_mm(MultiPoint([tuple(p) for p in xy]))
+        if ring is not None and len(ring) >= 3:
+            out.append(ring)
+    return out
+
+
+def clutter_edges(scene) -> list[list[list[int]]]:
+    """Per clutter body, the integer half-planes of its footprint
+    (:func:`clutter_footprints`, :func:`qsrsim.learn.safe.outline_edges`):
+    what the safe default's ``td_clear`` needs.  Empty without clutter."""
+    from qsrsim.learn.safe import outline_edges
+    return [outline_edges(f).tolist() for f in clutter_footprints(scene)]
