@@ -32,19 +32,21 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def load(scene: str, oracle_dir: Path):
-    """Pool (25000), test (5000), integer limits and touchdown of SCENE."""
+    """Pool (25000), test (5000), integer limits and touchdown of SCENE
+    (with its clutter footprints, as ``qsrsim run`` gives them)."""
     from qsrsim.core.params import UNIT_SCALE
-    from qsrsim.learn.results import touchdown_at_of
     from qsrsim.learn.safe import int_limits
-    from qsrsim.pipeline.certify import _stack
+    from qsrsim.pipeline.certify import _stack, scene_touchdown_at
     from qsrsim.sample.dataset import load_training
+    from qsrsim.world.scene import load_scene
 
     d = oracle_dir / scene
     parts = [load_training(d / f"oracle-{n}.parquet") for n in ("fit", "threshold", "test")]
     lim = int_limits(parts[0].limits * UNIT_SCALE)
     Xp, yp = _stack(parts[:2])
     Xt, yt = _stack(parts[2:])
-    return Xp, yp, Xt, yt, lim, touchdown_at_of(parts[0].meta)
+    return Xp, yp, Xt, yt, lim, scene_touchdown_at(load_scene(ROOT / "scenes" / f"{scene}.toml"),
+                                                   parts[0].meta)
 
 
 def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
