@@ -99,14 +99,21 @@ Candidate K's touchdown point lies D mm inside edge E of the outline
 td_edge_distance(K,A,O1,O2,E,(EA*X + EB*Y - EC)/1000) :- td_point(K,A,O1,O2,X,Y),
     safe_outline_edge(A,O1,O2,E,EA,EB,EC).
 
+%*! td_clutter_edge_distance(K,A,O1,O2,C,E,D)
+Candidate K's touchdown point lies D mm beyond edge E of clutter body C's
+footprint (negative: on its inner side).
+*%
+td_clutter_edge_distance(K,A,O1,O2,C,E,(EC - EA*X - EB*Y)/1000) :-
+    td_point(K,A,O1,O2,X,Y), safe_clutter_edge(A,O1,O2,C,E,EA,EB,EC).
+
 %*! td_clutter_clearance(K,A,O1,O2,C,D)
 Candidate K's touchdown point lies D mm outside the footprint of clutter
 body C: the largest distance beyond one of its edge lines (negative: inside
 the footprint).
 *%
-td_clutter_clearance(K,A,O1,O2,C,D) :- td_point(K,A,O1,O2,X,Y),
+td_clutter_clearance(K,A,O1,O2,C,D) :- td_point(K,A,O1,O2,_,_),
     safe_clutter_edge(A,O1,O2,C,_,_,_,_),
-    D = #max{ (EC - EA*X - EB*Y)/1000,E : safe_clutter_edge(A,O1,O2,C,E,EA,EB,EC) }.
+    D = #max{ V,E : td_clutter_edge_distance(K,A,O1,O2,C,E,V) }.
 
 %*! feature_value(K,A,O1,O2,F,V)
 The features the boxes bound: every parameter's value, and for a candidate
