@@ -24,15 +24,14 @@ from hypothesis import strategies as st
 
 from qsrsim import PARAMETERS
 from qsrsim.allow.query import query
-from qsrsim.core.asp import atoms, solve
-from qsrsim.core.paths import logic_file
 from qsrsim.learn.safe import (SafeBoxes, clearance_fits, feature_variants, fit_safe_boxes,
                                outline_edges, touchdown, touchdown_clearance,
                                touchdown_fits, touchdown_margin)
 
 from test_safe_allowed import assert_plain_clingo_agrees
 from test_touchdown import edge_states, fit_and_write
-from test_touchdown_margin import EDGES, G, KEY, LIM, LIM_INT, NEED, TOP, uniform_mm
+from test_touchdown_margin import (EDGES, G, KEY, LIM, LIM_INT, NEED, TOP,
+                                   asp_feature_values, uniform_mm)
 
 SQUARE = [[-150, -150], [-50, -150], [-50, -50], [-150, -50]]      # 100 x 100 mm
 TURN = np.array([[math.cos(0.5), math.sin(0.5)], [-math.sin(0.5), math.cos(0.5)]])
@@ -81,17 +80,9 @@ def test_asp_clearance_equals_python(states, turn, shift, bodies):
     rot = np.array([[c, s], [-s, c]])
     clutter = [outline_edges((np.asarray(SQUARE if i % 2 == 0 else SLANTED) + shift * i)
                              @ rot).tolist() for i in range(bodies)]
-    facts = [f"safe_touchdown({KEY},{TOP},{G}).", f"nbins_model({KEY})."]
-    facts += [f"nbins({KEY},{p},1). safe_limit({KEY},{p},{lo},{hi})."
-              for p, (lo, hi) in zip(PARAMETERS, LIM_INT)]
-    facts += [f"safe_clutter_edge({KEY},{i},{k},{a},{b},{cc})."
-              for i, body in enumerate(clutter, start=1)
-              for k, (a, b, cc) in enumerate(body, start=1)]
-    facts += [f"candidate_state({k},{KEY},{p},{v})."
-              for k, row in enumerate(X) for p, v in zip(PARAMETERS, row)]
-    shown = solve([logic_file("allowed.lp")], "\n".join(facts),
-                  extra_text="#show m(K,V) : feature_value(K,_,_,_,td_clear,V).")
-    got = {a.arguments[0].number: a.arguments[1].number for a in atoms(shown, "m", 2)}
+    got = asp_feature_values(X, [f"safe_clutter_edge({KEY},{i},{k},{a},{b},{cc})."
+                                 for i, body in enumerate(clutter, start=1)
+                                 for k, (a, b, cc) in enumerate(body, start=1)], "td_clear")
     want = touchdown_clearance(touchdown(X, TOP, G), clutter)
     assert got == dict(enumerate(want.tolist()))
 

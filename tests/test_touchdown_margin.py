@@ -87,18 +87,24 @@ def test_asp_margin_equals_python(states, turn, scale):
     X = np.array(states, dtype=np.int64)
     c, s = math.cos(turn), math.sin(turn)
     edges = outline_edges(scale * RIM @ np.array([[c, s], [-s, c]]))
-    facts = [f"safe_touchdown({KEY},{TOP},{G}).", f"nbins_model({KEY})."]
+    got = asp_feature_values(X, [f"safe_outline_edge({KEY},{k},{a},{b},{cc})."
+                                 for k, (a, b, cc) in enumerate(edges, start=1)], "td_margin")
+    want = touchdown_margin(touchdown(X, TOP, G), edges)
+    assert got == dict(enumerate(want.tolist()))
+
+
+def asp_feature_values(X, facts, feature) -> dict:
+    """``feature_value`` of ``feature`` for each integer state of ``X`` (k -> V)
+    as allowed.lp derives it, given the touchdown model of this file plus
+    ``facts`` (its outline or clutter edges)."""
+    facts = [f"safe_touchdown({KEY},{TOP},{G}).", f"nbins_model({KEY})."] + list(facts)
     facts += [f"nbins({KEY},{p},1). safe_limit({KEY},{p},{lo},{hi})."
               for p, (lo, hi) in zip(PARAMETERS, LIM_INT)]
-    facts += [f"safe_outline_edge({KEY},{k},{a},{b},{cc})."
-              for k, (a, b, cc) in enumerate(edges, start=1)]
     facts += [f"candidate_state({k},{KEY},{p},{v})."
               for k, row in enumerate(X) for p, v in zip(PARAMETERS, row)]
     shown = solve([logic_file("allowed.lp")], "\n".join(facts),
-                  extra_text="#show m(K,V) : feature_value(K,_,_,_,td_margin,V).")
-    got = {a.arguments[0].number: a.arguments[1].number for a in atoms(shown, "m", 2)}
-    want = touchdown_margin(touchdown(X, TOP, G), edges)
-    assert got == dict(enumerate(want.tolist()))
+                  extra_text=f"#show m(K,V) : feature_value(K,_,_,_,{feature},V).")
+    return {a.arguments[0].number: a.arguments[1].number for a in atoms(shown, "m", 2)}
 
 
 @pytest.fixture(scope="module")
