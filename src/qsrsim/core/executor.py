@@ -44,6 +44,10 @@ JOBS_PER_CORE = 4
 
 EXECUTORS = ("local", "dask")
 
+TERMINATE_WAIT = 20.0
+"""Seconds :meth:`LocalExecutor._terminate` gives ``Pool.terminate`` before
+it kills the workers itself."""
+
 
 def available_memory() -> int | None:
     """Bytes of memory available to new processes (MemAvailable), or None."""
@@ -293,10 +297,31 @@ class LocalExecutor(Executor):
                 self._terminate()
 
     def _terminate(self) -> None:
+        """Stop the pool at once (an error, Ctrl-C, an early stop).
+
+        ``Pool.terminate`` can deadlock: its sentinel for the result
+        handler needs the result pipe's write lock, which a worker holds
+        while it is blocked writing a result larger than the pipe once the
+        handler has stopped reading.  It runs in a daemon thread for at
+        most :data:`TERMINATE_WAIT` seconds; after that the workers are
+        killed and the pool's threads are left behind (daemon threads, so
+        the process can still exit)."""
+        import threading
         pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.terminate()
+        if pool is None:
+            return
+        stopper = threading.Thread(target=pool.terminate, daemon=True,
+                                   name="qsrsim-pool-terminate")
+        stopper.start()
+        stopper.join(TERMINATE_WAIT)
+        if not stopper.is_alive():
             pool.join()
+            return
+        for w in list(getattr(pool, "_pool", ())):
+            if w.exitcode is None:
+                w.kill()
+        for w in list(getattr(pool, "_pool", ())):
+            w.join(5)
 
     def close(self) -> None:
         pool, self._pool = self._pool, None
