@@ -522,12 +522,9 @@ def touchdown_at_of(meta) -> tuple | None:
     if not (isinstance(td, dict) and isinstance(td.get("height"), int)
             and isinstance(td.get("gravity"), int) and td["gravity"] > 0):
         return None
+    from qsrsim.learn.safe import _int_triples
     edges = td.get("edges")
-    ok = (isinstance(edges, list) and len(edges) >= 3
-          and all(isinstance(e, list) and len(e) == 3
-                  and all(isinstance(v, int) and not isinstance(v, bool) for v in e)
-                  for e in edges))
-    return (td["height"], td["gravity"], edges if ok else None)
+    return (td["height"], td["gravity"], edges if _int_triples(edges, 3) else None)
 
 
 def fit_training(data, bin_mul: float = BIN_MUL, aug_bin: int = AUG_BIN, source=None):
