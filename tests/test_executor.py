@@ -4,6 +4,7 @@ several scenes on one pool, the --jobs bound, Ctrl-C leaving nothing behind."""
 import os
 import shutil
 import signal
+import subprocess
 import time
 
 import numpy as np
@@ -137,10 +138,29 @@ def test_two_scenes_share_one_pool_same_rows(tmp_path):
 CTRL_C_N = 20000
 
 
+def stacks_of_hung_group(p) -> str:
+    """Abort every process of ``p``'s group (started with PYTHONFAULTHANDLER,
+    so each prints its threads' stacks first) and return what they wrote."""
+    members = group_members(p.pid)
+    for pid in members:
+        try:
+            os.kill(pid, signal.SIGABRT)
+        except ProcessLookupError:
+            pass
+    try:
+        _, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        _, err = p.communicate()
+    return f"processes {members}\n{err}"
+
+
 def test_ctrl_c_stops_quietly_and_leaves_no_process(tmp_path):
     out = tmp_path / "c.parquet"
     parts = tmp_path / "c.parquet.parts"
-    p = popen_cli("label", DIE, "-n", CTRL_C_N, "--seed", "2", "--jobs", "2", "-o", out)
+    # PYTHONFAULTHANDLER: a SIGABRT makes each process print its threads' stacks
+    p = popen_cli("label", DIE, "-n", CTRL_C_N, "--seed", "2", "--jobs", "2", "-o", out,
+                  env={**os.environ, "PYTHONFAULTHANDLER": "1"})
     wait_until(lambda: any(parts.glob("part-*.parquet")), p, "a first part file")
     # the run is stopped while the signal is sent, so it lands on a run shown
     # to be still working: alive, no output, rows left to simulate (issue 24)
@@ -154,7 +174,11 @@ def test_ctrl_c_stops_quietly_and_leaves_no_process(tmp_path):
     # other suites and a benchmark failed here (its output was not kept, and
     # a process of the run was still alive after it); 60 s for the exit and
     # 5 s for the group to empty were the likeliest culprits
-    _, err = p.communicate(timeout=180)
+    try:
+        _, err = p.communicate(timeout=180)
+    except subprocess.TimeoutExpired:
+        pytest.fail("no exit within 180 s of Ctrl-C; the stacks of its processes:\n"
+                    + stacks_of_hung_group(p))
     assert p.returncode == 130, err
     assert err.strip().splitlines() == ["qsrsim label: interrupted"], err
     deadline = time.monotonic() + 60
