@@ -87,6 +87,66 @@ def test_extend_region_weighs_a_tail_box_against_the_draws_it_takes(monkeypatch)
     assert len(runs) == 1 and next(iter(runs))[0] >= 3
 
 
+def test_box_prior_fits_each_group_and_predicts_small_boxes_from_it():
+    # eight boxes pure on their growing rows: 240 scoring rows, one failure;
+    # four impure ones, about 0.8 on their scoring rows
+    ng = np.array([30] * 8 + [30] * 4)
+    kg = np.array([30] * 8 + [27] * 4)
+    n = np.array([100, 60, 40, 20, 8, 6, 4, 2, 20, 20, 20, 20])
+    k = np.array([99, 60, 40, 20, 8, 6, 4, 2, 16, 17, 15, 16])
+    a, b = C.box_prior(ng, kg, n, k)
+    mean = a / (a + b)
+    assert np.all(mean[:8] == mean[0]) and np.all(mean[8:] == mean[8])  # one prior a group
+    assert mean[0] > 0.98 and 0.7 < mean[8] < 0.9      # near each group's pooled rate
+    assert np.all(a + b <= C.PRIOR_MAX_STRENGTH + 1e-9)
+    # the pooled 239 / 240 beats the flat prior's 5 / 6 for a box of 4 of 4
+    p4 = (k[6] + a[6]) / (n[6] + a[6] + b[6])
+    assert p4 > 0.97 > (4 + 1) / (4 + 2)
+    # it is the grid's most likely prior: no other grid point fits better
+    from scipy.special import betaln
+
+    def ll(A, B, idx):
+        return float((betaln(k[idx] + A, n[idx] - k[idx] + B) - betaln(A, B)).sum())
+    pure = np.arange(8)
+    for A, B in ((a[0] * 1.5, b[0]), (a[0], b[0] * 1.5), (a[0] * 0.7, b[0] * 0.7)):
+        if A + B <= C.PRIOR_MAX_STRENGTH:
+            assert ll(A, B, pure) <= ll(a[0], b[0], pure) + 0.05
+
+
+def test_box_prior_stays_flat_for_a_group_of_too_few_boxes():
+    ng, kg = np.array([30, 30, 30, 30]), np.array([30, 30, 29, 28])
+    n, k = np.array([50, 40, 30, 0]), np.array([50, 40, 20, 0])
+    a, b = C.box_prior(ng, kg, n, k)
+    assert np.all(a == 1.0) and np.all(b == 1.0)        # two scored boxes a group
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 40), st.integers(0, 40), st.booleans()),
+                min_size=1, max_size=25))
+def test_box_prior_is_a_proper_beta_within_its_bounds(rows):
+    n = np.array([r[0] for r in rows])
+    k = np.array([min(r[1], r[0]) for r in rows])
+    ng = np.full(len(rows), 10)
+    kg = np.where([r[2] for r in rows], 10, 9)
+    a, b = C.box_prior(ng, kg, n, k)
+    assert np.all(a > 0) and np.all(b > 0)
+    flat = (a == 1.0) & (b == 1.0)
+    assert np.all(flat | (a + b <= C.PRIOR_MAX_STRENGTH + 1e-9))
+    assert np.all(flat | ((a / (a + b) >= 0.5 - 1e-12) & (a / (a + b) <= 0.999 + 1e-12)))
+
+
+def test_extend_region_reads_the_prior():
+    # two boxes of 8 of 8 scoring rows behind a strong one: with a flat
+    # prior each is predicted at 0.9 and is not worth the draws it takes;
+    # with a prior fitted at 0.998 they are
+    order = np.arange(3)
+    n, k, mass = np.array([600, 8, 8]), np.array([600, 8, 8]), np.array([0.3, 0.15, 0.15])
+    assert C.extend_region(order, 1, n, k, mass, 2000, 0.99)[0] == 1
+    a, b = np.full(3, 49.9), np.full(3, 0.1)
+    J, ev = C.extend_region(order, 1, n, k, mass, 2000, 0.99, a=a, b=b)
+    assert J == 3 and ev > 0.5
+
+
 # ---------------------------------------------------------- the region
 LIM = np.array([[-500, 500]] * 12, dtype=np.int64)
 LIM[2] = [100, 300]

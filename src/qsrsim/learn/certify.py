@@ -214,12 +214,60 @@ def _variant_trees(X, y, limits_int, td_at, leaf_sizes, weights, random_state):
             yield sb
 
 
-def _plan(n, k, mass, n_cert, target, alpha):
+PRIOR_MAX_STRENGTH = 50.0
+"""Largest strength (a + b) of the fitted prior of :func:`box_prior`: at
+most 50 pseudo-rows, so a box's own scoring rows soon outweigh it."""
+
+PRIOR_MIN_BOXES = 3
+"""A group of boxes with fewer scored boxes keeps the flat prior."""
+
+
+def box_prior(n_grow, k_grow, n, k) -> tuple[np.ndarray, np.ndarray]:
+    """Beta pseudo-counts ``(a, b)`` of each box's success rate, fitted to
+    the tree's own boxes (empirical Bayes).
+
+    n_grow, k_grow : (L,) int
+        Releases of the rows that grew the tree in each box, and how many
+        landed desired.
+    n, k : (L,) int
+        The same on the honest scoring rows.
+
+    The boxes fall in two groups: those pure on their growing rows (no
+    failure among them) and the rest.  For each group the Beta(a, b) that
+    makes its boxes' scoring counts most likely (beta-binomial marginal
+    likelihood, on a grid of means 1 - 10^-3 .. 0.5 and strengths 2 ..
+    :data:`PRIOR_MAX_STRENGTH`) is its prior.  The group is defined by
+    the growing rows, which the scoring rows are independent of, so the
+    fit is not flattered by the choice of the boxes.  A group with fewer
+    than :data:`PRIOR_MIN_BOXES` scored boxes keeps Beta(1, 1).  A box
+    with 7 of 7 scoring rows is then predicted near its group's rate
+    (often 0.99 or more) rather than at 8 / 9.
+    """
+    from scipy.special import betaln
+    n_grow, k_grow, n, k = (np.asarray(v, dtype=float) for v in (n_grow, k_grow, n, k))
+    a, b = np.ones(len(n)), np.ones(len(n))
+    pure = (n_grow > 0) & (k_grow == n_grow)
+    mean = 1.0 - np.geomspace(1e-3, 0.5, 60)[:, None, None]
+    strength = np.geomspace(2.0, PRIOR_MAX_STRENGTH, 40)[None, :, None]
+    A, B = mean * strength, (1.0 - mean) * strength
+    for group in (pure, ~pure):
+        scored = group & (n > 0)
+        if scored.sum() < PRIOR_MIN_BOXES:
+            continue
+        kk, nn = k[scored], n[scored]
+        ll = (betaln(kk + A, nn - kk + B) - betaln(A, B)).sum(axis=2)
+        i, j = np.unravel_index(np.argmax(ll), ll.shape)
+        a[group], b[group] = A[i, j, 0], B[i, j, 0]
+    return a, b
+
+
+def _plan(n, k, mass, n_cert, target, alpha, a=1.0, b=1.0):
     """Order the boxes and pick how many the region takes.
 
     Boxes are ordered by the one-sided Wilson lower bound of their
-    exploration share (ties: more mass first).  ``p_i = (k_i + 1) / (n_i +
-    2)`` predicts each box's success.  For each prefix j, were it the
+    exploration share (ties: more mass first).  ``p_i = (k_i + a_i) / (n_i
+    + a_i + b_i)`` predicts each box's success (``a, b``: the prior of
+    :func:`box_prior`, 1 and 1 when flat).  For each prefix j, were it the
     region, all ``n_cert`` draws fall in it and the prefix is predicted to
     pass when the Clopper-Pearson bound of its predicted successes reaches
     the target.  The region is the prefix of the most predicted desired
@@ -228,7 +276,7 @@ def _plan(n, k, mass, n_cert, target, alpha):
     """
     lower, _ = wilson_interval(k, n, Z_LOWER)
     lower = np.where(n > 0, lower, 0.0)
-    p = (k + 1.0) / (n + 2.0)
+    p = (k + a) / (n + a + b)
     live = np.flatnonzero((mass > 0) & (n > 0))
     order = live[np.lexsort((-mass[live], -lower[live]))]
     if order.size == 0:
@@ -288,7 +336,8 @@ def max_failures(draws, target: float, alpha: float = ALPHA) -> np.ndarray:
 
 
 def extend_region(order, j: int, n, k, mass, n_cert: int, target: float,
-                  alpha: float = ALPHA, sims: int = PLAN_SIMS, seed: int = 0):
+                  alpha: float = ALPHA, sims: int = PLAN_SIMS, seed: int = 0,
+                  a=1.0, b=1.0):
     """How many boxes of ``order`` the candidate region takes: at least
     ``j`` (:func:`_plan`'s prefix), more when that is expected to certify
     more desired mass.
@@ -298,7 +347,8 @@ def extend_region(order, j: int, n, k, mass, n_cert: int, target: float,
     before it: it may be worth adding although it is unlikely to pass.
     The certification is simulated ``sims`` times (seeded, so the same
     exploration gives the same region): each box's success rate is drawn
-    from its posterior Beta(k + 1, n - k + 1) on the honest scoring rows,
+    from its posterior Beta(k + a, n - k + b) on the honest scoring rows
+    (``a, b``: the prior of :func:`box_prior`, 1 and 1 when flat),
     the ``n_cert`` draws are shared out by mass over a region of J boxes,
     and the fixed-sequence test runs from that region's start prefix
     (:func:`start_prefix`).  The J with the most expected certified desired
@@ -313,14 +363,16 @@ def extend_region(order, j: int, n, k, mass, n_cert: int, target: float,
     if order.size == 0 or j <= 0:
         return int(j), 0.0
     n, k, mass = np.asarray(n, float), np.asarray(k, float), np.asarray(mass, float)
-    p = (k + 1.0) / (n + 2.0)
+    a = np.broadcast_to(np.asarray(a, dtype=float), n.shape)
+    b = np.broadcast_to(np.asarray(b, dtype=float), n.shape)
+    p = (k + a) / (n + a + b)
     m = mass[order]
     share = np.cumsum(m * p[order]) / np.maximum(np.cumsum(m), 1e-300)
     hope = np.flatnonzero(share >= target - PLAN_HOPE)
     L = min(max(j, int(hope[-1]) + 1 if hope.size else 1), len(order), max(j, PLAN_MAX_BOXES))
     idx = order[:L]
     rng = np.random.default_rng(seed)
-    q = 1.0 - rng.beta(k[idx] + 1.0, n[idx] - k[idx] + 1.0, size=(sims, L))
+    q = 1.0 - rng.beta(k[idx] + a[idx], n[idx] - k[idx] + b[idx], size=(sims, L))
     # the places of each box's first G failures in an endless run of its
     # draws give its failures among its first d draws, for every d, from the
     # same randomness (regions of different sizes are compared on the same
@@ -362,7 +414,8 @@ def _passes(precision: float, n_cert: int, target: float, alpha: float) -> bool:
 def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
             alpha: float = ALPHA, touchdown_at=None, leaf_sizes=LEAF_SIZES,
             source: str = "", peel: float | None = None,
-            honest: bool = True, extend: bool = True) -> tuple[SafeBoxes, np.ndarray, dict]:
+            honest: bool = True, extend: bool = True,
+            prior: bool = True) -> tuple[SafeBoxes, np.ndarray, dict]:
     """The candidate region from exploration data alone.
 
     X : (n, 12) int, y : (n,) 0/1
@@ -382,7 +435,10 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     predictions use rows the tree never saw.  Each tree is planned by
     :func:`_plan` and the one with the most predicted certified desired
     mass wins; with ``extend``, :func:`extend_region` may then add boxes
-    to its region.  Returns ``(model, rank, prediction)``: the winner, the
+    to its region.  With ``prior`` both predict a box's success with the
+    prior that :func:`box_prior` fits to the tree's boxes (``prediction
+    ["prior"]``: its ``[a, b]`` for the pure and the other boxes), else
+    with Beta(1, 1).  Returns ``(model, rank, prediction)``: the winner, the
     rank of each of its boxes (0: not in the region) and what the
     exploration predicts (``start``: the first prefix length to test).
     """
@@ -399,7 +455,9 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     for sb in _trees(X[grow], y[grow], limits_int, touchdown_at, leaf_sizes):
         n, k = sb.counts(X[score], y[score], cache(sb, "score"))
         mass = box_mass(sb, mc_X, cache(sb, "mc"))
-        order, j, val, prec = _plan(n, k, mass, n_cert, target, alpha)
+        ng, kg = sb.counts(X[grow], y[grow])
+        a, b = box_prior(ng, kg, n, k) if prior else (np.ones(len(n)), np.ones(len(n)))
+        order, j, val, prec = _plan(n, k, mass, n_cert, target, alpha, a, b)
         tried.append({"min_samples_leaf": sb.min_samples_leaf,
                       "failure_weight": sb.failure_weight,
                       "touchdown": bool(sb.touchdown),
@@ -412,13 +470,16 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         # a tree predicted to pass beats every tree that is not, then the most mass
         key = (_passes(prec, n_cert, target, alpha), val, -len(sb.boxes))
         if best is None or key > best[0]:
-            best = (key, sb, n, k, mass, order, j, prec)
-    _, sb, n, k, mass, order, j, prec = best
+            best = (key, sb, n, k, mass, order, j, prec, a, b, kg == ng)
+    _, sb, n, k, mass, order, j, prec, a, b, pure = best
     planned = j
-    j, expected = (extend_region(order, j, n, k, mass, n_cert, target, alpha) if extend
-                   else (j, None))
+    j, expected = (extend_region(order, j, n, k, mass, n_cert, target, alpha, a=a, b=b)
+                   if extend else (j, None))
+    prior_of = {name: [round(float(a[g][0]), 4), round(float(b[g][0]), 4)]
+                for name, g in (("pure", pure), ("other", ~pure)) if g.any()}
     if j > planned:                     # the predicted precision of the larger region
-        p_box = (k[order[:j]] + 1.0) / (n[order[:j]] + 2.0)
+        r = order[:j]
+        p_box = (k[r] + a[r]) / (n[r] + a[r] + b[r])
         prec = float((mass[order[:j]] * p_box).sum() / max(float(mass[order[:j]].sum()), 1e-300))
     rank = np.zeros(len(sb.boxes), dtype=np.int64)
     rank[order[:j]] = np.arange(1, j + 1)
@@ -438,6 +499,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     prediction = {"start": start, "region_boxes": int(j), "planned_boxes": int(planned),
                   "expected_certified_mass": (None if expected is None
                                               else round(float(expected), 6)),
+                  "prior": prior_of,
                   "box_mass": [round(float(v), 6) for v in mass],
                   "mass": float(m.sum()), "predicted_precision": prec,
                   "exploration": int(len(y)), "candidates": tried, "source": source}
