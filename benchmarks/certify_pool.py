@@ -7,7 +7,8 @@ No physics: ``benchmarks/certify.py --oracle`` has already labelled 30000
 releases of the run's sampler for SCENE (``oracle-fit``, ``-threshold``
 and ``-test`` parquet files under ``ORACLE_DIR/SCENE``).  Each repetition
 shuffles the first 25000 (seeded by the repetition) and runs the stages
-of ``qsrsim run --budget`` on them: round 1 is the first rows of the
+of ``qsrsim run --budget`` on them (``plan_stages``: 3000, 1000 and 2000
+at 6000): round 1 is the first rows of the
 first 40 %, round 2 the next rows of that part inside the straddle
 region, and the certification the rows of the other 60 % that fall in
 the candidate region (the sampler conditioned on it by rejection, as
@@ -18,7 +19,12 @@ are measured on the 5000 test releases.  It compares proposal variants
 on data that no benchmark run has seen:
 
 * ``plan``: the candidate region is the plan's prefix (no extension);
-* ``extend``: the default (:func:`qsrsim.learn.certify.extend_region`).
+* ``flat``: extended (:func:`qsrsim.learn.certify.extend_region`), each
+  box predicted with a flat Beta(1, 1) prior;
+* ``extend``: the default, extended and predicted with the prior of
+  :func:`qsrsim.learn.certify.box_prior`.
+
+Each variant prints its mean coverage and then every repetition's.
 """
 
 from __future__ import annotations
@@ -50,16 +56,18 @@ def load(scene: str, oracle_dir: Path):
 
 
 def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
-        target: float = 0.99) -> dict:
+        target: float = 0.99, prior: bool = True) -> dict:
     """One replay of the stages; its figures on the test releases."""
     from qsrsim.learn import certify as cert
+    from qsrsim.pipeline.certify import plan_stages
 
     rng = np.random.default_rng(rep)
     perm = rng.permutation(len(yp))
     Xp, yp = Xp[perm], yp[perm]
     cut = int(0.4 * len(yp))
     XA, yA, XB, yB = Xp[:cut], yp[:cut], Xp[cut:], yp[cut:]
-    n1, n2, n3 = cert.split_budget(budget)
+    st = plan_stages(budget, None, None)
+    n1, n2, n3 = st.explore1, st.explore2, st.certify
     Xe, ye = XA[:n1], yA[:n1]
     reg = cert.straddle_region(Xe, ye, lim, target, td)
     if reg is not None and n2:
@@ -67,7 +75,7 @@ def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
         Xe = np.vstack([Xe, XA[n1:][inside][:n2]])
         ye = np.concatenate([ye, yA[n1:][inside][:n2]])
     sb, rank, pred = cert.propose(Xe, ye, lim, Xp[:cert.MC_DRAWS], n3, target,
-                                  touchdown_at=td, extend=extend)
+                                  touchdown_at=td, extend=extend, prior=prior)
     region = cert.Region(sb, rank)
     inside = region.contains(XB)
     Xc, yc = XB[inside], yB[inside]
@@ -87,14 +95,15 @@ def main() -> None:
     ap.add_argument("--oracle-dir", type=Path, default=ROOT / "bench" / "certify")
     ap.add_argument("--budget", type=int, default=6000)
     ap.add_argument("--reps", type=int, default=12)
-    ap.add_argument("--variants", default="plan,extend")
+    ap.add_argument("--first", type=int, default=0, help="first repetition's seed")
+    ap.add_argument("--variants", default="plan,flat,extend")
     args = ap.parse_args()
     data = load(args.scene, args.oracle_dir)
     for variant in args.variants.split(","):
-        if variant not in ("plan", "extend"):
-            raise SystemExit(f"--variants: unknown variant {variant!r} (plan, extend)")
-        out = [one(*data, args.budget, r, extend=variant == "extend")
-               for r in range(args.reps)]
+        if variant not in ("plan", "flat", "extend"):
+            raise SystemExit(f"--variants: unknown variant {variant!r} (plan, flat, extend)")
+        out = [one(*data, args.budget, r, extend=variant != "plan", prior=variant != "flat")
+               for r in range(args.first, args.first + args.reps)]
         cov = np.array([o["coverage"] for o in out])
         prec = [o["precision"] for o in out if o["precision"] is not None]
         print(f"{args.scene} budget {args.budget} {variant}: coverage mean {cov.mean():.3f} "
@@ -102,6 +111,7 @@ def main() -> None:
               f"{args.reps}, precision mean {np.mean(prec) if prec else float('nan'):.4f}, "
               f"pieces {np.mean([o['pieces'] for o in out]):.1f}, short "
               f"{sum(o['short'] for o in out)}", flush=True)
+        print("   ", " ".join(f"{c:.3f}" for c in cov), flush=True)
 
 
 if __name__ == "__main__":

@@ -87,6 +87,23 @@ def test_extend_region_weighs_a_tail_box_against_the_draws_it_takes(monkeypatch)
     assert len(runs) == 1 and next(iter(runs))[0] >= 3
 
 
+def test_fit_beta_binomial_is_the_most_likely_prior_of_its_grid():
+    from scipy.special import betaln
+    k = np.array([99, 60, 40, 20, 8, 6, 4, 2])
+    n = np.array([100, 60, 40, 20, 8, 6, 4, 2])
+    a, b = C.fit_beta_binomial(k, n)
+
+    def ll(A, B):
+        return float((betaln(k + A, n - k + B) - betaln(A, B)).sum())
+    assert a / (a + b) > 0.98 and a + b <= C.PRIOR_MAX_STRENGTH + 1e-9
+    for A, B in ((a * 1.5, b), (a, b * 1.5), (a * 0.7, b * 0.7), (a * 0.9, b * 1.2)):
+        if A + B <= C.PRIOR_MAX_STRENGTH:
+            assert ll(A, B) <= ll(a, b) + 0.05
+    # counts near 0.8 give a mean near 0.8
+    a, b = C.fit_beta_binomial(np.array([16, 17, 15, 16, 40]), np.array([20, 20, 20, 20, 50]))
+    assert 0.75 < a / (a + b) < 0.85
+
+
 def test_box_prior_fits_each_group_and_predicts_small_boxes_from_it():
     # eight boxes pure on their growing rows: 240 scoring rows, one failure;
     # four impure ones, about 0.8 on their scoring rows
@@ -95,22 +112,16 @@ def test_box_prior_fits_each_group_and_predicts_small_boxes_from_it():
     n = np.array([100, 60, 40, 20, 8, 6, 4, 2, 20, 20, 20, 20])
     k = np.array([99, 60, 40, 20, 8, 6, 4, 2, 16, 17, 15, 16])
     a, b = C.box_prior(ng, kg, n, k)
-    mean = a / (a + b)
-    assert np.all(mean[:8] == mean[0]) and np.all(mean[8:] == mean[8])  # one prior a group
-    assert mean[0] > 0.98 and 0.7 < mean[8] < 0.9      # near each group's pooled rate
-    assert np.all(a + b <= C.PRIOR_MAX_STRENGTH + 1e-9)
-    # the pooled 239 / 240 beats the flat prior's 5 / 6 for a box of 4 of 4
+    assert np.all(a[:8] == a[0]) and np.all(a[8:] == a[8])     # one prior a group
+    assert (a[0], b[0]) == (C.fit_beta_binomial(k[:8], n[:8])[0], 1.0)  # failures >= 1
+    assert 0.7 < a[8] / (a[8] + b[8]) < 0.9
+    # a box of 4 of 4 borrows its group's rate: well above the flat 5 / 6
     p4 = (k[6] + a[6]) / (n[6] + a[6] + b[6])
     assert p4 > 0.97 > (4 + 1) / (4 + 2)
-    # it is the grid's most likely prior: no other grid point fits better
-    from scipy.special import betaln
-
-    def ll(A, B, idx):
-        return float((betaln(k[idx] + A, n[idx] - k[idx] + B) - betaln(A, B)).sum())
-    pure = np.arange(8)
-    for A, B in ((a[0] * 1.5, b[0]), (a[0], b[0] * 1.5), (a[0] * 0.7, b[0] * 0.7)):
-        if A + B <= C.PRIOR_MAX_STRENGTH:
-            assert ll(A, B, pure) <= ll(a[0], b[0], pure) + 0.05
+    # a large box keeps about the flat prior's caution: 99 of 100 is not
+    # predicted above 0.99 + (the group's pseudo-rows) / 150
+    p100 = (k[0] + a[0]) / (n[0] + a[0] + b[0])
+    assert (99 + 1) / (100 + 2) < p100 < 0.995
 
 
 def test_box_prior_stays_flat_for_a_group_of_too_few_boxes():
@@ -129,10 +140,9 @@ def test_box_prior_is_a_proper_beta_within_its_bounds(rows):
     ng = np.full(len(rows), 10)
     kg = np.where([r[2] for r in rows], 10, 9)
     a, b = C.box_prior(ng, kg, n, k)
-    assert np.all(a > 0) and np.all(b > 0)
-    flat = (a == 1.0) & (b == 1.0)
-    assert np.all(flat | (a + b <= C.PRIOR_MAX_STRENGTH + 1e-9))
-    assert np.all(flat | ((a / (a + b) >= 0.5 - 1e-12) & (a / (a + b) <= 0.999 + 1e-12)))
+    assert np.all(a >= 1.0 - 1e-12) and np.all(b >= 1.0)     # at least the flat pseudo-counts
+    assert np.all(a <= C.PRIOR_MAX_STRENGTH)
+    assert np.all(a / (a + b) >= 0.5 - 1e-12) and np.all(a / (a + b) <= 0.999 + 1e-12)
 
 
 def test_extend_region_reads_the_prior():

@@ -215,11 +215,30 @@ def _variant_trees(X, y, limits_int, td_at, leaf_sizes, weights, random_state):
 
 
 PRIOR_MAX_STRENGTH = 50.0
-"""Largest strength (a + b) of the fitted prior of :func:`box_prior`: at
-most 50 pseudo-rows, so a box's own scoring rows soon outweigh it."""
+"""Largest strength (a + b) that :func:`fit_beta_binomial` fits: at most
+50 pseudo-rows, so a box's own scoring rows soon outweigh them."""
 
 PRIOR_MIN_BOXES = 3
 """A group of boxes with fewer scored boxes keeps the flat prior."""
+
+
+def fit_beta_binomial(k, n) -> tuple[float, float]:
+    """The Beta(a, b) of the grid that makes the counts most likely
+    (beta-binomial marginal likelihood).
+
+    k, n : (m,) int
+        Successes and trials of m groups of releases (boxes).
+
+    The grid has 60 means from 1 - 10^-3 to 0.5 (geometric in 1 - mean)
+    and 40 strengths a + b from 2 to :data:`PRIOR_MAX_STRENGTH`."""
+    from scipy.special import betaln
+    k, n = np.asarray(k, dtype=float), np.asarray(n, dtype=float)
+    mean = 1.0 - np.geomspace(1e-3, 0.5, 60)[:, None, None]
+    strength = np.geomspace(2.0, PRIOR_MAX_STRENGTH, 40)[None, :, None]
+    A, B = mean * strength, (1.0 - mean) * strength
+    ll = (betaln(k + A, n - k + B) - betaln(A, B)).sum(axis=2)
+    i, j = np.unravel_index(np.argmax(ll), ll.shape)
+    return float(A[i, j, 0]), float(B[i, j, 0])
 
 
 def box_prior(n_grow, k_grow, n, k) -> tuple[np.ndarray, np.ndarray]:
@@ -233,32 +252,26 @@ def box_prior(n_grow, k_grow, n, k) -> tuple[np.ndarray, np.ndarray]:
         The same on the honest scoring rows.
 
     The boxes fall in two groups: those pure on their growing rows (no
-    failure among them) and the rest.  For each group the Beta(a, b) that
-    makes its boxes' scoring counts most likely (beta-binomial marginal
-    likelihood, on a grid of means 1 - 10^-3 .. 0.5 and strengths 2 ..
-    :data:`PRIOR_MAX_STRENGTH`) is its prior.  The group is defined by
-    the growing rows, which the scoring rows are independent of, so the
-    fit is not flattered by the choice of the boxes.  A group with fewer
-    than :data:`PRIOR_MIN_BOXES` scored boxes keeps Beta(1, 1).  A box
-    with 7 of 7 scoring rows is then predicted near its group's rate
-    (often 0.99 or more) rather than at 8 / 9.
+    failure among them) and the rest.  Each group's prior is the Beta
+    that :func:`fit_beta_binomial` fits to its boxes' scoring counts.  The
+    groups are defined by the growing rows, which the scoring rows are
+    independent of, so the fit is not flattered by the choice of the
+    boxes.  The failure pseudo-count is then raised to at least 1, as in
+    the flat prior: the fit takes a group's boxes to be alike, which
+    would make a large box with no scoring failure look surer than it is
+    (on the carton, boxes of 100 of 100 scoring rows hold about 0.99).
+    A group with fewer than :data:`PRIOR_MIN_BOXES` scored boxes keeps
+    Beta(1, 1).  A box with 7 of 7 scoring rows is then predicted near its
+    group's rate (0.98 when the group's is 0.998) rather than at 8 / 9.
     """
-    from scipy.special import betaln
     n_grow, k_grow, n, k = (np.asarray(v, dtype=float) for v in (n_grow, k_grow, n, k))
     a, b = np.ones(len(n)), np.ones(len(n))
     pure = (n_grow > 0) & (k_grow == n_grow)
-    mean = 1.0 - np.geomspace(1e-3, 0.5, 60)[:, None, None]
-    strength = np.geomspace(2.0, PRIOR_MAX_STRENGTH, 40)[None, :, None]
-    A, B = mean * strength, (1.0 - mean) * strength
     for group in (pure, ~pure):
         scored = group & (n > 0)
-        if scored.sum() < PRIOR_MIN_BOXES:
-            continue
-        kk, nn = k[scored], n[scored]
-        ll = (betaln(kk + A, nn - kk + B) - betaln(A, B)).sum(axis=2)
-        i, j = np.unravel_index(np.argmax(ll), ll.shape)
-        a[group], b[group] = A[i, j, 0], B[i, j, 0]
-    return a, b
+        if scored.sum() >= PRIOR_MIN_BOXES:
+            a[group], b[group] = fit_beta_binomial(k[scored], n[scored])
+    return a, np.maximum(b, 1.0)
 
 
 def _plan(n, k, mass, n_cert, target, alpha, a=1.0, b=1.0):
