@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-ORACLE_SCENES = ("die_table", "carton_table", "ball_basket", "cube_bin")
+ORACLE_SCENES = ("die_table", "carton_table", "ball_basket", "cube_bin", "toy_urdf_table",
+                 "bottle_table")
 
 
 def scenes_of(names):
