@@ -241,6 +241,13 @@ def fit_beta_binomial(k, n) -> tuple[float, float]:
     return float(A[i, j, 0]), float(B[i, j, 0])
 
 
+def grown_pure(n_grow, k_grow) -> np.ndarray:
+    """(L,) bool: the boxes with growing rows and no failure among them
+    (the first group of :func:`box_prior`)."""
+    n_grow, k_grow = np.asarray(n_grow), np.asarray(k_grow)
+    return (n_grow > 0) & (k_grow == n_grow)
+
+
 def box_prior(n_grow, k_grow, n, k) -> tuple[np.ndarray, np.ndarray]:
     """Beta pseudo-counts ``(a, b)`` of each box's success rate, fitted to
     the tree's own boxes (empirical Bayes).
@@ -251,8 +258,8 @@ def box_prior(n_grow, k_grow, n, k) -> tuple[np.ndarray, np.ndarray]:
     n, k : (L,) int
         The same on the honest scoring rows.
 
-    The boxes fall in two groups: those pure on their growing rows (no
-    failure among them) and the rest.  Each group's prior is the Beta
+    The boxes fall in two groups: those pure on their growing rows
+    (:func:`grown_pure`) and the rest.  Each group's prior is the Beta
     that :func:`fit_beta_binomial` fits to its boxes' scoring counts.  The
     groups are defined by the growing rows, which the scoring rows are
     independent of, so the fit is not flattered by the choice of the
@@ -266,7 +273,7 @@ def box_prior(n_grow, k_grow, n, k) -> tuple[np.ndarray, np.ndarray]:
     """
     n_grow, k_grow, n, k = (np.asarray(v, dtype=float) for v in (n_grow, k_grow, n, k))
     a, b = np.ones(len(n)), np.ones(len(n))
-    pure = (n_grow > 0) & (k_grow == n_grow)
+    pure = grown_pure(n_grow, k_grow)
     for group in (pure, ~pure):
         scored = group & (n > 0)
         if scored.sum() >= PRIOR_MIN_BOXES:
@@ -464,11 +471,11 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     score = ~grow if (~grow).any() else grow      # the rows that score the leaves
     best = None
     tried = []
-    cache = FeatureCache(score=X[score], mc=mc_X)
+    cache = FeatureCache(score=X[score], mc=mc_X, grow=X[grow])
     for sb in _trees(X[grow], y[grow], limits_int, touchdown_at, leaf_sizes):
         n, k = sb.counts(X[score], y[score], cache(sb, "score"))
         mass = box_mass(sb, mc_X, cache(sb, "mc"))
-        ng, kg = sb.counts(X[grow], y[grow])
+        ng, kg = sb.counts(X[grow], y[grow], cache(sb, "grow"))
         a, b = box_prior(ng, kg, n, k) if prior else (np.ones(len(n)), np.ones(len(n)))
         order, j, val, prec = _plan(n, k, mass, n_cert, target, alpha, a, b)
         tried.append({"min_samples_leaf": sb.min_samples_leaf,
@@ -483,7 +490,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         # a tree predicted to pass beats every tree that is not, then the most mass
         key = (_passes(prec, n_cert, target, alpha), val, -len(sb.boxes))
         if best is None or key > best[0]:
-            best = (key, sb, n, k, mass, order, j, prec, a, b, kg == ng)
+            best = (key, sb, n, k, mass, order, j, prec, a, b, grown_pure(ng, kg))
     _, sb, n, k, mass, order, j, prec, a, b, pure = best
     planned = j
     j, expected = (extend_region(order, j, n, k, mass, n_cert, target, alpha, a=a, b=b)
@@ -493,7 +500,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     if j > planned:                     # the predicted precision of the larger region
         r = order[:j]
         p_box = (k[r] + a[r]) / (n[r] + a[r] + b[r])
-        prec = float((mass[order[:j]] * p_box).sum() / max(float(mass[order[:j]].sum()), 1e-300))
+        prec = float((mass[r] * p_box).sum() / max(float(mass[r].sum()), 1e-300))
     rank = np.zeros(len(sb.boxes), dtype=np.int64)
     rank[order[:j]] = np.arange(1, j + 1)
     if peel > 0:
