@@ -1,14 +1,15 @@
 """The certification procedure replayed on the oracle's labelled releases.
 
     python benchmarks/certify_pool.py SCENE [--oracle-dir bench/certify]
-        [--budget 6000] [--reps 12] [--variants plan,extend]
+        [--budget 6000] [--stages N1,N2,N3] [--reps 12] [--variants plan,extend]
 
 No physics: ``benchmarks/certify.py --oracle`` has already labelled 30000
 releases of the run's sampler for SCENE (``oracle-fit``, ``-threshold``
 and ``-test`` parquet files under ``ORACLE_DIR/SCENE``).  Each repetition
 shuffles the first 25000 (seeded by the repetition) and runs the stages
 of ``qsrsim run --budget`` on them (``plan_stages``: 3000, 1000 and 2000
-at 6000): round 1 is the first rows of the
+at 6000; ``--stages`` replays another split of the budget): round 1 is
+the first rows of the
 first 40 %, round 2 the next rows of that part inside the straddle
 region, and the certification the rows of the other 60 % that fall in
 the candidate region (the sampler conditioned on it by rejection, as
@@ -56,7 +57,7 @@ def load(scene: str, oracle_dir: Path):
 
 
 def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
-        target: float = 0.99, prior: bool = True) -> dict:
+        target: float = 0.99, prior: bool = True, stages=None) -> dict:
     """One replay of the stages; its figures on the test releases."""
     from qsrsim.learn import certify as cert
     from qsrsim.pipeline.certify import plan_stages
@@ -66,8 +67,10 @@ def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
     Xp, yp = Xp[perm], yp[perm]
     cut = int(0.4 * len(yp))
     XA, yA, XB, yB = Xp[:cut], yp[:cut], Xp[cut:], yp[cut:]
-    st = plan_stages(budget, None, None)
-    n1, n2, n3 = st.explore1, st.explore2, st.certify
+    if stages is None:
+        st = plan_stages(budget, None, None)
+        stages = (st.explore1, st.explore2, st.certify)
+    n1, n2, n3 = stages
     Xe, ye = XA[:n1], yA[:n1]
     reg = cert.straddle_region(Xe, ye, lim, target, td)
     if reg is not None and n2:
@@ -94,19 +97,32 @@ def main() -> None:
     ap.add_argument("scene")
     ap.add_argument("--oracle-dir", type=Path, default=ROOT / "bench" / "certify")
     ap.add_argument("--budget", type=int, default=6000)
+    ap.add_argument("--stages", default=None,
+                    help="round 1, round 2 and certification draws (default: plan_stages)")
     ap.add_argument("--reps", type=int, default=12)
     ap.add_argument("--first", type=int, default=0, help="first repetition's seed")
     ap.add_argument("--variants", default="plan,flat,extend")
     args = ap.parse_args()
+    stages = None
+    if args.stages:
+        try:
+            stages = tuple(int(v) for v in args.stages.split(","))
+        except ValueError:
+            stages = ()
+        if len(stages) != 3 or stages[0] < 1 or stages[1] < 0 or stages[2] < 1:
+            ap.error(f"--stages {args.stages!r}: three integers N1 >= 1, N2 >= 0, N3 >= 1, "
+                     "e.g. 2500,500,3000")
     data = load(args.scene, args.oracle_dir)
     for variant in args.variants.split(","):
         if variant not in ("plan", "flat", "extend"):
             raise SystemExit(f"--variants: unknown variant {variant!r} (plan, flat, extend)")
-        out = [one(*data, args.budget, r, extend=variant != "plan", prior=variant != "flat")
+        out = [one(*data, args.budget, r, extend=variant != "plan", prior=variant != "flat",
+                   stages=stages)
                for r in range(args.first, args.first + args.reps)]
         cov = np.array([o["coverage"] for o in out])
         prec = [o["precision"] for o in out if o["precision"] is not None]
-        print(f"{args.scene} budget {args.budget} {variant}: coverage mean {cov.mean():.3f} "
+        split = "/".join(map(str, stages)) if stages else str(args.budget)
+        print(f"{args.scene} budget {split} {variant}: coverage mean {cov.mean():.3f} "
               f"median {np.median(cov):.3f}, nothing certified in {int((cov == 0).sum())} of "
               f"{args.reps}, precision mean {np.mean(prec) if prec else float('nan'):.4f}, "
               f"pieces {np.mean([o['pieces'] for o in out]):.1f}, short "
