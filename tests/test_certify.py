@@ -383,23 +383,3 @@ def test_plain_clingo_agrees_on_results_keyed_by_a_plan_world(certified_results,
                                tmp_path)
     assert plain_clingo_allowed(lp, X, "release(w_ffffffffffff),die,table", "safe",
                                 tmp_path) == set()
-
-
-def test_evidence_order_puts_boxes_pure_on_their_growing_rows_first():
-    # scoring rows: 100 of 100, 10 of 10, 45 of 50; one-sided Wilson lower
-    # bounds 100 / (100 + z^2) = 0.974, 10 / (10 + z^2) = 0.787 and 0.808
-    n, k = np.array([100, 10, 50, 7]), np.array([100, 10, 45, 7])
-    mass = np.array([0.5, 0.1, 0.2, 0.1])
-    assert C.evidence_order([0, 1, 2], n, k, mass).tolist() == [0, 2, 1]
-    # box 0 had a failure among the rows that grew it: it goes after the
-    # pure ones, whatever its scoring rows say
-    pure = C.grown_pure(np.array([200, 20, 100, 14]), np.array([199, 20, 100, 14]))
-    assert C.evidence_order([0, 1, 2], n, k, mass, pure).tolist() == [2, 1, 0]
-    # equal evidence: more mass first, then the tie key (smaller first)
-    n2, k2 = np.array([10, 10, 10]), np.array([10, 10, 10])
-    assert C.evidence_order([0, 1, 2], n2, k2, np.array([0.1, 0.3, 0.1])).tolist() == [1, 0, 2]
-    assert C.evidence_order([0, 1, 2], n2, k2, np.full(3, 0.1),
-                            tie=np.array([3, 1, 2])).tolist() == [1, 2, 0]
-    # order_pieces ranks the region's pieces the same way
-    rank = C.order_pieces(np.array([1, 2, 3, 0]), n, k, mass, pure)
-    assert rank.tolist() == [3, 2, 1, 0]

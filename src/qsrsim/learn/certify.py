@@ -281,43 +281,11 @@ def box_prior(n_grow, k_grow, n, k) -> tuple[np.ndarray, np.ndarray]:
     return a, np.maximum(b, 1.0)
 
 
-def evidence_order(idx, n, k, mass, pure=None, tie=None) -> np.ndarray:
-    """The boxes ``idx`` in test order, by exploration evidence.
-
-    n, k, mass : (L,) per box: honest scoring rows, how many of them
-        landed desired, mass under the sampler.
-    pure : (L,) bool or None
-        :func:`grown_pure`: no failure among the box's growing rows.
-    tie : (L,) or None
-        Last key (smaller first), e.g. the order a box had before it
-        was split.
-
-    Boxes pure on their growing rows come first, then the rest; within
-    each group by the one-sided Wilson lower bound of the scoring share,
-    then by mass.  The test stops at the first prefix that fails, and a
-    box whose growing rows already held a failure is one whose failures
-    the scoring rows are likely to have missed when they are few (on the
-    toy, such a box of true precision 0.98 went second and sank the
-    region).  Only exploration rows are read."""
-    idx = np.asarray(idx, dtype=np.int64)
-    n, k = np.asarray(n), np.asarray(k)
-    lower, _ = wilson_interval(k[idx], n[idx], Z_LOWER)
-    lower = np.where(n[idx] > 0, lower, 0.0)
-    keys = [-np.asarray(mass)[idx], -lower]
-    if tie is not None:
-        keys.insert(0, np.asarray(tie)[idx])
-    if pure is not None:
-        keys.append(-np.asarray(pure, dtype=np.int64)[idx])
-    return idx[np.lexsort(tuple(keys))]
-
-
-def _plan(n, k, mass, n_cert, target, alpha, a=1.0, b=1.0, pure=None):
+def _plan(n, k, mass, n_cert, target, alpha, a=1.0, b=1.0):
     """Order the boxes and pick how many the region takes.
 
-    Boxes are ordered by :func:`evidence_order`: those pure on their
-    growing rows (``pure``, :func:`grown_pure`; none when not given)
-    first, each group by the one-sided Wilson lower bound of its honest
-    scoring share (ties: more mass first).  ``p_i = (k_i + a_i) / (n_i
+    Boxes are ordered by the one-sided Wilson lower bound of their
+    exploration share (ties: more mass first).  ``p_i = (k_i + a_i) / (n_i
     + a_i + b_i)`` predicts each box's success (``a, b``: the prior of
     :func:`box_prior`, 1 and 1 when flat).  For each prefix j, were it the
     region, all ``n_cert`` draws fall in it and the prefix is predicted to
@@ -326,9 +294,11 @@ def _plan(n, k, mass, n_cert, target, alpha, a=1.0, b=1.0, pure=None):
     mass that is predicted to pass (at least the first box).  Returns
     ``(order, j, predicted desired mass, predicted precision)``.
     """
+    lower, _ = wilson_interval(k, n, Z_LOWER)
+    lower = np.where(n > 0, lower, 0.0)
     p = (k + a) / (n + a + b)
     live = np.flatnonzero((mass > 0) & (n > 0))
-    order = evidence_order(live, n, k, mass, pure)
+    order = live[np.lexsort((-mass[live], -lower[live]))]
     if order.size == 0:
         return order, 0, 0.0, 0.0
     m = mass[order]
@@ -507,8 +477,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         mass = box_mass(sb, mc_X, cache(sb, "mc"))
         ng, kg = sb.counts(X[grow], y[grow], cache(sb, "grow"))
         a, b = box_prior(ng, kg, n, k) if prior else (np.ones(len(n)), np.ones(len(n)))
-        order, j, val, prec = _plan(n, k, mass, n_cert, target, alpha, a, b,
-                                    grown_pure(ng, kg))
+        order, j, val, prec = _plan(n, k, mass, n_cert, target, alpha, a, b)
         tried.append({"min_samples_leaf": sb.min_samples_leaf,
                       "failure_weight": sb.failure_weight,
                       "touchdown": bool(sb.touchdown),
@@ -538,7 +507,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         sb, rank = peel_region(sb, rank, peel)
         n, k = sb.counts(X[score], y[score])
         mass = box_mass(sb, mc_X)
-        rank = order_pieces(rank, n, k, mass, grown_pure(*sb.counts(X[grow], y[grow])))
+        rank = order_pieces(rank, n, k, mass)
     m = mass[Region(sb, rank).order]
     start = start_prefix(m, n_cert, target, alpha)
     sb.train_n, sb.train_desired = n.tolist(), k.tolist()
@@ -628,11 +597,10 @@ def peel_region(sb: SafeBoxes, rank, frac: float = PEEL) -> tuple[SafeBoxes, np.
     return out, new_rank
 
 
-def order_pieces(rank, n, k, mass, pure=None) -> np.ndarray:
-    """Order the pieces of the region by their own evidence
-    (:func:`evidence_order`: pure on their growing rows first, then the
-    one-sided Wilson lower bound of their scoring rows, then their mass),
-    ties in the order :func:`peel_region` gave (cores before slabs).
+def order_pieces(rank, n, k, mass) -> np.ndarray:
+    """Order the pieces of the region by their own honest evidence: the
+    one-sided Wilson lower bound of their scoring rows, then their mass,
+    then the order :func:`peel_region` gave (cores before slabs).
 
     Failures gather along some faces, and small boxes whose few scoring
     rows all landed well are often no better than their neighbours: the
@@ -641,7 +609,10 @@ def order_pieces(rank, n, k, mass, pure=None) -> np.ndarray:
     rank = np.asarray(rank, dtype=np.int64).copy()
     idx = np.flatnonzero(rank > 0)
     if idx.size:
-        order = evidence_order(idx, n, k, mass, pure, tie=rank)
+        n, k = np.asarray(n)[idx], np.asarray(k)[idx]
+        lower, _ = wilson_interval(k, n, Z_LOWER)
+        lower = np.where(n > 0, lower, 0.0)
+        order = idx[np.lexsort((rank[idx], -np.asarray(mass)[idx], -lower))]
         rank[order] = np.arange(1, idx.size + 1)
     return rank
 
