@@ -112,10 +112,12 @@ def main() -> None:
         if len(stages) != 3 or stages[0] < 1 or stages[1] < 0 or stages[2] < 1:
             ap.error(f"--stages {args.stages!r}: three integers N1 >= 1, N2 >= 0, N3 >= 1, "
                      "e.g. 2500,500,3000")
+    variants = args.variants.split(",")
+    unknown = [v for v in variants if v not in ("plan", "flat", "extend")]
+    if unknown:
+        ap.error(f"--variants: unknown variant {unknown[0]!r} (plan, flat, extend)")
     data = load(args.scene, args.oracle_dir)
-    for variant in args.variants.split(","):
-        if variant not in ("plan", "flat", "extend"):
-            raise SystemExit(f"--variants: unknown variant {variant!r} (plan, flat, extend)")
+    for variant in variants:
         out = [one(*data, args.budget, r, extend=variant != "plan", prior=variant != "flat",
                    stages=stages)
                for r in range(args.first, args.first + args.reps)]
