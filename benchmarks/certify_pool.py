@@ -1,7 +1,7 @@
 """The certification procedure replayed on the oracle's labelled releases.
 
     python benchmarks/certify_pool.py SCENE [--oracle-dir bench/certify]
-        [--budget 6000] [--stages N1,N2,N3] [--reps 12] [--variants plan,extend]
+        [--budget 6000] [--stages N1,N2,N3] [--reps 12] [--variants auto,extend]
 
 No physics: ``benchmarks/certify.py --oracle`` has already labelled 30000
 releases of the run's sampler for SCENE (``oracle-fit``, ``-threshold``
@@ -19,10 +19,16 @@ counted as ``short`` (their test is optimistic).  Precision and coverage
 are measured on the 5000 test releases.  It compares proposal variants
 on data that no benchmark run has seen:
 
+* ``auto``: the default proposal (:func:`qsrsim.learn.certify.propose`):
+  the boosted one, or the trees' ``extend`` when the boosted one predicts
+  no prefix that passes;
+* ``boosted``: the boosted proposal alone
+  (:func:`qsrsim.learn.certify.propose_boosted`);
+* the family of trees (``propose(..., proposer="trees")``), in three forms:
 * ``plan``: the candidate region is the plan's prefix (no extension);
 * ``flat``: extended (:func:`qsrsim.learn.certify.extend_region`), each
   box predicted with a flat Beta(1, 1) prior;
-* ``extend``: the default, extended and predicted with the prior of
+* ``extend``: the trees' default, extended and predicted with the prior of
   :func:`qsrsim.learn.certify.box_prior`.
 
 Each variant prints its mean coverage and then every repetition's.
@@ -36,6 +42,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+
+VARIANTS = ("auto", "boosted", "plan", "flat", "extend")
 
 
 def load(scene: str, oracle_dir: Path):
@@ -52,12 +60,15 @@ def load(scene: str, oracle_dir: Path):
     lim = int_limits(parts[0].limits * UNIT_SCALE)
     Xp, yp = _stack(parts[:2])
     Xt, yt = _stack(parts[2:])
-    return Xp, yp, Xt, yt, lim, scene_touchdown_at(load_scene(ROOT / "scenes" / f"{scene}.toml"),
-                                                   parts[0].meta)
+    path = ROOT / "scenes" / f"{scene}.toml"
+    if not path.exists():
+        path = ROOT / "scenes" / "sweep" / f"{scene}.toml"
+    return Xp, yp, Xt, yt, lim, scene_touchdown_at(load_scene(path), parts[0].meta)
 
 
 def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
-        target: float = 0.99, prior: bool = True, stages=None) -> dict:
+        target: float = 0.99, prior: bool = True, stages=None,
+        proposer: str = "auto") -> dict:
     """One replay of the stages; its figures on the test releases."""
     from qsrsim.learn import certify as cert
     from qsrsim.pipeline.certify import plan_stages
@@ -78,7 +89,8 @@ def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
         Xe = np.vstack([Xe, XA[n1:][inside][:n2]])
         ye = np.concatenate([ye, yA[n1:][inside][:n2]])
     sb, rank, pred = cert.propose(Xe, ye, lim, Xp[:cert.MC_DRAWS], n3, target,
-                                  touchdown_at=td, extend=extend, prior=prior)
+                                  touchdown_at=td, extend=extend, prior=prior,
+                                  proposer=proposer)
     region = cert.Region(sb, rank)
     inside = region.contains(XB)
     Xc, yc = XB[inside], yB[inside]
@@ -89,7 +101,8 @@ def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
     desired = yt == 1
     return {"coverage": float((allowed & desired).sum() / max(desired.sum(), 1)),
             "precision": float(yt[allowed].mean()) if allowed.any() else None,
-            "pieces": int((rank > 0).sum()), "short": bool(short)}
+            "pieces": int((rank > 0).sum()), "short": bool(short),
+            "proposer": pred.get("proposer", "trees")}
 
 
 def main() -> None:
@@ -101,7 +114,7 @@ def main() -> None:
                     help="round 1, round 2 and certification draws (default: plan_stages)")
     ap.add_argument("--reps", type=int, default=12)
     ap.add_argument("--first", type=int, default=0, help="first repetition's seed")
-    ap.add_argument("--variants", default="plan,flat,extend")
+    ap.add_argument("--variants", default="auto,extend")
     args = ap.parse_args()
     stages = None
     if args.stages:
@@ -113,13 +126,14 @@ def main() -> None:
             ap.error(f"--stages {args.stages!r}: three integers N1 >= 1, N2 >= 0, N3 >= 1, "
                      "e.g. 2500,500,3000")
     variants = args.variants.split(",")
-    unknown = [v for v in variants if v not in ("plan", "flat", "extend")]
+    unknown = [v for v in variants if v not in VARIANTS]
     if unknown:
-        ap.error(f"--variants: unknown variant {unknown[0]!r} (plan, flat, extend)")
+        ap.error(f"--variants: unknown variant {unknown[0]!r} ({', '.join(VARIANTS)})")
     data = load(args.scene, args.oracle_dir)
     for variant in variants:
         out = [one(*data, args.budget, r, extend=variant != "plan", prior=variant != "flat",
-                   stages=stages)
+                   stages=stages,
+                   proposer=variant if variant in ("auto", "boosted") else "trees")
                for r in range(args.first, args.first + args.reps)]
         cov = np.array([o["coverage"] for o in out])
         prec = [o["precision"] for o in out if o["precision"] is not None]
@@ -128,7 +142,8 @@ def main() -> None:
               f"median {np.median(cov):.3f}, nothing certified in {int((cov == 0).sum())} of "
               f"{args.reps}, precision mean {np.mean(prec) if prec else float('nan'):.4f}, "
               f"pieces {np.mean([o['pieces'] for o in out]):.1f}, short "
-              f"{sum(o['short'] for o in out)}", flush=True)
+              f"{sum(o['short'] for o in out)}, boosted "
+              f"{sum(o['proposer'] == 'boosted' for o in out)}", flush=True)
         print("   ", " ".join(f"{c:.3f}" for c in cov), flush=True)
 
 

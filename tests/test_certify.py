@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing as mp
+import os
 
 import numpy as np
 import pytest
@@ -222,6 +223,72 @@ def test_peeled_region_tiles_each_box_and_orders_cores_first():
                 assert lo > plo
 
 
+def test_start_prefix_with_a_share_worked_by_hand():
+    # masses 0.1, 0.2, 0.3, 0.4 of 1000 draws: 100, 300, 600, 1000 expected
+    m = [0.1, 0.2, 0.3, 0.4]
+    assert C.start_prefix(m, 1000, 0.99) == 2              # 299 draws needed
+    assert C.start_prefix(m, 1000, 0.99, share=0.5) == 3   # and 500 of the 1000
+    assert C.start_prefix(m, 1000, 0.99, share=0.6) == 3   # 600 expected: enough
+    assert C.start_prefix(m, 1000, 0.99, share=0.61) == 4
+    assert C.start_prefix([], 1000, 0.99, share=0.5) == 0
+
+
+def _boosted_world(n, seed, fail_share=None):
+    """Integer states over LIM; failures where x > 200 mm (or everywhere at
+    ``fail_share``)."""
+    rng = np.random.default_rng(seed)
+    X = rng.integers(LIM[:, 0], LIM[:, 1] + 1, size=(n, 12))
+    if fail_share is None:
+        y = (X[:, 0] <= 200).astype(int)
+    else:
+        y = (rng.random(n) >= fail_share).astype(int)
+    return X, y
+
+
+def test_boosted_boxes_tile_the_limits_and_follow_the_score():
+    X, y = _boosted_world(1500, 1)
+    mc = np.rint(sample(4000, 2) * 1000).astype(np.int64)
+    sb, rank, pred = C.propose_boosted(X, y, LIM, mc, 1500, 0.99)
+    assert pred["proposer"] == "boosted" and pred["start_share"] == C.START_SHARE
+    boxes = np.asarray(sb.boxes)
+    assert len(boxes) <= C.BOOST_BOXES
+    # every state of the limits lies in exactly one box, the one box_of names
+    Z = np.rint(sample(3000, 3) * 1000).astype(np.int64)
+    inside = (Z[:, None, :] >= boxes[None, :, :, 0]) & (Z[:, None, :] <= boxes[None, :, :, 1])
+    hits = inside.all(axis=2)
+    assert (hits.sum(axis=1) == 1).all()
+    assert np.array_equal(np.argmax(hits, axis=1), sb.box_of(Z))
+    # every box holds at least BOOST_MIN_DRAWS of the mass draws
+    assert (np.bincount(sb.box_of(mc), minlength=len(boxes)) >= C.BOOST_MIN_DRAWS).all()
+    # the region is a prefix 1..J; the boxes it holds lie where x <= 200 mm
+    r = rank[rank > 0]
+    assert sorted(r.tolist()) == list(range(1, len(r) + 1))
+    region = C.Region(sb, rank)
+    assert region.contains(mc).any()
+    assert (mc[region.contains(mc), 0] <= 200).mean() > 0.98
+    # the test starts where the region's first boxes expect half the draws
+    m = np.asarray(pred["box_mass"])[region.order]
+    assert pred["start"] == C.start_prefix(m, 1500, 0.99, share=C.START_SHARE)
+    assert 1500 * m[:pred["start"]].sum() / m.sum() >= 0.5 * 1500
+    # the same exploration gives the same region
+    sb2, rank2, _ = C.propose_boosted(X, y, LIM, mc, 1500, 0.99)
+    assert C.region_digest(sb, rank) == C.region_digest(sb2, rank2)
+
+
+def test_auto_falls_back_to_the_trees_when_boosting_predicts_no_pass():
+    mc = np.rint(sample(3000, 2) * 1000).astype(np.int64)
+    X, y = _boosted_world(1500, 1)
+    assert C.propose(X, y, LIM, mc, 1500, 0.99, leaf_sizes=(10, 50))[2]["proposer"] == "boosted"
+    # one release in ten fails wherever it starts: no prefix can pass
+    X, y = _boosted_world(1500, 4, fail_share=0.1)
+    sb, rank, pred = C.propose(X, y, LIM, mc, 1500, 0.99, leaf_sizes=(10, 50))
+    assert pred["proposer"] == "trees"
+    assert pred["candidates"][0]["proposer"] == "boosted"
+    assert C.propose_boosted(X, y, LIM, mc, 1500, 0.99)[2]["planned_boxes"] == 0
+    with pytest.raises(ValueError, match="proposer"):
+        C.propose(X, y, LIM, mc, 1500, 0.99, proposer="forest")
+
+
 # ------------------------------------------------- the guarantee (item 8)
 GUARANTEE_SEEDS = 200
 WRONG_SEEDS = 20
@@ -276,8 +343,19 @@ def _oracle(variant):
 def guarantee_runs():
     jobs = [(s, "plain" if s % 2 else "touchdown", False) for s in range(GUARANTEE_SEEDS)]
     jobs += [(s, "plain", True) for s in range(WRONG_SEEDS)]
-    with mp.get_context("fork").Pool(2) as pool:
-        out = pool.map(one_run, jobs, chunksize=4)
+    # spawned, one thread each: the boosted proposal uses OpenMP, which is
+    # not safe in a child forked after the parent used it, and two workers
+    # of two threads each would share the two cores
+    old = os.environ.get("OMP_NUM_THREADS")
+    os.environ["OMP_NUM_THREADS"] = "1"
+    try:
+        with mp.get_context("spawn").Pool(2) as pool:
+            out = pool.map(one_run, jobs, chunksize=4)
+    finally:
+        if old is None:
+            os.environ.pop("OMP_NUM_THREADS", None)
+        else:
+            os.environ["OMP_NUM_THREADS"] = old
     return out[:GUARANTEE_SEEDS], out[GUARANTEE_SEEDS:]
 
 

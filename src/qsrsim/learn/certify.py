@@ -5,9 +5,11 @@ leaves of one decision tree.  Here the work is split in three stages, each
 with releases of its own:
 
 1. *Exploration* (rounds of releases drawn by the run's sampler, the later
-   rounds only inside boxes that could be safe) grows the trees and
-   *proposes* the candidate region: an ordered list of boxes
-   (:func:`propose`).  Nothing of the certification is seen.
+   rounds only inside boxes that could be safe) *proposes* the candidate
+   region: an ordered list of boxes (:func:`propose`), by default the
+   level sets of a boosted model's score cut into boxes
+   (:func:`propose_boosted`), else a family of trees.  Nothing of the
+   certification is seen.
 2. *Certification* draws releases from the same sampler conditioned on the
    candidate region by rejection (:func:`draw_in_region`: candidates whose
    rounded integer features fall in a candidate box are kept, exactly as
@@ -38,12 +40,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from qsrsim.core.util import stream_seed
-from qsrsim.learn.safe import (LEAF_SIZES, SafeBoxes, feature_variants, fit_safe_boxes,
-                               variant_fits,
+from qsrsim.learn.safe import (LEAF_SIZES, SafeBoxes, empty_model, feature_variants,
+                               fit_safe_boxes, set_tree, variant_fits,
                                wilson_interval, Z_LOWER)
 
 __all__ = ["ALPHA", "SAMPLER_VERSION", "cp_lower", "cp_upper", "draws_needed",
-           "max_failures", "extend_region", "propose", "straddle_region",
+           "max_failures", "extend_region", "propose", "propose_boosted", "straddle_region",
+           "PROPOSERS",
            "fixed_sequence", "certify_boxes",
            "region_digest", "draw_in_region", "block_seed", "Region",
            "DEFAULT_SHARES", "split_budget", "nothing_certified_line"]
@@ -435,8 +438,21 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
             alpha: float = ALPHA, touchdown_at=None, leaf_sizes=LEAF_SIZES,
             source: str = "", peel: float | None = None,
             honest: bool = True, extend: bool = True,
-            prior: bool = True) -> tuple[SafeBoxes, np.ndarray, dict]:
+            prior: bool = True, proposer: str = "auto") -> tuple[SafeBoxes, np.ndarray, dict]:
     """The candidate region from exploration data alone.
+
+    ``proposer``:
+
+    * ``"auto"`` (the default): :func:`propose_boosted`'s region when its
+      own scoring rows predict that some prefix passes (``planned_boxes``
+      > 0), else the trees' (their ``candidates`` then start with the
+      boosted one's figures).  On smooth success functions (the scenes of
+      ``scenes/``) the boosted score's level sets certify more; on a
+      success that steps along one or two parameters, among ten that do
+      not matter, the boosted score is noisier than one tree and often
+      predicts no pass, and the trees take over.
+    * ``"boosted"``: :func:`propose_boosted` alone.
+    * ``"trees"``: the family of trees described below.
 
     X : (n, 12) int, y : (n,) 0/1
         Exploration releases (every round).
@@ -462,6 +478,16 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     rank of each of its boxes (0: not in the region) and what the
     exploration predicts (``start``: the first prefix length to test).
     """
+    if proposer not in PROPOSERS:
+        raise ValueError(f"proposer must be one of {PROPOSERS}, got {proposer!r}")
+    if proposer in ("auto", "boosted"):
+        out = propose_boosted(X, y, limits_int, mc_X, n_cert, target, alpha, touchdown_at,
+                              source=source, honest=honest)
+        if proposer == "boosted" or out[2]["planned_boxes"] > 0:
+            return out
+        boosted = out[2]["candidates"]
+    else:
+        boosted = []
     peel = PEEL if peel is None else peel
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
@@ -516,14 +542,144 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         .astype(int).tolist()
     sb.target = float(target)
     sb.threshold_permille = None
-    prediction = {"start": start, "region_boxes": int(j), "planned_boxes": int(planned),
+    prediction = {"proposer": "trees", "start": start, "start_share": 0.0,
+                  "region_boxes": int(j), "planned_boxes": int(planned),
                   "expected_certified_mass": (None if expected is None
                                               else round(float(expected), 6)),
                   "prior": prior_of,
                   "box_mass": [round(float(v), 6) for v in mass],
                   "mass": float(m.sum()), "predicted_precision": prec,
-                  "exploration": int(len(y)), "candidates": tried, "source": source}
+                  "exploration": int(len(y)), "candidates": boosted + tried, "source": source}
     return sb, rank, prediction
+
+
+PROPOSERS = ("auto", "boosted", "trees")
+"""What may propose the candidate region (:func:`propose`)."""
+
+BOOST_ROUNDS = 50
+"""Boosting iterations of :func:`propose_boosted`'s classifier."""
+
+BOOST_LEAVES = 15
+"""Leaves of each boosted tree."""
+
+BOOST_RATE = 0.2
+"""Learning rate of the boosting."""
+
+BOOST_MIN_ROWS = 20
+"""Fewest exploration rows in a leaf of a boosted tree (scikit-learn's default)."""
+
+BOOST_L2 = 0.0
+"""L2 regularisation of the boosted trees' leaf values (scikit-learn's default)."""
+
+BOOST_BOXES = 300
+"""Most boxes (leaves) of the regression tree that cuts the boosted score
+into boxes in :func:`propose_boosted`."""
+
+BOOST_MIN_DRAWS = 20
+"""Fewest of the sampler's mass draws in one box of :func:`propose_boosted`
+(1/1000 of the mass at :data:`MC_DRAWS`)."""
+
+START_SHARE = 0.5
+""":func:`propose_boosted`'s first prefix tested expects at least this
+share of the certification draws (:func:`start_prefix`)."""
+
+
+def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
+                    alpha: float = ALPHA, touchdown_at=None, source: str = "",
+                    honest: bool = True,
+                    random_state: int = 0) -> tuple[SafeBoxes, np.ndarray, dict]:
+    """The candidate region of a boosted model's score, cut into boxes.
+
+    X : (n, 12) int, y : (n,) 0/1
+        Exploration releases (every round).
+    mc_X : (m, 12) int
+        The sampler's draws, not simulated (each box's mass).
+    n_cert : int
+        Certification draws to come.
+
+    A ``HistGradientBoostingClassifier`` is fitted on two thirds of the
+    exploration rows (:func:`honest_split`), on the fullest feature set
+    that fits clingo's integers (the touchdown point, its margin and its
+    clearance where the scene has them).  Its predicted success of the
+    sampler's draws ``mc_X`` is cut into at most :data:`BOOST_BOXES` boxes
+    by a regression tree grown on those draws (integer faces, so
+    ``safe_boxes.lp`` decides them as it decides any box).  Boxes are
+    ordered by their mean predicted success: every prefix is a level set
+    of the score as the boxes see it, so the test's nested hypotheses
+    follow the score from the surest releases down.  The other third of
+    the exploration rows predicts each prefix's precision (successes + 1
+    over releases + 2 of the rows in it).  The region ends at the largest
+    prefix predicted to pass with all ``n_cert`` draws, or further, at the
+    last prefix whose predicted precision still reaches the target: the
+    test keeps the prefix before the first one that fails, so the boxes
+    after the predicted pass cost only the draws they take.  The first
+    prefix tested expects :data:`START_SHARE` of the draws, so that one
+    early failure among a few hundred draws does not end the test.
+    Nothing of the certification is read.  Returns ``(model, rank,
+    prediction)`` as :func:`propose` does.
+    """
+    from sklearn.ensemble import HistGradientBoostingClassifier
+    from sklearn.tree import DecisionTreeRegressor
+
+    X = np.asarray(X, dtype=np.float64)
+    y = np.asarray(y)
+    mc = np.asarray(mc_X, dtype=np.float64)
+    grow = honest_split(len(y)) if honest else np.ones(len(y), dtype=bool)
+    if len(set(y[grow].tolist())) < 2:
+        grow = np.ones(len(y), dtype=bool)        # too few rows to split: grow on all
+    score = ~grow if (~grow).any() else grow
+    for td_at in feature_variants(touchdown_at):
+        model = empty_model(limits_int, target, td_at, BOOST_MIN_DRAWS)
+        if variant_fits(td_at, model):
+            break
+    F, Fmc = model.features(X), model.features(mc)
+    if len(set(y[grow].tolist())) < 2:            # one outcome: a flat score
+        s = np.full(len(mc), float(np.mean(y[grow])) if grow.any() else 0.0)
+    else:
+        clf = HistGradientBoostingClassifier(max_iter=BOOST_ROUNDS, max_leaf_nodes=BOOST_LEAVES,
+                                             learning_rate=BOOST_RATE,
+                                             min_samples_leaf=BOOST_MIN_ROWS,
+                                             l2_regularization=BOOST_L2,
+                                             random_state=random_state)
+        s = clf.fit(F[grow], y[grow]).predict_proba(Fmc)[:, 1]
+    cut = DecisionTreeRegressor(max_leaf_nodes=BOOST_BOXES, min_samples_leaf=BOOST_MIN_DRAWS,
+                                random_state=random_state).fit(Fmc, s)
+    ids = set_tree(model, cut)
+    value = cut.tree_.value[ids, 0, 0]
+    mass = box_mass(model, mc, Fmc)
+    n, k = model.counts(X[score], y[score], F[score])
+    live = np.flatnonzero(mass > 0)
+    order = live[np.lexsort((-mass[live], -value[live]))]
+    rank = np.zeros(len(model.boxes), dtype=np.int64)
+    j0 = j = 0
+    p = np.zeros(0)
+    if order.size:
+        cn, ck = np.cumsum(n[order]), np.cumsum(k[order])
+        p = (ck + 1.0) / (cn + 2.0)
+        passing = np.flatnonzero([_passes(float(v), n_cert, target, alpha) for v in p])
+        j0 = int(passing[-1]) + 1 if passing.size else 0
+        reach = np.flatnonzero(p >= target)
+        j = max(j0, int(reach[-1]) + 1 if reach.size else 0, 1)
+        rank[order[:j]] = np.arange(1, j + 1)
+    m = mass[order[:j]]
+    start = start_prefix(m, n_cert, target, alpha, share=START_SHARE)
+    model.train_n, model.train_desired = n.astype(int).tolist(), k.astype(int).tolist()
+    lower, _ = wilson_interval(k, n)
+    model.score_permille = np.floor(np.where(n > 0, lower, 0.0) * 1000 + 1e-9) \
+        .astype(int).tolist()
+    prec = float(p[j - 1]) if j else 0.0
+    planned = float(np.sum(m[:j0]) * p[j0 - 1]) if j0 else 0.0
+    tried = [{"proposer": "boosted", "features": list(model.derived),
+              "boxes": len(model.boxes), "region_boxes": int(j),
+              "predicted_desired_mass": round(planned, 5),
+              "predicted_precision": round(prec, 5)}]
+    prediction = {"proposer": "boosted", "start": start, "start_share": START_SHARE,
+                  "region_boxes": int(j), "planned_boxes": int(j0),
+                  "expected_certified_mass": None, "prior": {},
+                  "box_mass": [round(float(v), 6) for v in mass],
+                  "mass": float(m.sum()), "predicted_precision": prec,
+                  "exploration": int(len(y)), "candidates": tried, "source": source}
+    return model, rank, prediction
 
 
 PEEL = 0.1
@@ -617,16 +773,19 @@ def order_pieces(rank, n, k, mass) -> np.ndarray:
     return rank
 
 
-def start_prefix(mass, n_cert: int, target: float, alpha: float = ALPHA) -> int:
+def start_prefix(mass, n_cert: int, target: float, alpha: float = ALPHA,
+                 share: float = 0.0) -> int:
     """The first prefix length worth testing: the shortest whose expected
     share of ``n_cert`` draws (``mass``: the ranked boxes' masses in order)
-    could pass without a failure (:func:`draws_needed`); 0 for no boxes.
+    could pass without a failure (:func:`draws_needed`) and, with
+    ``share``, expects at least that share of the draws; 0 for no boxes.
     It is fixed before any certification release is drawn."""
     m = np.asarray(mass, dtype=float)
     if not m.size:
         return 0
     expect = n_cert * np.cumsum(m) / max(float(m.sum()), 1e-300)
-    start = int(np.searchsorted(expect, draws_needed(target, alpha)) + 1)
+    need = max(float(draws_needed(target, alpha)), float(share) * n_cert)
+    start = int(np.searchsorted(expect, need) + 1)
     return min(max(start, 1), len(m))
 
 
@@ -813,14 +972,15 @@ class Outcome:
 def explore_and_certify(sample, label, limits_int, budget: int, seed: int, target: float,
                         alpha: float = ALPHA, touchdown_at=None, shares=DEFAULT_SHARES,
                         leaf_sizes=LEAF_SIZES, mc_draws: int = MC_DRAWS,
-                        certify_on_exploration: bool = False) -> Outcome:
+                        certify_on_exploration: bool = False,
+                        proposer: str = "auto") -> Outcome:
     """The whole procedure on any sampler and labeller (no files).
 
     sample : (k, seed) -> (k, 12) SI states; label : (k, 12) SI -> (k,) 0/1
     (nan for unusable).  ``certify_on_exploration`` is the deliberately
-    wrong variant, for the guarantee test: the trees are grown and scored
-    on all exploration rows, and the region is tested on the same rows
-    that chose it.  ``qsrsim run`` runs the same stages with datasets
+    wrong variant, for the guarantee test: the proposal is fitted and
+    scored on all exploration rows, and the region is tested on the same
+    rows that chose it.  ``proposer``: see :func:`propose`.  ``qsrsim run`` runs the same stages with datasets
     on disk (:mod:`qsrsim.pipeline.certify`).
     """
     n1, n2, n3 = split_budget(budget, shares)
@@ -844,7 +1004,7 @@ def explore_and_certify(sample, label, limits_int, budget: int, seed: int, targe
     if len(set(ye.tolist())) < 2:
         raise ValueError("exploration found a single outcome")
     sb, rank, pred = propose(Xe, ye, limits_int, mc, n3, target, alpha, touchdown_at,
-                             leaf_sizes, honest=not certify_on_exploration)
+                             leaf_sizes, honest=not certify_on_exploration, proposer=proposer)
     region = Region(sb, rank)
     if certify_on_exploration:
         Xc, yc = Xe[region.contains(Xe)], ye[region.contains(Xe)]

@@ -719,6 +719,60 @@ class SafeBoxes:
         return "\n".join(lines) + "\n"
 
 
+def empty_model(limits_int, target: float = DEFAULT_PRECISION,
+                touchdown_at: tuple | None = None, min_samples_leaf: int = DEFAULT_MIN_LEAF,
+                failure_weight: float = 1.0) -> SafeBoxes:
+    """A box model without boxes over ``limits_int`` (integer units) and the
+    features that ``touchdown_at`` asks for (as in :func:`fit_safe_boxes`:
+    each derived feature only when it cannot overflow clingo's integers)."""
+    if not 0 < target < 1:
+        raise ValueError(f"target precision must be in (0, 1), got {target!r}")
+    limits_int = np.asarray(limits_int, dtype=np.int64)
+    td = None
+    if touchdown_at is not None:
+        height, gravity = int(touchdown_at[0]), int(touchdown_at[1])
+        ranges = touchdown_fits(limits_int, height, gravity)
+        if ranges is not None:
+            td = {"height": height, "gravity": gravity, "limits": ranges}
+            edges = touchdown_at[2] if len(touchdown_at) > 2 else None
+            margin = None if edges is None else margin_fits(ranges, edges)
+            if margin is not None:
+                td["limits"] = ranges + [margin]
+                td["edges"] = [list(map(int, e)) for e in edges]
+                td["centre"] = outline_centre(edges)
+                clutter = touchdown_at[3] if len(touchdown_at) > 3 else None
+                clear = None if not clutter else clearance_fits(ranges, clutter)
+                if clear is not None:
+                    td["limits"] = ranges + [margin, clear]
+                    td["clutter"] = [[list(map(int, e)) for e in body] for body in clutter]
+    return SafeBoxes(limits=limits_int.tolist(), boxes=[],
+                     train_n=[], train_desired=[], score_permille=[],
+                     threshold_permille=None, target=float(target),
+                     min_samples_leaf=int(min_samples_leaf), touchdown=td,
+                     failure_weight=float(failure_weight))
+
+
+def model_root(model: SafeBoxes) -> np.ndarray:
+    """(n_features, 2) int: the model's limits, then its derived features' ranges."""
+    return np.vstack([np.asarray(model.limits, dtype=np.int64)]
+                     + ([np.asarray(model.touchdown["limits"], dtype=np.int64)]
+                        if model.touchdown else []))
+
+
+def set_tree(model: SafeBoxes, tree) -> np.ndarray:
+    """Make the leaves of ``tree`` (any fitted scikit-learn tree on the
+    model's features) the model's boxes; ``box_of`` then goes through the
+    tree.  Returns the tree's node ids of the leaves, in box order."""
+    root = model_root(model)
+    ids, boxes = tree_boxes(tree, root)
+    model.boxes = boxes.tolist()
+    # kept (not stored): box_of through tree.apply
+    model._tree, model._root = tree, root
+    model._leaf_index = np.full(tree.tree_.node_count, -1)
+    model._leaf_index[ids] = np.arange(len(ids))
+    return ids
+
+
 def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECISION,
                    min_samples_leaf: int = DEFAULT_MIN_LEAF, source: str = "",
                    random_state: int = 0, touchdown_at: tuple | None = None,
@@ -740,43 +794,14 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     """
     from sklearn.tree import DecisionTreeClassifier
 
-    if not 0 < target < 1:
-        raise ValueError(f"target precision must be in (0, 1), got {target!r}")
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
-    limits_int = np.asarray(limits_int, dtype=np.int64)
-    td = None
-    if touchdown_at is not None:
-        height, gravity = int(touchdown_at[0]), int(touchdown_at[1])
-        ranges = touchdown_fits(limits_int, height, gravity)
-        if ranges is not None:
-            td = {"height": height, "gravity": gravity, "limits": ranges}
-            edges = touchdown_at[2] if len(touchdown_at) > 2 else None
-            margin = None if edges is None else margin_fits(ranges, edges)
-            if margin is not None:
-                td["limits"] = ranges + [margin]
-                td["edges"] = [list(map(int, e)) for e in edges]
-                td["centre"] = outline_centre(edges)
-                clutter = touchdown_at[3] if len(touchdown_at) > 3 else None
-                clear = None if not clutter else clearance_fits(ranges, clutter)
-                if clear is not None:
-                    td["limits"] = ranges + [margin, clear]
-                    td["clutter"] = [[list(map(int, e)) for e in body] for body in clutter]
-    model = SafeBoxes(limits=limits_int.tolist(), boxes=[],
-                      train_n=[], train_desired=[], score_permille=[],
-                      threshold_permille=None, target=float(target),
-                      min_samples_leaf=int(min_samples_leaf), touchdown=td)
+    model = empty_model(limits_int, target, touchdown_at, min_samples_leaf)
     F = (model.features(X) if features is None else features).astype(np.float64)
-    root = limits_int if td is None else np.vstack([limits_int, np.asarray(td["limits"])])
     weight = None if failure_weight == 1.0 else {0: float(failure_weight), 1: 1.0}
     tree = DecisionTreeClassifier(min_samples_leaf=int(min_samples_leaf),
                                   random_state=random_state, class_weight=weight).fit(F, y)
-    ids, boxes = tree_boxes(tree, root)
-    model.boxes = boxes.tolist()
-    # kept (not stored): box_of through tree.apply
-    model._tree, model._root = tree, np.asarray(root)
-    model._leaf_index = np.full(tree.tree_.node_count, -1)
-    model._leaf_index[ids] = np.arange(len(ids))
+    set_tree(model, tree)
     # counts from the integer boxes themselves (the rule that ASP applies)
     n, k = model.counts(X, y, F)
     lower, _ = wilson_interval(k, n)

@@ -327,7 +327,8 @@ def certify_results(result, results_path: Path, scene, n: int, out_lp: Path, see
     mass = np.asarray(proposal.get("box_mass") or [], dtype=float)
     region = cert.Region(sb, rank)
     if mass.size == len(sb.boxes):      # the test plan for these M draws
-        proposal["start"] = cert.start_prefix(mass[region.order], n, target)
+        proposal["start"] = cert.start_prefix(mass[region.order], n, target,
+                                              share=float(proposal.get("start_share") or 0.0))
     with output_lock(lp, "-o"):
         cal = label_region(scene, d, region, n, seed, data_path, STREAM_CERTIFY, "certify",
                            jobs, executor, progress, fresh)

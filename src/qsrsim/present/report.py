@@ -66,10 +66,11 @@ TERMS = [
     "- **Condition 3**: the N-Bins cumulative strength of the state is > 0 (N-Bins "
     "predicts desired).",
     "- **safe_box**: the default rule of allowed/3: the state lies inside the step-2 "
-    "limits and in a box (a decision-tree leaf, over the parameters and the touchdown "
+    "limits and in a box (over the parameters and the touchdown "
     "point td_x, td_y where the release comes down through object2's surface height, and "
     "td_margin, how far inside the outline of that surface it comes down, and, with "
-    "clutter on it, td_clear, how far outside the nearest clutter footprint, or a core or "
+    "clutter on it, td_clear, how far outside the nearest clutter footprint: a cell of a "
+    "boosted model's score, cut into boxes, or a decision-tree leaf, a core or "
     "face slab of one) that belongs to the certified prefix of the candidate region: "
     "releases drawn inside the region, never used to choose it, showed the target as an "
     "exact one-sided 95 % lower bound (results of `qsrsim fit`: a score threshold "
