@@ -571,9 +571,10 @@ BOOST_MIN_ROWS = 20
 BOOST_L2 = 0.0
 """L2 regularisation of the boosted trees' leaf values (scikit-learn's default)."""
 
-BOOST_BOXES = 300
+BOOST_BOXES = 150
 """Most boxes (leaves) of the regression tree that cuts the boosted score
-into boxes in :func:`propose_boosted`."""
+into boxes in :func:`propose_boosted` (150 and 300 certified as much in
+replays, 100 less; each box is grounded for every state asked)."""
 
 BOOST_MIN_DRAWS = 20
 """Fewest of the sampler's mass draws in one box of :func:`propose_boosted`
@@ -620,6 +621,7 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
     """
     from sklearn.ensemble import HistGradientBoostingClassifier
     from sklearn.tree import DecisionTreeRegressor
+    from threadpoolctl import threadpool_limits
 
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
@@ -641,7 +643,10 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
                                              min_samples_leaf=BOOST_MIN_ROWS,
                                              l2_regularization=BOOST_L2,
                                              random_state=random_state)
-        s = clf.fit(F[grow], y[grow]).predict_proba(Fmc)[:, 1]
+        # one OpenMP thread: on a few thousand rows a second thread mostly
+        # spins, which costs CPU time and saves little wall time
+        with threadpool_limits(1, user_api="openmp"):
+            s = clf.fit(F[grow], y[grow]).predict_proba(Fmc)[:, 1]
     cut = DecisionTreeRegressor(max_leaf_nodes=BOOST_BOXES, min_samples_leaf=BOOST_MIN_DRAWS,
                                 random_state=random_state).fit(Fmc, s)
     ids = set_tree(model, cut)
