@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 import multiprocessing as mp
-import os
 
 import numpy as np
 import pytest
@@ -343,19 +342,10 @@ def _oracle(variant):
 def guarantee_runs():
     jobs = [(s, "plain" if s % 2 else "touchdown", False) for s in range(GUARANTEE_SEEDS)]
     jobs += [(s, "plain", True) for s in range(WRONG_SEEDS)]
-    # spawned, one thread each: the boosted proposal uses OpenMP, which is
-    # not safe in a child forked after the parent used it, and two workers
-    # of two threads each would share the two cores
-    old = os.environ.get("OMP_NUM_THREADS")
-    os.environ["OMP_NUM_THREADS"] = "1"
-    try:
-        with mp.get_context("spawn").Pool(2) as pool:
-            out = pool.map(one_run, jobs, chunksize=4)
-    finally:
-        if old is None:
-            os.environ.pop("OMP_NUM_THREADS", None)
-        else:
-            os.environ["OMP_NUM_THREADS"] = old
+    # spawned: the boosted proposal uses OpenMP (with one thread, its own
+    # limit), which is not safe in a child forked after the parent used it
+    with mp.get_context("spawn").Pool(2) as pool:
+        out = pool.map(one_run, jobs, chunksize=4)
     return out[:GUARANTEE_SEEDS], out[GUARANTEE_SEEDS:]
 
 

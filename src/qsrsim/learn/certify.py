@@ -164,6 +164,19 @@ def honest_split(n: int) -> np.ndarray:
     return (np.arange(n) % 3) != 0
 
 
+def honest_rows(y, honest: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of the exploration rows that fit a proposal and of those that
+    score it: :func:`honest_split`, or all rows for both when ``honest`` is
+    false; all rows fit (and score) when the fitting rows would hold one
+    outcome only."""
+    y = np.asarray(y)
+    grow = honest_split(len(y)) if honest else np.ones(len(y), dtype=bool)
+    if len(set(y[grow].tolist())) < 2:
+        grow = np.ones(len(y), dtype=bool)        # too few rows to split: grow on all
+    score = ~grow if (~grow).any() else grow
+    return grow, score
+
+
 class FeatureCache:
     """The features of a few fixed arrays of states, computed once per
     feature set (a family of trees shares three)."""
@@ -491,10 +504,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     peel = PEEL if peel is None else peel
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
-    grow = honest_split(len(y)) if honest else np.ones(len(y), dtype=bool)
-    if len(set(y[grow].tolist())) < 2:
-        grow = np.ones(len(y), dtype=bool)        # too few rows to split: grow on all
-    score = ~grow if (~grow).any() else grow      # the rows that score the leaves
+    grow, score = honest_rows(y, honest)          # score: the rows that score the leaves
     best = None
     tried = []
     cache = FeatureCache(score=X[score], mc=mc_X, grow=X[grow])
@@ -626,10 +636,7 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
     mc = np.asarray(mc_X, dtype=np.float64)
-    grow = honest_split(len(y)) if honest else np.ones(len(y), dtype=bool)
-    if len(set(y[grow].tolist())) < 2:
-        grow = np.ones(len(y), dtype=bool)        # too few rows to split: grow on all
-    score = ~grow if (~grow).any() else grow
+    grow, score = honest_rows(y, honest)
     for td_at in feature_variants(touchdown_at):
         model = empty_model(limits_int, target, td_at, BOOST_MIN_DRAWS)
         if variant_fits(td_at, model):
@@ -661,7 +668,10 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
     if order.size:
         cn, ck = np.cumsum(n[order]), np.cumsum(k[order])
         p = (ck + 1.0) / (cn + 2.0)
-        passing = np.flatnonzero([_passes(float(v), n_cert, target, alpha) for v in p])
+        # _passes for every prefix at once: the failures its predicted
+        # precision leaves among n_cert draws, against the most that pass
+        fails = n_cert - np.floor(n_cert * p).astype(np.int64)
+        passing = np.flatnonzero(fails <= max_failures([n_cert], target, alpha)[0])
         j0 = int(passing[-1]) + 1 if passing.size else 0
         reach = np.flatnonzero(p >= target)
         j = max(j0, int(reach[-1]) + 1 if reach.size else 0, 1)

@@ -720,8 +720,8 @@ class SafeBoxes:
 
 
 def empty_model(limits_int, target: float = DEFAULT_PRECISION,
-                touchdown_at: tuple | None = None, min_samples_leaf: int = DEFAULT_MIN_LEAF,
-                failure_weight: float = 1.0) -> SafeBoxes:
+                touchdown_at: tuple | None = None,
+                min_samples_leaf: int = DEFAULT_MIN_LEAF) -> SafeBoxes:
     """A box model without boxes over ``limits_int`` (integer units) and the
     features that ``touchdown_at`` asks for (as in :func:`fit_safe_boxes`:
     each derived feature only when it cannot overflow clingo's integers)."""
@@ -748,8 +748,7 @@ def empty_model(limits_int, target: float = DEFAULT_PRECISION,
     return SafeBoxes(limits=limits_int.tolist(), boxes=[],
                      train_n=[], train_desired=[], score_permille=[],
                      threshold_permille=None, target=float(target),
-                     min_samples_leaf=int(min_samples_leaf), touchdown=td,
-                     failure_weight=float(failure_weight))
+                     min_samples_leaf=int(min_samples_leaf), touchdown=td)
 
 
 def model_root(model: SafeBoxes) -> np.ndarray:
