@@ -320,7 +320,7 @@ def one_run(args):
                               leaf_sizes=(10, 50), mc_draws=3000,
                               certify_on_exploration=wrong)
     big = _oracle(variant)
-    allowed = o.allows(big[0])
+    allowed = o.allows(big[0], _oracle_features(o.model, variant))
     if not allowed.any():
         return None, 0.0
     known = big[1] >= TARGET
@@ -328,14 +328,27 @@ def one_run(args):
 
 
 _ORACLE = {}
+ORACLE_STATES = 50000
+"""States of the oracle: a region certified at 0.99 that holds a quarter
+of them has its true precision measured to within about 1e-4 (one
+standard error)."""
 
 
 def _oracle(variant):
     """States of the sampler (not those of any run) and their true success."""
     if variant not in _ORACLE:
-        Xi = np.rint(sample(100000, 123456) * 1000).astype(np.int64)
+        Xi = np.rint(sample(ORACLE_STATES, 123456) * 1000).astype(np.int64)
         _ORACLE[variant] = (Xi, p_success(Xi, variant))
     return _ORACLE[variant]
+
+
+def _oracle_features(model, variant):
+    """The oracle's states as ``model``'s boxes read them, computed once
+    per feature set."""
+    key = (variant, model.feature_key)
+    if key not in _ORACLE:
+        _ORACLE[key] = model.features(_oracle(variant)[0])
+    return _ORACLE[key]
 
 
 @pytest.fixture(scope="module")

@@ -32,6 +32,7 @@ features those of :meth:`SafeBoxes.features`.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -248,13 +249,26 @@ def fit_beta_binomial(k, n) -> tuple[float, float]:
     The grid has 60 means from 1 - 10^-3 to 0.5 (geometric in 1 - mean)
     and 40 strengths a + b from 2 to :data:`PRIOR_MAX_STRENGTH`."""
     from scipy.special import betaln
-    k, n = np.asarray(k, dtype=float), np.asarray(n, dtype=float)
+    A, B, norm = _prior_grid()
+    # boxes with equal counts add equal terms: each distinct pair once
+    pairs, times = np.unique(np.column_stack([np.asarray(k, dtype=float),
+                                              np.asarray(n, dtype=float)]),
+                             axis=0, return_counts=True)
+    k, n = pairs[:, 0], pairs[:, 1]
+    ll = ((betaln(k + A, n - k + B) - norm) * times).sum(axis=2)
+    i, j = np.unravel_index(np.argmax(ll), ll.shape)
+    return float(A[i, j, 0]), float(B[i, j, 0])
+
+
+@functools.lru_cache(maxsize=1)
+def _prior_grid():
+    """:func:`fit_beta_binomial`'s grid: (60, 40, 1) pseudo-counts A and B
+    and their log Beta function."""
+    from scipy.special import betaln
     mean = 1.0 - np.geomspace(1e-3, 0.5, 60)[:, None, None]
     strength = np.geomspace(2.0, PRIOR_MAX_STRENGTH, 40)[None, :, None]
     A, B = mean * strength, (1.0 - mean) * strength
-    ll = (betaln(k + A, n - k + B) - betaln(A, B)).sum(axis=2)
-    i, j = np.unravel_index(np.argmax(ll), ll.shape)
-    return float(A[i, j, 0]), float(B[i, j, 0])
+    return A, B, betaln(A, B)
 
 
 def grown_pure(n_grow, k_grow) -> np.ndarray:
@@ -978,8 +992,10 @@ class Outcome:
         k = self.certification["prefix"]
         return (r > 0) & (r <= k)
 
-    def allows(self, X) -> np.ndarray:
-        box = self.model.box_of(X)
+    def allows(self, X, features=None) -> np.ndarray:
+        """(n,) bool: the integer states ``X`` that the certified boxes hold
+        (``features`` as for :meth:`SafeBoxes.box_of`)."""
+        box = self.model.box_of(X, features)
         c = self.certified
         return (box >= 0) & c[np.maximum(box, 0)]
 

@@ -554,15 +554,18 @@ class SafeBoxes:
         (``tree.apply``, the same integers: a split ``v <= t`` holds for an
         integer v exactly when ``v <= floor(t)``).  Otherwise every box is
         compared."""
-        F = (self.features(X) if features is None else features).astype(np.float64)
+        F = self.features(X) if features is None else features
         tree = getattr(self, "_tree", None)
         if not F.shape[0]:
             return np.zeros(0, dtype=np.int64)
         if tree is not None:
             root = np.asarray(self._root, dtype=np.float64)
             inside = np.all((F >= root[:, 0]) & (F <= root[:, 1]), axis=1)
-            leaf = self._leaf_index[tree.apply(np.where(inside[:, None], F, 0.0)
-                                               .astype(np.float32))]
+            G = F if inside.all() else np.where(inside[:, None], F, 0)
+            # float32 and C order, as the tree reads its input: its checks
+            # would only copy it again
+            G = np.ascontiguousarray(G, dtype=np.float32)
+            leaf = self._leaf_index[tree.apply(G, check_input=False)]
             out = np.where(inside, leaf, -1)
             # a leaf split into pieces (qsrsim.learn.certify.peel_region)
             for first, pieces in getattr(self, "_pieces", {}).items():
