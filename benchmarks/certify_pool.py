@@ -1,7 +1,7 @@
 """The certification procedure replayed on the oracle's labelled releases.
 
     python benchmarks/certify_pool.py SCENE [--oracle-dir bench/certify]
-        [--budget 6000] [--stages N1,N2,N3] [--reps 12] [--variants auto,extend]
+        [--budget 6000] [--stages N1,N2,N3] [--reps 12] [--variants auto,extend,auto@0]
 
 No physics: ``benchmarks/certify.py --oracle`` has already labelled 30000
 releases of the run's sampler for SCENE (``oracle-fit``, ``-threshold``
@@ -31,7 +31,14 @@ on data that no benchmark run has seen:
 * ``extend``: the trees' default, extended and predicted with the prior of
   :func:`qsrsim.learn.certify.box_prior`.
 
-Each variant prints its mean coverage and then every repetition's.
+A variant may end in ``@F`` (e.g. ``auto@0.98``): the boosted proposal's
+tail floor (:data:`qsrsim.learn.certify.BOOST_TAIL_FLOOR`) is then F, 0
+for none; without it, the default (the target).
+
+Each variant prints its mean coverage, the mean chance that ``run``'s
+check on 1000 fresh releases would fail (the binomial chance at each
+repetition's test precision and allowed share), and then every
+repetition's coverage.
 """
 
 from __future__ import annotations
@@ -102,6 +109,7 @@ def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
     return {"coverage": float((allowed & desired).sum() / max(desired.sum(), 1)),
             "precision": float(yt[allowed].mean()) if allowed.any() else None,
             "pieces": int((rank > 0).sum()), "short": bool(short),
+            "allowed_share": float(allowed.mean()),
             "proposer": pred.get("proposer", "trees")}
 
 
@@ -125,12 +133,24 @@ def main() -> None:
         if len(stages) != 3 or stages[0] < 1 or stages[1] < 0 or stages[2] < 1:
             ap.error(f"--stages {args.stages!r}: three integers N1 >= 1, N2 >= 0, N3 >= 1, "
                      "e.g. 2500,500,3000")
-    variants = args.variants.split(",")
-    unknown = [v for v in variants if v not in VARIANTS]
-    if unknown:
-        ap.error(f"--variants: unknown variant {unknown[0]!r} ({', '.join(VARIANTS)})")
+    variants = []
+    for v in args.variants.split(","):
+        name, _, floor = v.partition("@")
+        if name not in VARIANTS:
+            ap.error(f"--variants: unknown variant {name!r} ({', '.join(VARIANTS)})")
+        try:
+            floor = float(floor) if floor else None
+        except ValueError:
+            floor = -1.0
+        if floor is not None and not 0.0 <= floor <= 1.0:
+            ap.error(f"--variants: {v!r}: the floor after @ is a number in [0, 1]")
+        variants.append((v, name, floor))
     data = load(args.scene, args.oracle_dir)
-    for variant in variants:
+    from scipy.stats import binom
+
+    from qsrsim.learn import certify as cert
+    for label, variant, floor in variants:
+        cert.BOOST_TAIL_FLOOR = floor
         out = [one(*data, args.budget, r, extend=variant != "plan", prior=variant != "flat",
                    stages=stages,
                    proposer=variant if variant in ("auto", "boosted") else "trees")
@@ -138,12 +158,23 @@ def main() -> None:
         cov = np.array([o["coverage"] for o in out])
         prec = [o["precision"] for o in out if o["precision"] is not None]
         split = "/".join(map(str, stages)) if stages else str(args.budget)
-        print(f"{args.scene} budget {split} {variant}: coverage mean {cov.mean():.3f} "
+        print(f"{args.scene} budget {split} {label}: coverage mean {cov.mean():.3f} "
               f"median {np.median(cov):.3f}, nothing certified in {int((cov == 0).sum())} of "
               f"{args.reps}, precision mean {np.mean(prec) if prec else float('nan'):.4f}, "
               f"pieces {np.mean([o['pieces'] for o in out]):.1f}, short "
               f"{sum(o['short'] for o in out)}, boosted "
               f"{sum(o['proposer'] == 'boosted' for o in out)}", flush=True)
+        # chance that the run's check on 1000 fresh releases fails, at each
+        # repetition's test precision and allowed share
+        risk = []
+        for o in out:
+            if o["precision"] is None:
+                continue
+            n = int(round(1000 * o["allowed_share"]))
+            f = np.arange(n + 1)
+            up = np.array([cert.cp_upper(n - k, n) for k in f])
+            risk.append(float(binom.pmf(f, n, 1 - o["precision"])[up < 0.99].sum()))
+        print(f"    check fails with chance {np.mean(risk):.3f} (max {np.max(risk):.3f})")
         print("   ", " ".join(f"{c:.3f}" for c in cov), flush=True)
 
 

@@ -274,6 +274,34 @@ def test_boosted_boxes_tile_the_limits_and_follow_the_score():
     assert C.region_digest(sb, rank) == C.region_digest(sb2, rank2)
 
 
+def test_boosted_region_extends_only_over_boxes_scored_at_the_target(monkeypatch):
+    # success falls from 0.9995 at x < 0 to 0.7995 at x = 500 mm: past the
+    # prefix predicted to pass, the held-out rows of the union still reach
+    # the target over boxes scored below it
+    rng = np.random.default_rng(2)
+    X = rng.integers(LIM[:, 0], LIM[:, 1] + 1, size=(3000, 12))
+    y = (rng.random(3000) < np.where(X[:, 0] < 0, 0.9995, 0.9995 - 0.2 * X[:, 0] / 500)) \
+        .astype(int)
+    mc = np.rint(sample(4000, 2) * 1000).astype(np.int64)
+
+    def region(floor):
+        monkeypatch.setattr(C, "BOOST_TAIL_FLOOR", floor)
+        sb, rank, pred = C.propose_boosted(X, y, LIM, mc, 1500, 0.99)
+        order = C.Region(sb, rank).order
+        return order, np.asarray(pred["box_score"])[order], pred
+
+    order0, score0, pred0 = region(0.0)              # no floor: the union alone decides
+    order, score, pred = region(None)                # the default: the target
+    j0 = pred["planned_boxes"]
+    assert pred["tail_floor"] == 0.99 and pred0["tail_floor"] == 0.0
+    assert j0 == pred0["planned_boxes"] > 0
+    assert (score0[j0:] < 0.99).any()                # the union's rule takes boxes below it
+    assert np.array_equal(order, order0[:len(order)])  # the same order, cut shorter
+    assert len(order) < len(order0)
+    assert (score[j0:] >= 0.99).all()                # after the planned pass: the floor
+    assert (np.diff(score0) <= 1e-12).all()          # boxes in the order of their score
+
+
 def test_auto_falls_back_to_the_trees_when_boosting_predicts_no_pass():
     mc = np.rint(sample(3000, 2) * 1000).astype(np.int64)
     X, y = _boosted_world(1500, 1)

@@ -604,6 +604,10 @@ BOOST_MIN_DRAWS = 20
 """Fewest of the sampler's mass draws in one box of :func:`propose_boosted`
 (1/1000 of the mass at :data:`MC_DRAWS`)."""
 
+BOOST_TAIL_FLOOR = None
+"""Lowest mean boosted score of a box that :func:`propose_boosted` adds
+after the prefix predicted to pass (None: the target; 0: no floor)."""
+
 START_SHARE = 0.5
 """:func:`propose_boosted`'s first prefix tested expects at least this
 share of the certification draws (:func:`start_prefix`)."""
@@ -637,7 +641,13 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
     prefix predicted to pass with all ``n_cert`` draws, or further, at the
     last prefix whose predicted precision still reaches the target: the
     test keeps the prefix before the first one that fails, so the boxes
-    after the predicted pass cost only the draws they take.  The first
+    after the predicted pass cost only the draws they take.  Those later
+    boxes are only the ones whose own mean score reaches
+    :data:`BOOST_TAIL_FLOOR` (the target): the union's precision is what
+    the test certifies, and a box far below it, at the end of a passing
+    prefix, would be allowed on the strength of the boxes before it (on
+    the ball with uncertainty, boxes scored 0.97-0.99 held 7 failures in
+    29 fresh releases).  The first
     prefix tested expects :data:`START_SHARE` of the draws, so that one
     early failure among a few hundred draws does not end the test.
     Nothing of the certification is read.  Returns ``(model, rank,
@@ -679,6 +689,7 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
     rank = np.zeros(len(model.boxes), dtype=np.int64)
     j0 = j = 0
     p = np.zeros(0)
+    floor = float(target if BOOST_TAIL_FLOOR is None else BOOST_TAIL_FLOOR)
     if order.size:
         cn, ck = np.cumsum(n[order]), np.cumsum(k[order])
         p = (ck + 1.0) / (cn + 2.0)
@@ -689,6 +700,10 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
         j0 = int(passing[-1]) + 1 if passing.size else 0
         reach = np.flatnonzero(p >= target)
         j = max(j0, int(reach[-1]) + 1 if reach.size else 0, 1)
+        # beyond the prefix predicted to pass, only boxes whose own mean
+        # score reaches the floor
+        above = int(np.sum(value[order] >= floor))
+        j = max(j0, min(j, above), 1)
         rank[order[:j]] = np.arange(1, j + 1)
     m = mass[order[:j]]
     start = start_prefix(m, n_cert, target, alpha, share=START_SHARE)
@@ -706,6 +721,7 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
                   "region_boxes": int(j), "planned_boxes": int(j0),
                   "expected_certified_mass": None, "prior": {},
                   "box_mass": [round(float(v), 6) for v in mass],
+                  "box_score": [round(float(v), 6) for v in value], "tail_floor": float(floor),
                   "mass": float(m.sum()), "predicted_precision": prec,
                   "exploration": int(len(y)), "candidates": tried, "source": source}
     return model, rank, prediction
