@@ -38,6 +38,7 @@
 #defined safe_certified/8.
 #defined box_rank/5.
 #defined box_certification/6.
+#defined safe_feature_limit/6.
 
 %*! certified_model(A,O1,O2)
 The results of A, O1, O2 were certified inside a candidate region: the
@@ -65,11 +66,49 @@ The value of P in candidate K lies outside the step-2 limits.
 outside_limits(K,A,O1,O2,P) :- value(K,A,O1,O2,P,V), safe_limit(A,O1,O2,P,Lo,_), V < Lo.
 outside_limits(K,A,O1,O2,P) :- value(K,A,O1,O2,P,V), safe_limit(A,O1,O2,P,_,Hi), V > Hi.
 
-%*! outside_box(K,A,O1,O2,B)
-Candidate K lies outside box B (some parameter is outside its interval).
+%*! feature_range(A,O1,O2,F,Lo,Hi)
+The range of feature F: the step-2 limits of a parameter, or the range
+of a touchdown feature.
 *%
-outside_box(K,A,O1,O2,B) :- feature_value(K,A,O1,O2,P,V), box(A,O1,O2,B,P,Lo,_), V < Lo.
-outside_box(K,A,O1,O2,B) :- feature_value(K,A,O1,O2,P,V), box(A,O1,O2,B,P,_,Hi), V > Hi.
+feature_range(A,O1,O2,P,Lo,Hi) :- safe_limit(A,O1,O2,P,Lo,Hi).
+feature_range(A,O1,O2,F,Lo,Hi) :- safe_feature_limit(A,O1,O2,F,Lo,Hi).
+
+%*! tight_lo(A,O1,O2,B,F,Lo)
+Box B's lower end Lo for feature F cuts into F's range, or F has no range.
+A box clipped to the limits leaves most features at their range: such an
+end can only exclude a value outside the range, so it is compared with
+those values only (see outside_box), which keeps the grounding to the
+cuts the boxes make.
+*%
+tight_lo(A,O1,O2,B,P,Lo) :- box(A,O1,O2,B,P,Lo,_), feature_range(A,O1,O2,P,L,_), Lo > L.
+tight_lo(A,O1,O2,B,P,Lo) :- box(A,O1,O2,B,P,Lo,_), not feature_range(A,O1,O2,P,_,_).
+
+%*! tight_hi(A,O1,O2,B,F,Hi)
+Box B's upper end Hi for feature F cuts into F's range, or F has no range.
+*%
+tight_hi(A,O1,O2,B,P,Hi) :- box(A,O1,O2,B,P,_,Hi), feature_range(A,O1,O2,P,_,H), Hi < H.
+tight_hi(A,O1,O2,B,P,Hi) :- box(A,O1,O2,B,P,_,Hi), not feature_range(A,O1,O2,P,_,_).
+
+%*! below_range(K,A,O1,O2,F,V)
+Candidate K's value V of feature F lies below F's range.
+*%
+below_range(K,A,O1,O2,P,V) :- feature_value(K,A,O1,O2,P,V), feature_range(A,O1,O2,P,L,_), V < L.
+
+%*! above_range(K,A,O1,O2,F,V)
+Candidate K's value V of feature F lies above F's range.
+*%
+above_range(K,A,O1,O2,P,V) :- feature_value(K,A,O1,O2,P,V), feature_range(A,O1,O2,P,_,H), V > H.
+
+%*! outside_box(K,A,O1,O2,B)
+Candidate K lies outside box B (some value of a feature is outside B's
+interval for it).  The same as comparing every value with every end: an
+end that is not tight lies at or beyond the range, so only a value
+beyond the range can fall outside it.
+*%
+outside_box(K,A,O1,O2,B) :- tight_lo(A,O1,O2,B,P,Lo), feature_value(K,A,O1,O2,P,V), V < Lo.
+outside_box(K,A,O1,O2,B) :- tight_hi(A,O1,O2,B,P,Hi), feature_value(K,A,O1,O2,P,V), V > Hi.
+outside_box(K,A,O1,O2,B) :- below_range(K,A,O1,O2,P,V), box(A,O1,O2,B,P,Lo,_), V < Lo.
+outside_box(K,A,O1,O2,B) :- above_range(K,A,O1,O2,P,V), box(A,O1,O2,B,P,_,Hi), V > Hi.
 
 %*! in_box(K,A,O1,O2,B)
 Candidate K lies in box B.

@@ -350,3 +350,68 @@ def test_calibration_aims_at_half_the_failure_rate(results):
     Xc, yc = world(3000, 2)
     loose = fit_safe_boxes(X, y, LIM_INT, Xc, yc, target=0.98)
     assert loose.calibration["allowed"] >= cal["allowed"]
+
+
+# ----------------------------------------------------------------------
+# outside_box/5 grounds only the ends that cut into a feature's range:
+# it must decide as comparing every value with every end
+
+BOX_FEATURES = ("x", "y", "td_x", "wild")     # wild: a feature with no range
+BOX_RANGES = {"x": (-100, 100), "y": (0, 50), "td_x": (-30, 30)}
+
+
+@st.composite
+def box_worlds(draw):
+    """Ranges (x, y as step-2 limits, td_x as a touchdown feature range),
+    boxes whose ends lie inside, at or beyond the ranges, and candidates
+    with values inside and outside, missing ones and second values."""
+    end = st.integers(-140, 140)
+    boxes = []
+    for _ in range(draw(st.integers(1, 5))):
+        box = {}
+        for f in BOX_FEATURES:
+            if draw(st.booleans()) or f not in BOX_RANGES:
+                lo, hi = BOX_RANGES.get(f, (-60, 60))
+                lo = draw(st.sampled_from([lo, lo - 5, lo + 7])) if draw(st.booleans()) \
+                    else draw(end)
+                hi = draw(st.sampled_from([hi, hi + 3, hi - 9])) if draw(st.booleans()) \
+                    else draw(end)
+                box[f] = (lo, hi)
+        boxes.append(box)
+    cands = []
+    for _ in range(draw(st.integers(1, 6))):
+        values = {}
+        for f in BOX_FEATURES:
+            k = draw(st.sampled_from([0, 1, 1, 1, 2]))
+            values[f] = draw(st.lists(end, min_size=k, max_size=k))
+        cands.append(values)
+    return boxes, cands
+
+
+def _naive_outside(box, values):
+    return any(v < box[f][0] or v > box[f][1] for f in box for v in values[f])
+
+
+@given(box_worlds())
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_outside_box_decides_as_every_value_against_every_end(world):
+    boxes, cands = world
+    a = "release,die,table"
+    facts = [f"safe_limit({a},{f},{lo},{hi})." for f, (lo, hi) in BOX_RANGES.items()
+             if f != "td_x"]
+    facts.append(f"safe_feature_limit({a},td_x,{BOX_RANGES['td_x'][0]},{BOX_RANGES['td_x'][1]}).")
+    for b, box in enumerate(boxes, 1):
+        facts.append(f"box_score({a},{b},0,0,0).")
+        facts += [f"box({a},{b},{f},{lo},{hi})." for f, (lo, hi) in box.items()]
+    for k, values in enumerate(cands):
+        facts.append(f"candidate({k},{a}).")
+        facts += [f"feature_value({k},{a},{f},{v})." for f, vs in values.items() for v in vs]
+    shown = solve([logic_file("safe_boxes.lp")], "\n".join(facts),
+                  extra_text="#show outside_box/5. #show in_box/5.")
+    got_out = {(s.arguments[0].number, s.arguments[4].number) for s in atoms(shown, "outside_box", 5)}
+    got_in = {(s.arguments[0].number, s.arguments[4].number) for s in atoms(shown, "in_box", 5)}
+    want_out = {(k, b) for k, values in enumerate(cands) for b, box in enumerate(boxes, 1)
+                if _naive_outside(box, values)}
+    every = {(k, b) for k in range(len(cands)) for b in range(1, len(boxes) + 1)}
+    assert got_out == want_out
+    assert got_in == every - want_out
