@@ -32,8 +32,8 @@ on data that no benchmark run has seen:
   :func:`qsrsim.learn.certify.box_prior`.
 
 A variant may end in ``@F`` (e.g. ``auto@0.98``): the boosted proposal's
-tail floor (:data:`qsrsim.learn.certify.BOOST_TAIL_FLOOR`) is then F, 0
-for none; without it, the default (the target).
+tail floor (``tail_floor`` of :func:`qsrsim.learn.certify.propose`) is
+then F, 0 for none; without it, the default (the target).
 
 Each variant prints its mean coverage, the mean chance that ``run``'s
 check on 1000 fresh releases would fail (the binomial chance at each
@@ -73,9 +73,13 @@ def load(scene: str, oracle_dir: Path):
     return Xp, yp, Xt, yt, lim, scene_touchdown_at(load_scene(path), parts[0].meta)
 
 
+TARGET = 0.99
+"""The precision the replays certify, and the fresh check's target."""
+
+
 def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
-        target: float = 0.99, prior: bool = True, stages=None,
-        proposer: str = "auto") -> dict:
+        target: float = TARGET, prior: bool = True, stages=None,
+        proposer: str = "auto", tail_floor: float | None = None) -> dict:
     """One replay of the stages; its figures on the test releases."""
     from qsrsim.learn import certify as cert
     from qsrsim.pipeline.certify import plan_stages
@@ -97,7 +101,7 @@ def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
         ye = np.concatenate([ye, yA[n1:][inside][:n2]])
     sb, rank, pred = cert.propose(Xe, ye, lim, Xp[:cert.MC_DRAWS], n3, target,
                                   touchdown_at=td, extend=extend, prior=prior,
-                                  proposer=proposer)
+                                  proposer=proposer, tail_floor=tail_floor)
     region = cert.Region(sb, rank)
     inside = region.contains(XB)
     Xc, yc = XB[inside], yB[inside]
@@ -140,9 +144,9 @@ def main() -> None:
             ap.error(f"--variants: unknown variant {name!r} ({', '.join(VARIANTS)})")
         try:
             floor = float(floor) if floor else None
+            if floor is not None and not 0.0 <= floor <= 1.0:
+                raise ValueError
         except ValueError:
-            floor = -1.0
-        if floor is not None and not 0.0 <= floor <= 1.0:
             ap.error(f"--variants: {v!r}: the floor after @ is a number in [0, 1]")
         variants.append((v, name, floor))
     data = load(args.scene, args.oracle_dir)
@@ -150,9 +154,8 @@ def main() -> None:
 
     from qsrsim.learn import certify as cert
     for label, variant, floor in variants:
-        cert.BOOST_TAIL_FLOOR = floor
         out = [one(*data, args.budget, r, extend=variant != "plan", prior=variant != "flat",
-                   stages=stages,
+                   stages=stages, tail_floor=floor,
                    proposer=variant if variant in ("auto", "boosted") else "trees")
                for r in range(args.first, args.first + args.reps)]
         cov = np.array([o["coverage"] for o in out])
@@ -173,7 +176,7 @@ def main() -> None:
             n = int(round(1000 * o["allowed_share"]))
             f = np.arange(n + 1)
             up = np.array([cert.cp_upper(n - k, n) for k in f])
-            risk.append(float(binom.pmf(f, n, 1 - o["precision"])[up < 0.99].sum()))
+            risk.append(float(binom.pmf(f, n, 1 - o["precision"])[up < TARGET].sum()))
         print(f"    check fails with chance {np.mean(risk):.3f} (max {np.max(risk):.3f})")
         print("   ", " ".join(f"{c:.3f}" for c in cov), flush=True)
 

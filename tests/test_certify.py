@@ -274,7 +274,7 @@ def test_boosted_boxes_tile_the_limits_and_follow_the_score():
     assert C.region_digest(sb, rank) == C.region_digest(sb2, rank2)
 
 
-def test_boosted_region_extends_only_over_boxes_scored_at_the_target(monkeypatch):
+def test_boosted_region_extends_only_over_boxes_scored_at_the_target():
     # success falls from 0.9995 at x < 0 to 0.7995 at x = 500 mm: past the
     # prefix predicted to pass, the held-out rows of the union still reach
     # the target over boxes scored below it
@@ -285,8 +285,7 @@ def test_boosted_region_extends_only_over_boxes_scored_at_the_target(monkeypatch
     mc = np.rint(sample(4000, 2) * 1000).astype(np.int64)
 
     def region(floor):
-        monkeypatch.setattr(C, "BOOST_TAIL_FLOOR", floor)
-        sb, rank, pred = C.propose_boosted(X, y, LIM, mc, 1500, 0.99)
+        sb, rank, pred = C.propose_boosted(X, y, LIM, mc, 1500, 0.99, tail_floor=floor)
         order = C.Region(sb, rank).order
         return order, np.asarray(pred["box_score"])[order], pred
 

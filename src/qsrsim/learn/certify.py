@@ -465,7 +465,8 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
             alpha: float = ALPHA, touchdown_at=None, leaf_sizes=LEAF_SIZES,
             source: str = "", peel: float | None = None,
             honest: bool = True, extend: bool = True,
-            prior: bool = True, proposer: str = "auto") -> tuple[SafeBoxes, np.ndarray, dict]:
+            prior: bool = True, proposer: str = "auto",
+            tail_floor: float | None = None) -> tuple[SafeBoxes, np.ndarray, dict]:
     """The candidate region from exploration data alone.
 
     ``proposer``:
@@ -489,6 +490,9 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     n_cert : int
         Certification draws to come (they decide how large a region can
         pass).
+    tail_floor : float, optional
+        :func:`propose_boosted`'s floor for the boxes past the prefix
+        predicted to pass (default: the target).
 
     One tree per leaf size and feature set (:func:`qsrsim.learn.safe.
     fit_safe_boxes`) is grown on two thirds of the exploration rows
@@ -509,7 +513,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
         raise ValueError(f"proposer must be one of {PROPOSERS}, got {proposer!r}")
     if proposer in ("auto", "boosted"):
         out = propose_boosted(X, y, limits_int, mc_X, n_cert, target, alpha, touchdown_at,
-                              source=source, honest=honest)
+                              source=source, honest=honest, tail_floor=tail_floor)
         if proposer == "boosted" or out[2]["planned_boxes"] > 0:
             return out
         boosted = out[2]["candidates"]
@@ -604,10 +608,6 @@ BOOST_MIN_DRAWS = 20
 """Fewest of the sampler's mass draws in one box of :func:`propose_boosted`
 (1/1000 of the mass at :data:`MC_DRAWS`)."""
 
-BOOST_TAIL_FLOOR = None
-"""Lowest mean boosted score of a box that :func:`propose_boosted` adds
-after the prefix predicted to pass (None: the target; 0: no floor)."""
-
 START_SHARE = 0.5
 """:func:`propose_boosted`'s first prefix tested expects at least this
 share of the certification draws (:func:`start_prefix`)."""
@@ -615,8 +615,8 @@ share of the certification draws (:func:`start_prefix`)."""
 
 def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
                     alpha: float = ALPHA, touchdown_at=None, source: str = "",
-                    honest: bool = True,
-                    random_state: int = 0) -> tuple[SafeBoxes, np.ndarray, dict]:
+                    honest: bool = True, random_state: int = 0,
+                    tail_floor: float | None = None) -> tuple[SafeBoxes, np.ndarray, dict]:
     """The candidate region of a boosted model's score, cut into boxes.
 
     X : (n, 12) int, y : (n,) 0/1
@@ -642,13 +642,12 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
     last prefix whose predicted precision still reaches the target: the
     test keeps the prefix before the first one that fails, so the boxes
     after the predicted pass cost only the draws they take.  Those later
-    boxes are only the ones whose own mean score reaches
-    :data:`BOOST_TAIL_FLOOR` (the target): the union's precision is what
-    the test certifies, and a box far below it, at the end of a passing
-    prefix, would be allowed on the strength of the boxes before it (on
-    the ball with uncertainty, boxes scored 0.97-0.99 held 7 failures in
-    29 fresh releases).  The first
-    prefix tested expects :data:`START_SHARE` of the draws, so that one
+    boxes are only the ones whose own mean score reaches ``tail_floor``
+    (default None: the target; 0: no floor): the union's precision is
+    what the test certifies, and a box far below it, at the end of a
+    passing prefix, would be allowed on the strength of the boxes before
+    it (on the ball with uncertainty, boxes scored 0.97-0.99 held 7
+    failures in 29 fresh releases).  The first prefix tested expects :data:`START_SHARE` of the draws, so that one
     early failure among a few hundred draws does not end the test.
     Nothing of the certification is read.  Returns ``(model, rank,
     prediction)`` as :func:`propose` does.
@@ -689,7 +688,7 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
     rank = np.zeros(len(model.boxes), dtype=np.int64)
     j0 = j = 0
     p = np.zeros(0)
-    floor = float(target if BOOST_TAIL_FLOOR is None else BOOST_TAIL_FLOOR)
+    floor = float(target if tail_floor is None else tail_floor)
     if order.size:
         cn, ck = np.cumsum(n[order]), np.cumsum(k[order])
         p = (ck + 1.0) / (cn + 2.0)
@@ -698,12 +697,12 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
         fails = n_cert - np.floor(n_cert * p).astype(np.int64)
         passing = np.flatnonzero(fails <= max_failures([n_cert], target, alpha)[0])
         j0 = int(passing[-1]) + 1 if passing.size else 0
-        reach = np.flatnonzero(p >= target)
-        j = max(j0, int(reach[-1]) + 1 if reach.size else 0, 1)
-        # beyond the prefix predicted to pass, only boxes whose own mean
+        # past the prefix predicted to pass: on to the last prefix whose
+        # predicted precision reaches the target, over boxes whose own mean
         # score reaches the floor
+        reach = np.flatnonzero(p >= target)
         above = int(np.sum(value[order] >= floor))
-        j = max(j0, min(j, above), 1)
+        j = max(j0, min(int(reach[-1]) + 1 if reach.size else 0, above), 1)
         rank[order[:j]] = np.arange(1, j + 1)
     m = mass[order[:j]]
     start = start_prefix(m, n_cert, target, alpha, share=START_SHARE)
