@@ -364,3 +364,31 @@ def test_one_grammar_keeps_no_constants_between_domains():
         DomainParser()(without)               # pddl refuses the undeclared constant
     with pytest.raises(Exception):
         parse_domain_text(without)            # and so do we, after the first domain
+
+
+def test_the_grammar_cache_is_written_read_back_and_survives_damage(tmp_path, monkeypatch):
+    """Lark's analysis of the grammar is kept under $XDG_CACHE_HOME/qsrsim;
+    a grammar loaded from it parses as one built afresh, a damaged cache is
+    rebuilt, and a cache folder that cannot be made means no cache."""
+    from qsrsim.allow import pddl
+    text = (ROOT / "scenes" / "release.pddl").read_text()
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    cache = tmp_path / "cache" / "qsrsim" / "pddl-grammar.lark"
+    assert pddl.grammar_cache() == str(cache)
+    expected = DomainParser()(text)
+    try:
+        pddl._grammar.cache_clear()
+        assert pddl.parse_domain_text(text) == expected       # built, then saved
+        assert cache.stat().st_size > 1000
+        pddl._grammar.cache_clear()
+        assert pddl.parse_domain_text(text) == expected       # read from the cache
+        cache.write_bytes(cache.read_bytes()[:500])          # cut short
+        pddl._grammar.cache_clear()
+        assert pddl.parse_domain_text(text) == expected
+        (tmp_path / "file").write_text("")
+        monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "file"))
+        assert pddl.grammar_cache() is None
+        pddl._grammar.cache_clear()
+        assert pddl.parse_domain_text(text) == expected
+    finally:
+        pddl._grammar.cache_clear()

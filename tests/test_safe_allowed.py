@@ -415,3 +415,114 @@ def test_outside_box_decides_as_every_value_against_every_end(world):
     every = {(k, b) for k in range(len(cands)) for b in range(1, len(boxes) + 1)}
     assert got_out == want_out
     assert got_in == every - want_out
+
+
+# the search tree over the boxes (box_split/8, box_bucket/5) narrows which
+# boxes a candidate is compared with; a sound tree must give the same
+# in_box atoms, and any other one must be noticed (index_gap) and ignored
+
+WIDE = 10 ** 6     # the ends of a feature a box does not bound
+
+
+def _box_world_facts(boxes, cands, index_facts=()):
+    a = "release,die,table"
+    facts = [f"safe_limit({a},{f},{lo},{hi})." for f, (lo, hi) in BOX_RANGES.items()
+             if f != "td_x"]
+    facts.append(f"safe_feature_limit({a},td_x,{BOX_RANGES['td_x'][0]},{BOX_RANGES['td_x'][1]}).")
+    for b, box in enumerate(boxes, 1):
+        facts.append(f"box_score({a},{b},0,0,0).")
+        facts += [f"box({a},{b},{f},{lo},{hi})." for f, (lo, hi) in box.items()]
+    for k, values in enumerate(cands):
+        facts.append(f"candidate({k},{a}).")
+        facts += [f"feature_value({k},{a},{f},{v})." for f, vs in values.items() for v in vs]
+    facts += [f.replace("KEY", a) for f in index_facts]
+    return "\n".join(facts)
+
+
+def _in_box_atoms(boxes, cands, index_facts=()):
+    shown = solve([logic_file("safe_boxes.lp")], _box_world_facts(boxes, cands, index_facts),
+                  extra_text="#show in_box/5. #show index_gap/3. #show use_index/3.")
+    got = {(s.arguments[0].number, s.arguments[4].number) for s in atoms(shown, "in_box", 5)}
+    return got, bool(atoms(shown, "index_gap", 3)), bool(atoms(shown, "use_index", 3))
+
+
+def _naive_in(boxes, cands):
+    return {(k, b) for k, values in enumerate(cands) for b, box in enumerate(boxes, 1)
+            if not _naive_outside(box, values)}
+
+
+def _index_facts(boxes):
+    from qsrsim.learn.safe import box_index
+    B = np.array([[box.get(f, (-WIDE, WIDE)) for f in BOX_FEATURES] for box in boxes])
+    splits, buckets = box_index(B)
+    return ([f"box_split(KEY,{n},{BOX_FEATURES[f]},{c},{lo},{hi})." for n, f, c, lo, hi in splits]
+            + [f"box_bucket(KEY,{n},{b + 1})." for n, b in buckets])
+
+
+@given(box_worlds())
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_the_boxes_search_tree_gives_the_same_boxes_as_comparing_with_all(world):
+    boxes, cands = world
+    index = _index_facts(boxes)
+    got, gap, used = _in_box_atoms(boxes, cands, index)
+    assert not gap and used
+    assert got == _naive_in(boxes, cands)
+
+
+@st.composite
+def any_index(draw, n_boxes):
+    """A search tree as a user might write one: random cuts and children
+    (cycles, missing nodes) and leaves listing random boxes."""
+    facts = []
+    for n in range(1, draw(st.integers(1, 6)) + 1):
+        if draw(st.booleans()):
+            f = draw(st.sampled_from(BOX_FEATURES))
+            c = draw(st.integers(-140, 140))
+            left, right = draw(st.integers(1, 8)), draw(st.integers(1, 8))
+            facts.append(f"box_split(KEY,{n},{f},{c},{left},{right}).")
+        else:
+            for b in draw(st.sets(st.integers(1, n_boxes))):
+                facts.append(f"box_bucket(KEY,{n},{b}).")
+    return facts
+
+
+@given(st.data())
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_a_search_tree_that_misses_a_box_is_not_used(data):
+    boxes, cands = data.draw(box_worlds())
+    index = data.draw(any_index(len(boxes)))
+    got, gap, used = _in_box_atoms(boxes, cands, index)
+    assert got == _naive_in(boxes, cands)
+    assert used == (bool(index) and not gap)
+
+
+def test_a_search_tree_missing_one_listing_falls_back_to_every_box():
+    boxes = [{"x": (-100, 0)}, {"x": (1, 100)}]
+    cands = [{"x": [-50], "y": [10], "td_x": [0], "wild": []},
+             {"x": [50], "y": [10], "td_x": [0], "wild": []}]
+    sound = ["box_split(KEY,1,x,0,2,3).", "box_bucket(KEY,2,1).", "box_bucket(KEY,3,2)."]
+    assert _in_box_atoms(boxes, cands, sound) == ({(0, 1), (1, 2)}, False, True)
+    # box 2 reaches leaf 2 too if its lower end moves below the cut
+    boxes[1] = {"x": (-10, 100)}
+    got, gap, used = _in_box_atoms(boxes, cands, sound)
+    assert gap and not used
+    assert got == {(0, 1), (1, 2)} == _naive_in(boxes, cands)
+    cands[0]["x"] = [-5]               # now in both boxes: only every-box comparison sees it
+    assert _in_box_atoms(boxes, cands, sound)[0] == {(0, 1), (0, 2), (1, 2)}
+
+
+def test_the_results_carry_a_sound_search_tree_of_their_boxes():
+    from qsrsim.learn.safe import box_index
+    rng = np.random.default_rng(3)
+    X = uniform_mm(LIM, 3000, 5)
+    y = (np.abs(X[:, 0] - X[:, 0].mean()) < 40).astype(int) | (rng.random(3000) < 0.5)
+    sb = fit_safe_boxes(X, y, LIM_INT, X[:0], y[:0], min_samples_leaf=10)
+    assert len(sb.boxes) > 20
+    splits, buckets = box_index(sb.boxes)
+    text = sb.to_asp("release,die,table", PARAMETERS)
+    assert text.count("box_split(") == len(splits) > 0
+    assert text.count("box_bucket(") == len(buckets) >= len(sb.boxes)
+    # every box is listed; a leaf lists at most a few
+    assert {b for _, b in buckets} == set(range(len(sb.boxes)))
+    shown = solve([logic_file("safe_boxes.lp")], text, extra_text="#show index_gap/3. #show use_index/3.")
+    assert atoms(shown, "use_index", 3) and not atoms(shown, "index_gap", 3)

@@ -204,27 +204,43 @@ class OperatorEdit:
 
 
 @functools.cache
-def _grammar(start: str) -> Lark:
-    """The pddl package's LALR grammar for ``start`` (``domain`` or
-    ``problem``), built once per process.
+def _grammar() -> Lark:
+    """The pddl package's LALR grammar, for both start symbols (``domain``
+    and ``problem``), built once per process.
 
     ``pddl``'s own parser classes build it anew for every instance (about
-    0.2 s each), and their transformer keeps what it read (constants,
+    0.1 s each), and their transformer keeps what it read (constants,
     predicates) between texts, so one parser cannot safely be reused.  The
-    grammar holds no such state; each text gets a fresh transformer.
+    grammar holds no such state; each text gets a fresh transformer.  Lark
+    keeps its analysis of the grammar in :func:`grammar_cache` (a tenth of
+    the time to load; rebuilt when the grammar or lark changes, skipped
+    when that folder cannot be written).
     """
     return Lark(GRAMMAR_FILE.read_text(), parser="lalr", import_paths=[PARSERS_DIRECTORY],
-                start=start)
+                start=["domain", "problem"], cache=grammar_cache() or False)
+
+
+def grammar_cache() -> str | None:
+    """File for lark's cached grammar analysis: ``qsrsim/pddl-grammar.lark``
+    under ``$XDG_CACHE_HOME`` (default ``~/.cache``); None when the folder
+    cannot be made."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    folder = Path(base) / "qsrsim"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    return str(folder / "pddl-grammar.lark") if os.access(folder, os.W_OK) else None
 
 
 def parse_domain_text(text: str):
     """A :class:`pddl.core.Domain` from PDDL text (raises as lark and pddl do)."""
-    return DomainTransformer().transform(_grammar("domain").parse(text))
+    return DomainTransformer().transform(_grammar().parse(text, start="domain"))
 
 
 def parse_problem_text(text: str):
     """A :class:`pddl.core.Problem` from PDDL text (raises as lark and pddl do)."""
-    return ProblemTransformer().transform(_grammar("problem").parse(text))
+    return ProblemTransformer().transform(_grammar().parse(text, start="problem"))
 
 
 def _parse_domain(text: str, source: str):

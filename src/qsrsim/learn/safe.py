@@ -375,6 +375,68 @@ def tree_boxes(tree, limits_int: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(out_ids)[order], np.asarray(out_boxes)[order]
 
 
+INDEX_BUCKET = 2
+"""Boxes a leaf of :func:`box_index` may list before the index cuts it."""
+
+
+def box_index(boxes) -> tuple[list, list]:
+    """A search tree over axis-parallel integer boxes, for ``safe_boxes.lp``.
+
+    boxes : (m, f, 2) int
+        Per box, per feature, ``Lo .. Hi``.
+
+    Returns ``(splits, buckets)``: ``splits`` are ``(node, feature, cut,
+    left, right)`` (a value ``v <= cut`` of the feature goes to ``left``,
+    the others to ``right``; children are numbered above their parent,
+    the root is node 1), ``buckets`` are ``(node, box)`` pairs (0-based
+    box) of the leaves.  A box is listed in every leaf whose cell it
+    meets (one that a cut crosses goes down both sides), so a state's
+    descent ends in a leaf listing every box that may hold it; ASP checks
+    that (``index_gap``) and still compares the state with those boxes'
+    ends.  Each cut is the box end, over all features, that leaves the
+    larger side smallest (then the fewest boxes on both sides); a node
+    stops at :data:`INDEX_BUCKET` boxes or when no cut makes both sides
+    smaller.
+    """
+    B = np.asarray(boxes, dtype=np.int64)
+    splits, buckets = [], []
+    if B.size == 0:
+        return splits, buckets
+    count = [1]
+    stack = [(1, np.arange(len(B)))]
+    while stack:
+        node, ids = stack.pop()
+        best = None
+        if len(ids) > INDEX_BUCKET:
+            n = len(ids)
+            for f in range(B.shape[1]):
+                lo, hi = B[ids, f, 0], B[ids, f, 1]
+                # an empty interval (Lo > Hi) goes both ways, as box_at in
+                # safe_boxes.lp does
+                both = int(np.count_nonzero(lo > hi))
+                lo, hi = lo[lo <= hi], hi[lo <= hi]
+                cuts = np.unique(hi)[:-1]          # the largest end cuts nothing off
+                if not cuts.size:
+                    continue
+                left = both + np.searchsorted(np.sort(lo), cuts, side="right")
+                right = both + len(hi) - np.searchsorted(np.sort(hi), cuts, side="right")
+                key = np.maximum(left, right) * (2 * n + 1) + left + right
+                j = int(np.argmin(key))
+                if max(left[j], right[j]) < n and (best is None or key[j] < best[0]):
+                    best = (int(key[j]), f, int(cuts[j]))
+        if best is None:
+            buckets.extend((node, int(b)) for b in ids)
+            continue
+        _, f, cut = best
+        left_id, right_id = count[0] + 1, count[0] + 2
+        count[0] += 2
+        splits.append((node, f, cut, left_id, right_id))
+        empty = B[ids, f, 0] > B[ids, f, 1]
+        stack.append((right_id, ids[(B[ids, f, 1] > cut) | empty]))
+        stack.append((left_id, ids[(B[ids, f, 0] <= cut) | empty]))
+    return sorted(splits), sorted(buckets)
+
+
 def calibrate_threshold(scores: np.ndarray, y: np.ndarray, target: float):
     """The lowest score ``t`` with one-sided 95 % Wilson lower bound of the
     precision of ``{scores >= t}`` at least ``target``; ``None`` when none
@@ -719,6 +781,12 @@ class SafeBoxes:
                                  f"{int(c['box_desired'][b - 1])}).")
             lines.append(" ".join(f"box({key},{b},{p},{lo},{hi})."
                                   for p, (lo, hi) in zip(features, box)))
+        splits, buckets = box_index(self.boxes)
+        if splits or buckets:
+            lines.append("% the boxes' search tree (box_split/8, box_bucket/5)")
+            lines.extend(f"box_split({key},{n},{features[f]},{c},{lo},{hi})."
+                         for n, f, c, lo, hi in splits)
+            lines.extend(f"box_bucket({key},{n},{b + 1})." for n, b in buckets)
         return "\n".join(lines) + "\n"
 
 

@@ -31,8 +31,11 @@ MAX_REDRAWS = 100
 #: there in one grounding): a grounding has a fixed cost (parsing the
 #: vocabulary, the scene's own facts) of about a quarter of a 250-instance one
 CHUNK = 1000
-#: instances per task at least (the last tasks of a run)
-MIN_CHUNK = 25
+#: instances per task at least (the last tasks of a stage): each task pays
+#: a grounding's fixed part (some 12-14 ms on the die), so a stage of 1000
+#: on 2 workers takes 8 tasks instead of 12 (25 at least), and a worker
+#: waits at the end of a stage for at most one such task of the other
+MIN_CHUNK = 100
 
 
 @dataclass
@@ -206,9 +209,10 @@ def _guided_chunks(indices: list[int], workers: int) -> list[tuple[int, int]]:
     first (few groundings, each mostly instances), then smaller and
     smaller ones, so that the workers finish at about the same time.  Each
     task costs one grounding's fixed part (parsing the vocabulary and
-    grounding its scene rules, some 25 ms), so the halving (16 tasks for
-    3000 instances on 2 workers; a third gave 23) is a compromise between
-    that cost and the workers' idle time at the end.  The rows do not
+    grounding its scene rules, some 12-14 ms), so the halving (11 tasks
+    for 3000 instances on 2 workers; a third gave more) and the floor of
+    :data:`MIN_CHUNK` are a compromise between that cost and the workers'
+    idle time at the end.  The rows do not
     depend on the cut (a release does not depend on what its world
     simulated before).
     """
