@@ -44,6 +44,7 @@ Inputs are integers (the states of ``allowed``); the Python rule compares
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass, field
@@ -390,51 +391,58 @@ def box_index(boxes) -> tuple[list, list]:
     the others to ``right``; children are numbered above their parent,
     the root is node 1), ``buckets`` are ``(node, box)`` pairs (0-based
     box) of the leaves.  A box is listed in every leaf whose cell it
-    meets (one that a cut crosses goes down both sides), so a state's
-    descent ends in a leaf listing every box that may hold it; ASP checks
-    that (``index_gap``) and still compares the state with those boxes'
-    ends.  Each cut is the box end, over all features, that leaves the
-    larger side smallest (then the fewest boxes on both sides); a node
-    stops at :data:`INDEX_BUCKET` boxes or when no cut makes both sides
-    smaller.
+    meets (one that a cut crosses goes down both sides, and so does one
+    with an empty interval of the cut's feature), so a state's descent
+    ends in a leaf listing every box that may hold it; ASP checks that
+    (``index_gap``) and still compares the state with those boxes' ends.
+    Each cut is a box's upper end, over all features, that leaves the
+    larger side smallest (then the fewest boxes on both sides, then the
+    first feature, then the lowest cut); a node stops at
+    :data:`INDEX_BUCKET` boxes or when no cut makes both sides smaller.
+    The result depends on the boxes alone (:meth:`SafeBoxes.to_asp`
+    keeps it per box list).
     """
     B = np.asarray(boxes, dtype=np.int64)
     splits, buckets = [], []
     if B.size == 0:
         return splits, buckets
-    count = [1]
+    last = 1
     stack = [(1, np.arange(len(B)))]
     while stack:
         node, ids = stack.pop()
+        n = len(ids)
         best = None
-        if len(ids) > INDEX_BUCKET:
-            n = len(ids)
-            for f in range(B.shape[1]):
-                lo, hi = B[ids, f, 0], B[ids, f, 1]
-                # an empty interval (Lo > Hi) goes both ways, as box_at in
-                # safe_boxes.lp does
-                both = int(np.count_nonzero(lo > hi))
-                lo, hi = lo[lo <= hi], hi[lo <= hi]
-                cuts = np.unique(hi)[:-1]          # the largest end cuts nothing off
-                if not cuts.size:
-                    continue
-                left = both + np.searchsorted(np.sort(lo), cuts, side="right")
-                right = both + len(hi) - np.searchsorted(np.sort(hi), cuts, side="right")
-                key = np.maximum(left, right) * (2 * n + 1) + left + right
-                j = int(np.argmin(key))
-                if max(left[j], right[j]) < n and (best is None or key[j] < best[0]):
-                    best = (int(key[j]), f, int(cuts[j]))
+        if n > INDEX_BUCKET:
+            lo, hi = B[ids, :, 0], B[ids, :, 1]               # (n, f)
+            ok = lo <= hi
+            both = np.count_nonzero(~ok, axis=0)              # (f,) go both ways
+            # the cut at box j's upper end of feature f: boxes on each side
+            left = ((lo[:, None, :] <= hi[None, :, :]) & ok[:, None, :]).sum(axis=0) + both
+            right = ((hi[:, None, :] > hi[None, :, :]) & ok[:, None, :]).sum(axis=0) + both
+            key = np.maximum(left, right) * (2 * n + 1) + left + right
+            usable = ok & (np.maximum(left, right) < n)
+            if usable.any():
+                key = np.where(usable, key, np.iinfo(np.int64).max)
+                j, f = np.argwhere(key == key.min()).T
+                first = f == f.min()
+                f, cut = int(f.min()), int(hi[j[first], f.min()].min())
+                best = (f, cut)
         if best is None:
             buckets.extend((node, int(b)) for b in ids)
             continue
-        _, f, cut = best
-        left_id, right_id = count[0] + 1, count[0] + 2
-        count[0] += 2
-        splits.append((node, f, cut, left_id, right_id))
+        f, cut = best
+        splits.append((node, f, cut, last + 1, last + 2))
         empty = B[ids, f, 0] > B[ids, f, 1]
-        stack.append((right_id, ids[(B[ids, f, 1] > cut) | empty]))
-        stack.append((left_id, ids[(B[ids, f, 0] <= cut) | empty]))
+        stack.append((last + 2, ids[(B[ids, f, 1] > cut) | empty]))
+        stack.append((last + 1, ids[(B[ids, f, 0] <= cut) | empty]))
+        last += 2
     return sorted(splits), sorted(buckets)
+
+
+@functools.lru_cache(maxsize=8)
+def _box_index_of(shape: tuple, data: bytes) -> tuple[list, list]:
+    """:func:`box_index` of boxes given as their int64 bytes (hashable)."""
+    return box_index(np.frombuffer(data, dtype=np.int64).reshape(shape))
 
 
 def calibrate_threshold(scores: np.ndarray, y: np.ndarray, target: float):
@@ -739,6 +747,12 @@ class SafeBoxes:
             raise ValueError(f"'safe.target' must be a number in (0, 1), got {sb.target!r}")
         return sb
 
+    def _index(self) -> tuple[list, list]:
+        """:func:`box_index` of the boxes (kept for the last few box lists:
+        a run writes and queries the same boxes several times)."""
+        boxes = np.ascontiguousarray(self.boxes, dtype=np.int64)
+        return _box_index_of(boxes.shape, boxes.tobytes())
+
     def to_asp(self, key: str, names) -> str:
         """Facts of ``logic/safe_boxes.lp`` (see there)."""
         lines = [f"% safe boxes: tree leaves (min_samples_leaf {self.min_samples_leaf}), "
@@ -781,7 +795,7 @@ class SafeBoxes:
                                  f"{int(c['box_desired'][b - 1])}).")
             lines.append(" ".join(f"box({key},{b},{p},{lo},{hi})."
                                   for p, (lo, hi) in zip(features, box)))
-        splits, buckets = box_index(self.boxes)
+        splits, buckets = self._index()
         if splits or buckets:
             lines.append("% the boxes' search tree (box_split/8, box_bucket/5)")
             lines.extend(f"box_split({key},{n},{features[f]},{c},{lo},{hi})."
