@@ -121,8 +121,8 @@ def test_final_row_count_is_checked_against_n(tmp_path, capsys, monkeypatch):
         return real(tables[1:] if len(tables) > 2 else tables, target)
 
     monkeypatch.setattr(label, "_sorted_concat", lose_a_part)
-    fails(capsys, ["label", DIE, "-n", "120", "--jobs", "1", "--no-progress", "-o", out],
-          must=["instances, not the 120 of -n 120", "nothing was replaced"])
+    fails(capsys, ["label", DIE, "-n", "250", "--jobs", "1", "--no-progress", "-o", out],
+          must=["instances, not the 250 of -n 250", "nothing was replaced"])
     assert not out.exists()
     assert (tmp_path / "x.parquet.parts").is_dir()   # kept for the rerun
 

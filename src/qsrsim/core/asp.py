@@ -14,7 +14,6 @@ from functools import lru_cache
 from pathlib import Path
 
 import clingo
-import clingo.ast
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.paths import logic_dir, logic_file
@@ -206,13 +205,7 @@ def solve(programs: Sequence[Path | str],
             path = Path(path)
             if not path.is_file():
                 raise InputError(f"{path}: no such ASP file")
-            parsed = _own_statements(path)
-            if parsed is None:
-                ctl.load(str(path))
-            else:
-                with clingo.ast.ProgramBuilder(ctl) as builder:
-                    for statement in parsed:
-                        builder.add(statement)
+            ctl.load(str(path))
         if isinstance(facts, str):
             if facts:
                 ctl.add("base", [], facts)
@@ -239,30 +232,6 @@ def solve(programs: Sequence[Path | str],
     if not result.satisfiable:
         raise InputError("ASP program has no answer set (inconsistent facts)")
     return sorted(shown) if sort else shown
-
-
-def _own_statements(path: Path) -> tuple | None:
-    """The parsed statements of one of qsrsim's own encodings (``logic/``),
-    read once per process (a labelling worker grounds the vocabulary for
-    every task: adding parsed statements takes about 2 ms of the 4-5 ms
-    that parsing its files again does).  None for any other file (a
-    user's file is loaded by clingo itself, which names its errors)."""
-    try:
-        path = path.resolve()
-        if not path.is_relative_to(logic_dir().resolve()):
-            return None
-        st = path.stat()
-    except OSError:
-        return None
-    return _parse_file(str(path), st.st_mtime_ns, st.st_size)
-
-
-@lru_cache(maxsize=64)
-def _parse_file(path: str, mtime_ns: int, size: int) -> tuple:
-    """clingo's AST of ``path`` (keyed by its modification time and size too)."""
-    out: list = []
-    clingo.ast.parse_files([path], out.append)
-    return tuple(out)
 
 
 def atoms(symbols: Iterable[clingo.Symbol], name: str, arity: int | None = None):
