@@ -388,14 +388,8 @@ def box_worlds(draw):
     return boxes, cands
 
 
-def _naive_outside(box, values):
-    return any(v < box[f][0] or v > box[f][1] for f in box for v in values[f])
-
-
-@given(box_worlds())
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-def test_outside_box_decides_as_every_value_against_every_end(world):
-    boxes, cands = world
+def _box_world_facts(boxes, cands, index_facts=()):
+    """The facts of a box world (``index_facts`` with ``KEY`` for the key)."""
     a = "release,die,table"
     facts = [f"safe_limit({a},{f},{lo},{hi})." for f, (lo, hi) in BOX_RANGES.items()
              if f != "td_x"]
@@ -406,7 +400,19 @@ def test_outside_box_decides_as_every_value_against_every_end(world):
     for k, values in enumerate(cands):
         facts.append(f"candidate({k},{a}).")
         facts += [f"feature_value({k},{a},{f},{v})." for f, vs in values.items() for v in vs]
-    shown = solve([logic_file("safe_boxes.lp")], "\n".join(facts),
+    facts += [f.replace("KEY", a) for f in index_facts]
+    return "\n".join(facts)
+
+
+def _naive_outside(box, values):
+    return any(v < box[f][0] or v > box[f][1] for f in box for v in values[f])
+
+
+@given(box_worlds())
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_outside_box_decides_as_every_value_against_every_end(world):
+    boxes, cands = world
+    shown = solve([logic_file("safe_boxes.lp")], _box_world_facts(boxes, cands),
                   extra_text="#show outside_box/5. #show in_box/5.")
     got_out = {(s.arguments[0].number, s.arguments[4].number) for s in atoms(shown, "outside_box", 5)}
     got_in = {(s.arguments[0].number, s.arguments[4].number) for s in atoms(shown, "in_box", 5)}
@@ -422,21 +428,6 @@ def test_outside_box_decides_as_every_value_against_every_end(world):
 # in_box atoms, and any other one must be noticed (index_gap) and ignored
 
 WIDE = 10 ** 6     # the ends of a feature a box does not bound
-
-
-def _box_world_facts(boxes, cands, index_facts=()):
-    a = "release,die,table"
-    facts = [f"safe_limit({a},{f},{lo},{hi})." for f, (lo, hi) in BOX_RANGES.items()
-             if f != "td_x"]
-    facts.append(f"safe_feature_limit({a},td_x,{BOX_RANGES['td_x'][0]},{BOX_RANGES['td_x'][1]}).")
-    for b, box in enumerate(boxes, 1):
-        facts.append(f"box_score({a},{b},0,0,0).")
-        facts += [f"box({a},{b},{f},{lo},{hi})." for f, (lo, hi) in box.items()]
-    for k, values in enumerate(cands):
-        facts.append(f"candidate({k},{a}).")
-        facts += [f"feature_value({k},{a},{f},{v})." for f, vs in values.items() for v in vs]
-    facts += [f.replace("KEY", a) for f in index_facts]
-    return "\n".join(facts)
 
 
 def _in_box_atoms(boxes, cands, index_facts=()):
