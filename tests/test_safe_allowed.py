@@ -512,8 +512,8 @@ def test_the_results_carry_a_sound_search_tree_of_their_boxes():
     splits, buckets = box_index(sb.boxes)
     text = sb.to_asp("release,die,table", PARAMETERS)
     assert text.count("box_split(") == len(splits) > 0
-    assert text.count("box_bucket(") == len(buckets) >= len(sb.boxes)
-    # every box is listed; a leaf lists at most a few
+    # a tree's leaves: each box in exactly one leaf of the search tree
+    assert text.count("box_bucket(") == len(buckets) == len(sb.boxes)
     assert {b for _, b in buckets} == set(range(len(sb.boxes)))
     shown = solve([logic_file("safe_boxes.lp")], text, extra_text="#show index_gap/3. #show use_index/3.")
     assert atoms(shown, "use_index", 3) and not atoms(shown, "index_gap", 3)

@@ -395,9 +395,10 @@ def box_index(boxes) -> tuple[list, list]:
     with an empty interval of the cut's feature), so a state's descent
     ends in a leaf listing every box that may hold it; ASP checks that
     (``index_gap``) and still compares the state with those boxes' ends.
-    Each cut is a box's upper end, over all features, that leaves the
-    larger side smallest (then the fewest boxes on both sides, then the
-    first feature, then the lowest cut); a node stops at
+    Each cut is a box's upper end, over all features, that crosses the
+    fewest boxes (the leaves of a tree always have one that crosses none,
+    so each box lands in one leaf), then leaves the larger side smallest,
+    then the first feature and the lowest cut; a node stops at
     :data:`INDEX_BUCKET` boxes or when no cut makes both sides smaller.
     The result depends on the boxes alone (:meth:`SafeBoxes.to_asp`
     keeps it per box list).
@@ -413,24 +414,27 @@ def box_index(boxes) -> tuple[list, list]:
         n = len(ids)
         best = None
         if n > INDEX_BUCKET:
-            lo, hi = B[ids, :, 0], B[ids, :, 1]               # (n, f)
-            ok = lo <= hi
-            both = np.count_nonzero(~ok, axis=0)              # (f,) go both ways
-            # the cut at box j's upper end of feature f: boxes on each side
-            left = ((lo[:, None, :] <= hi[None, :, :]) & ok[:, None, :]).sum(axis=0) + both
-            right = ((hi[:, None, :] > hi[None, :, :]) & ok[:, None, :]).sum(axis=0) + both
-            key = np.maximum(left, right) * (2 * n + 1) + left + right
-            usable = ok & (np.maximum(left, right) < n)
-            if usable.any():
-                key = np.where(usable, key, np.iinfo(np.int64).max)
-                j, f = np.argwhere(key == key.min()).T
-                first = f == f.min()
-                f, cut = int(f.min()), int(hi[j[first], f.min()].min())
-                best = (f, cut)
+            for f in range(B.shape[1]):
+                lo, hi = B[ids, f, 0], B[ids, f, 1]
+                ok = lo <= hi
+                both = n - int(np.count_nonzero(ok))         # empty: both ways
+                lo, hi = np.sort(lo[ok]), np.sort(hi[ok])
+                if not hi.size:
+                    continue
+                # the cut at each upper end: boxes on each side
+                left = both + np.searchsorted(lo, hi, side="right")
+                right = both + len(hi) - np.searchsorted(hi, hi, side="right")
+                # fewest boxes on both sides first (a tree's leaves always
+                # have a cut that crosses none), then the smaller larger side
+                key = (left + right - n) * (2 * n + 1) + np.maximum(left, right)
+                key[np.maximum(left, right) >= n] = np.iinfo(np.int64).max
+                j = int(np.argmin(key))                      # the lowest cut of the least key
+                if key[j] < np.iinfo(np.int64).max and (best is None or key[j] < best[0]):
+                    best = (int(key[j]), f, int(hi[j]))
         if best is None:
             buckets.extend((node, int(b)) for b in ids)
             continue
-        f, cut = best
+        _, f, cut = best
         splits.append((node, f, cut, last + 1, last + 2))
         empty = B[ids, f, 0] > B[ids, f, 1]
         stack.append((last + 2, ids[(B[ids, f, 1] > cut) | empty]))
