@@ -223,7 +223,7 @@ def _grammar() -> Lark:
 def grammar_cache() -> str | None:
     """File for lark's cached grammar analysis: ``qsrsim/pddl-grammar.lark``
     under ``$XDG_CACHE_HOME`` (default ``~/.cache``); None when the folder
-    cannot be made."""
+    cannot be made or written."""
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     folder = Path(base) / "qsrsim"
     try:

@@ -647,8 +647,9 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
     what the test certifies, and a box far below it, at the end of a
     passing prefix, would be allowed on the strength of the boxes before
     it (on the ball with uncertainty, boxes scored 0.97-0.99 held 7
-    failures in 29 fresh releases).  The first prefix tested expects :data:`START_SHARE` of the draws, so that one
-    early failure among a few hundred draws does not end the test.
+    failures in 29 fresh releases).  The first prefix tested expects
+    :data:`START_SHARE` of the draws, so that one early failure among a
+    few hundred draws does not end the test.
     Nothing of the certification is read.  Returns ``(model, rank,
     prediction)`` as :func:`propose` does.
     """

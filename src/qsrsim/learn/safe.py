@@ -802,8 +802,8 @@ class SafeBoxes:
         splits, buckets = self._index()
         if splits or buckets:
             lines.append("% the boxes' search tree (box_split/8, box_bucket/5)")
-            lines.extend(f"box_split({key},{n},{features[f]},{c},{lo},{hi})."
-                         for n, f, c, lo, hi in splits)
+            lines.extend(f"box_split({key},{n},{features[f]},{c},{left},{right})."
+                         for n, f, c, left, right in splits)
             lines.extend(f"box_bucket({key},{n},{b + 1})." for n, b in buckets)
         return "\n".join(lines) + "\n"
 

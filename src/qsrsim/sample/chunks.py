@@ -210,7 +210,7 @@ def _guided_chunks(indices: list[int], workers: int) -> list[tuple[int, int]]:
     smaller ones, so that the workers finish at about the same time.  Each
     task costs one grounding's fixed part (parsing the vocabulary and
     grounding its scene rules, some 12-14 ms), so the halving (11 tasks
-    for 3000 instances on 2 workers; a third gave more) and the floor of
+    for 3000 instances on 2 workers; a third would give 15) and the floor of
     :data:`MIN_CHUNK` are a compromise between that cost and the workers'
     idle time at the end.  The rows do not
     depend on the cut (a release does not depend on what its world
