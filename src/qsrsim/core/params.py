@@ -37,6 +37,11 @@ DEFAULT_LABEL_ASPECTS = ("p1", "p3")
 """Aspects compared with S_goal when labelling, unless a scene says otherwise
 (the paper's choice; ``default_label_aspect/1`` in logic/labels.lp)."""
 
+SAMPLER_VERSION = 2
+"""Version of the release sampler, part of every dataset's identity: 1 was
+the uniform sampler over the limits before the key existed, 2 adds datasets
+drawn inside a region by rejection, which record the region's digest."""
+
 BIN_MUL = 1.8
 """The paper's default binMul of N-Bins."""
 

@@ -40,10 +40,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from qsrsim.core.params import SAMPLER_VERSION
+from qsrsim.core.stats import ALPHA, Z_LOWER, cp_lower, cp_upper, wilson_interval
 from qsrsim.core.util import stream_seed
-from qsrsim.learn.safe import (LEAF_SIZES, SafeBoxes, empty_model, feature_variants,
-                               fit_safe_boxes, set_tree, variant_fits,
-                               wilson_interval, Z_LOWER)
+from qsrsim.learn.safe import (LEAF_SIZES, SafeBoxes, box_mask, empty_model, feature_variants,
+                               fit_safe_boxes, score_permille, set_tree, variant_fits)
 
 __all__ = ["ALPHA", "SAMPLER_VERSION", "cp_lower", "cp_upper", "draws_needed",
            "max_failures", "extend_region", "propose", "propose_boosted", "straddle_region",
@@ -51,17 +52,6 @@ __all__ = ["ALPHA", "SAMPLER_VERSION", "cp_lower", "cp_upper", "draws_needed",
            "fixed_sequence", "certify_boxes",
            "region_digest", "draw_in_region", "block_seed", "Region",
            "DEFAULT_SHARES", "split_budget", "nothing_certified_line"]
-
-ALPHA = 0.05
-"""Level of every certification: one-sided 95 % bounds."""
-
-SAMPLER_VERSION = 2
-"""Version of the release sampler (stored in every dataset's identity,
-``qsrsim.sample.label.SAMPLER_VERSION``).
-
-1: the uniform sampler of issue 11 (rows written before the key existed).
-2: the same rows over the limits, and datasets drawn inside a region by
-rejection (:func:`draw_in_region`), which record the region's digest."""
 
 DEFAULT_SHARES = (1 / 3, 1 / 6)
 """Shares of the budget for the uniform first round and the adaptive
@@ -80,29 +70,6 @@ simulation, but a region of tiny mass would spin forever)."""
 
 # ----------------------------------------------------------------------
 # exact binomial bounds
-
-def cp_lower(k, n, alpha: float = ALPHA) -> float:
-    """One-sided exact (Clopper-Pearson) lower bound of ``k / n`` at ``alpha``.
-
-    The largest p with P(Bin(n, p) >= k) <= alpha, i.e. the alpha quantile
-    of Beta(k, n - k + 1); 0 when ``k`` is 0 or ``n`` is 0.
-    """
-    from scipy.special import betaincinv
-    k, n = int(k), int(n)
-    if n <= 0 or k <= 0:
-        return 0.0
-    return float(betaincinv(k, n - k + 1, alpha))
-
-
-def cp_upper(k, n, alpha: float = ALPHA) -> float:
-    """One-sided exact (Clopper-Pearson) upper bound of ``k / n`` at ``alpha``
-    (1 when ``k == n`` or ``n`` is 0)."""
-    from scipy.special import betaincinv
-    k, n = int(k), int(n)
-    if n <= 0 or k >= n:
-        return 1.0
-    return float(betaincinv(k + 1, n - k, 1 - alpha))
-
 
 def draws_needed(target: float, alpha: float = ALPHA, failures: int = 0) -> int:
     """The least number of draws with ``failures`` failures whose
@@ -136,9 +103,7 @@ class Region:
 
     def contains(self, X) -> np.ndarray:
         """Mask of the integer states whose features lie in a ranked box."""
-        box = self.model.box_of(X)
-        r = np.asarray(self.rank)
-        return (box >= 0) & (r[np.maximum(box, 0)] > 0)
+        return box_mask(self.model.box_of(X), np.asarray(self.rank) > 0)
 
     @property
     def order(self) -> np.ndarray:
@@ -324,7 +289,7 @@ def _plan(n, k, mass, n_cert, target, alpha, a=1.0, b=1.0):
     mass that is predicted to pass (at least the first box).  Returns
     ``(order, j, predicted desired mass, predicted precision)``.
     """
-    lower, _ = wilson_interval(k, n, Z_LOWER)
+    lower, _ = wilson_interval(k, n, z=Z_LOWER)
     lower = np.where(n > 0, lower, 0.0)
     p = (k + a) / (n + a + b)
     live = np.flatnonzero((mass > 0) & (n > 0))
@@ -369,7 +334,6 @@ def max_failures(draws, target: float, alpha: float = ALPHA) -> np.ndarray:
     draws : (m,) int.  A bisection over the failures for all of them at
     once (the bound falls as the failures grow).
     """
-    from scipy.special import betaincinv
     d = np.asarray(draws, dtype=np.int64)
     lo = np.full(d.shape, -1, dtype=np.int64)        # known to pass (or -1)
     hi = d.copy()                                     # known to fail
@@ -379,8 +343,7 @@ def max_failures(draws, target: float, alpha: float = ALPHA) -> np.ndarray:
             return lo
         mid = (lo + hi) // 2
         k = d - mid
-        with np.errstate(all="ignore"):
-            ok = (k > 0) & (betaincinv(np.maximum(k, 1), d - k + 1, alpha) >= target)
+        ok = (k > 0) & (cp_lower(k, d, alpha) >= target)
         lo = np.where(open_ & ok, mid, lo)
         hi = np.where(open_ & ~ok, mid, hi)
 
@@ -565,9 +528,7 @@ def propose(X, y, limits_int, mc_X, n_cert: int, target: float,
     m = mass[Region(sb, rank).order]
     start = start_prefix(m, n_cert, target, alpha)
     sb.train_n, sb.train_desired = n.tolist(), k.tolist()
-    lower, _ = wilson_interval(k, n)
-    sb.score_permille = np.floor(np.where(n > 0, lower, 0.0) * 1000 + 1e-9) \
-        .astype(int).tolist()
+    sb.score_permille = score_permille(k, n)
     sb.target = float(target)
     sb.threshold_permille = None
     prediction = {"proposer": "trees", "start": start, "start_share": 0.0,
@@ -708,9 +669,7 @@ def propose_boosted(X, y, limits_int, mc_X, n_cert: int, target: float,
     m = mass[order[:j]]
     start = start_prefix(m, n_cert, target, alpha, share=START_SHARE)
     model.train_n, model.train_desired = n.astype(int).tolist(), k.astype(int).tolist()
-    lower, _ = wilson_interval(k, n)
-    model.score_permille = np.floor(np.where(n > 0, lower, 0.0) * 1000 + 1e-9) \
-        .astype(int).tolist()
+    model.score_permille = score_permille(k, n)
     prec = float(p[j - 1]) if j else 0.0
     planned = float(np.sum(m[:j0]) * p[j0 - 1]) if j0 else 0.0
     tried = [{"proposer": "boosted", "features": list(model.derived),
@@ -811,7 +770,7 @@ def order_pieces(rank, n, k, mass) -> np.ndarray:
     idx = np.flatnonzero(rank > 0)
     if idx.size:
         n, k = np.asarray(n)[idx], np.asarray(k)[idx]
-        lower, _ = wilson_interval(k, n, Z_LOWER)
+        lower, _ = wilson_interval(k, n, z=Z_LOWER)
         lower = np.where(n > 0, lower, 0.0)
         order = idx[np.lexsort((rank[idx], -np.asarray(mass)[idx], -lower))]
         rank[order] = np.arange(1, idx.size + 1)
@@ -852,7 +811,7 @@ def straddle_region(X, y, limits_int, target: float, touchdown_at=None,
     cache = FeatureCache(all=X)
     for sb in _trees(X, y, limits_int, touchdown_at, leaf_sizes):
         n, k = sb.counts(X, y, cache(sb, "all"))
-        _, upper = wilson_interval(k, n, Z_LOWER)
+        _, upper = wilson_interval(k, n, z=Z_LOWER)
         keep = (n > 0) & (np.asarray(upper) >= target)
         score = int(k[keep].sum())
         if score and (best is None or score > best[0]):
@@ -1011,9 +970,7 @@ class Outcome:
     def allows(self, X, features=None) -> np.ndarray:
         """(n,) bool: the integer states ``X`` that the certified boxes hold
         (``features`` as for :meth:`SafeBoxes.box_of`)."""
-        box = self.model.box_of(X, features)
-        c = self.certified
-        return (box >= 0) & c[np.maximum(box, 0)]
+        return box_mask(self.model.box_of(X, features), self.certified)
 
 
 def explore_and_certify(sample, label, limits_int, budget: int, seed: int, target: float,

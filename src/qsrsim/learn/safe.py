@@ -51,6 +51,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from qsrsim.core.stats import Z95, Z_LOWER, wilson_interval  # noqa: F401 (re-exported)
+
 __all__ = ["SafeBoxes", "wilson_interval", "fit_safe_boxes", "calibrate_threshold",
            "calibration_aim", "touchdown", "touchdown_fits", "TOUCHDOWN_FEATURES",
            "MARGIN_FEATURE", "CLEAR_FEATURE", "outline_edges", "outline_centre",
@@ -316,32 +318,18 @@ def touchdown_fits(limits_int, height: int, gravity: int):
             [int(td[:, 1].min()), int(td[:, 1].max())]]
 
 
-Z95 = 1.959963984540054
-"""Two-sided 95 % normal quantile: the Wilson intervals reported."""
+def score_permille(k, n) -> list[int]:
+    """Each box's score: the Wilson 95 % lower bound of its desired share
+    ``k / n`` in permille, rounded down (0 for a box without rows)."""
+    lower, _ = wilson_interval(k, n)
+    return np.floor(np.where(np.asarray(n) > 0, lower, 0.0) * 1000 + 1e-9).astype(int).tolist()
 
-Z_LOWER = 1.6448536269514722
-"""One-sided 95 % normal quantile: the lower confidence bound that the
-calibration compares with the target precision."""
 
-
-def wilson_interval(k, n, z: float = Z95):
-    """Wilson score interval of ``k`` successes in ``n`` trials (arrays allowed).
-
-    Returns ``(lower, upper)``; ``(0, 1)`` where ``n`` is 0.  The same as
-    ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``.
-    """
-    k = np.asarray(k, dtype=float)
-    n = np.asarray(n, dtype=float)
-    safe_n = np.where(n > 0, n, 1.0)
-    p = k / safe_n
-    denom = 1.0 + z * z / safe_n
-    centre = (p + z * z / (2 * safe_n)) / denom
-    half = z * np.sqrt(np.maximum(p * (1 - p) / safe_n + z * z / (4 * safe_n ** 2), 0)) / denom
-    lower = np.where(n > 0, np.clip(centre - half, 0.0, 1.0), 0.0)
-    upper = np.where(n > 0, np.clip(centre + half, 0.0, 1.0), 1.0)
-    if lower.ndim == 0:
-        return float(lower), float(upper)
-    return lower, upper
+def box_mask(box, flags) -> np.ndarray:
+    """(n,) bool: the states whose box (``box``, -1 for none, as
+    :meth:`SafeBoxes.box_of` gives) is one that ``flags`` marks."""
+    box = np.asarray(box)
+    return (box >= 0) & np.asarray(flags, dtype=bool)[np.maximum(box, 0)]
 
 
 def int_limits(limits) -> np.ndarray:
@@ -463,7 +451,7 @@ def calibrate_threshold(scores: np.ndarray, y: np.ndarray, target: float):
     s, yy = scores[order], (y[order] == 1)
     k = np.cumsum(yy)
     n = np.arange(1, len(s) + 1)
-    lower, _ = wilson_interval(k, n, Z_LOWER)
+    lower, _ = wilson_interval(k, n, z=Z_LOWER)
     # a threshold can only cut between two different scores
     last_of_level = np.r_[s[1:] != s[:-1], True] & np.isfinite(s)
     ok = np.flatnonzero(last_of_level & (lower >= target))
@@ -679,9 +667,7 @@ class SafeBoxes:
 
     def predict(self, X) -> np.ndarray:
         """1 where the integer state lies in a safe box, else 0."""
-        box = self.box_of(X)
-        safe = self.safe
-        return np.where(box >= 0, safe[np.maximum(box, 0)] & (box >= 0), False).astype(int)
+        return box_mask(self.box_of(X), self.safe).astype(int)
 
     # ----------------------------------------------------------- storage
     def to_dict(self) -> dict:
@@ -892,10 +878,9 @@ def fit_safe_boxes(X, y, limits_int, X_cal, y_cal, target: float = DEFAULT_PRECI
     set_tree(model, tree)
     # counts from the integer boxes themselves (the rule that ASP applies)
     n, k = model.counts(X, y, F)
-    lower, _ = wilson_interval(k, n)
     model.train_n = n.astype(int).tolist()
     model.train_desired = k.astype(int).tolist()
-    model.score_permille = np.floor(np.asarray(lower) * 1000 + 1e-9).astype(int).tolist()
+    model.score_permille = score_permille(k, n)
     cal_box = model.box_of(X_cal)
     scores = np.where(cal_box >= 0,
                       np.asarray(model.score_permille, dtype=float)[np.maximum(cal_box, 0)],

@@ -26,6 +26,7 @@ import numpy as np
 import pyarrow as pa
 
 from qsrsim import __version__
+from qsrsim.core.params import SAMPLER_VERSION
 from qsrsim.core.errors import InputError
 from qsrsim.core.executor import Executor, LocalExecutor, check_jobs
 from qsrsim.core.params import UNIT_SCALE
@@ -42,9 +43,6 @@ from qsrsim.sample.uncertainty import draw_factors, factor_names
 from qsrsim.sample.worker import SceneRef, scene_ref
 from qsrsim.world.scene import Scene
 
-#: version of the release sampler, part of every dataset's identity (see
-#: :data:`qsrsim.learn.certify.SAMPLER_VERSION`)
-SAMPLER_VERSION = 2
 #: instances per clingo grounding and per part file
 BATCH = 500
 #: the most instances one dataset may hold (-n): the sampled states alone
