@@ -132,7 +132,10 @@ z = 0.8
 
 
 @pytest.fixture(autouse=True, scope="session")
-def _decomposition_cache(tmp_path_factory):
-    """CoACD results of the tests go to a folder of the session, not ~/.cache."""
+def _caches_under_tmp(tmp_path_factory):
+    """Every cache the tests fill goes to folders of the session, not ~/.cache:
+    CoACD's results (``QSRSIM_CACHE``) and the PDDL grammar's analysis
+    (``XDG_CACHE_HOME``); child processes inherit both."""
     os.environ["QSRSIM_CACHE"] = str(tmp_path_factory.mktemp("qsrsim-cache"))
+    os.environ["XDG_CACHE_HOME"] = str(tmp_path_factory.mktemp("xdg-cache"))
     yield
