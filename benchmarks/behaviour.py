@@ -107,7 +107,8 @@ def fingerprint(root: Path, out: Path, jobs: int) -> dict:
     fit.parent.mkdir(parents=True, exist_ok=True)
     proc = qsrsim(root, "fit", str(out / "run" / "carton_table" / "dataset.parquet"),
                   "-o", str(fit), ok=(0,))
-    summary["fit_carton"] = {"nbins.lp": sha(fit), "stdout": proc.stdout}
+    summary["fit_carton"] = {"nbins.lp": sha(fit),
+                             "stdout": proc.stdout.replace(str(out), "OUT")}
     plan = out / "plan"
     qsrsim(root, "plan", "scenes/tasks/two_in_bin.toml", "--out", str(plan), "--budget",
            "1500", "--precision", "0.9", "-k", "10", "--jobs", str(jobs))
