@@ -35,7 +35,7 @@ def main(argv=None) -> int:
     from qsrsim.describe.example import describe
     from qsrsim.learn.results import read_results
     from qsrsim.learn.safe import wilson_interval
-    from qsrsim.pipeline.run import simulate_states
+    from qsrsim.pipeline.validation import simulate_states
     from qsrsim.sample.dataset import load_training
     from qsrsim.sample.label import describe_rollouts
     from qsrsim.world.scene import load_scene

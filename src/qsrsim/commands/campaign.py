@@ -31,7 +31,8 @@ def add_arguments(p):
 
 def run(args) -> int:
     from qsrsim.core.errors import InputError
-    from qsrsim.pipeline.campaign import load_catalog, run_campaign
+    from qsrsim.pipeline.campaign import run_campaign  # deferred: start-up time
+    from qsrsim.pipeline.catalog import load_catalog  # deferred: start-up time
 
     if args.record < 0:
         raise InputError(f"--record {args.record}: must be >= 0")

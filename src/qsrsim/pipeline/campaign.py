@@ -1,21 +1,13 @@
 """Steps 1-4 for many object/surface pairs, into one ASP knowledge base.
 
-A catalog (TOML) lists scene files, paths relative to the catalog::
-
-    scenes = ["die_table.toml", "carton_table.toml"]
-    n = 3000        # optional: instances per pair (default 3000)
-    seed = 0        # optional (default 0)
-
+A catalog (:mod:`qsrsim.pipeline.catalog`) lists the scenes.
 :func:`run_campaign` describes every scene, schedules the chunks of every
-pair's three datasets (training, calibration of the safe allowed/3, fresh
-releases that measure it; sizes and seeds as ``qsrsim run``'s) on one
-executor at once, then fits, validates and reports each pair as ``qsrsim
-run`` does, in ``DIR/<action>-<object1>-<object2>/``.
-It adds ``DIR/kb.lp`` (every pair's N-Bins facts: ``logic/allowed.lp`` with
-it answers ``allowed(A,O1,O2)`` for any pair in one clingo call),
-``DIR/domain.pddl`` (the ``allowed`` precondition), ``DIR/problem.pddl``
-(every pair's objects and task, and the ``(allowed o1 o2)`` facts that
-hold for sVal) and ``DIR/campaign.md`` (one row per pair).
+pair's datasets (training and the fresh releases that measure the safe
+allowed/3; sizes and seeds as ``qsrsim run``'s) on one executor at once,
+then fits, certifies, validates and reports each pair as ``qsrsim run``
+does, in ``DIR/<action>-<object1>-<object2>/``, and writes the shared
+artefacts of :mod:`qsrsim.pipeline.knowledge` (``kb.lp``, ``domain.pddl``,
+``problem.pddl``, ``campaign.md``).
 
 A campaign resumes: a pair whose folder holds a finished run of the same
 scene content, n, seed and vocabulary (``pair.json``) is not run again,
@@ -27,67 +19,27 @@ from __future__ import annotations
 
 import json
 import time
-import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from qsrsim.core.errors import InputError
-from qsrsim.core.util import prepare_folder, write_text_atomic
+from qsrsim.core.util import output_lock, prepare_folder, write_text_atomic
 from qsrsim.describe.example import conjunction
-from qsrsim.world.scene import Scene, load_scene
-
-DEFAULT_N = 3000
-_KEYS = ("scenes", "n", "seed")
-
-
-@dataclass
-class Catalog:
-    """A loaded catalog: its scenes (validated), instances per pair and seed."""
-
-    path: Path
-    scenes: list[Scene]
-    n: int = DEFAULT_N
-    seed: int = 0
-
-
-def pair_name(scene: Scene) -> str:
-    """The folder (and knowledge-base key) of a scene: ``action-object1-object2``."""
-    return f"{scene.action}-{scene.object1.name}-{scene.object2.name}"
-
-
-def load_catalog(path, n: int | None = None, seed: int | None = None) -> Catalog:
-    """Read and check a catalog; ``n`` and ``seed`` override the file's."""
-    path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such catalog file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read the catalog ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: invalid TOML: {exc}") from None
-    extra = sorted(set(raw) - set(_KEYS))
-    if extra:
-        raise InputError(f"{path}: {extra[0]}: unknown key (expected {', '.join(_KEYS)})")
-    files = raw.get("scenes")
-    if not isinstance(files, list) or not files or not all(isinstance(f, str) for f in files):
-        raise InputError(f"{path}: scenes: expected a non-empty list of scene file names")
-    for key, value, least in (("n", n if n is not None else raw.get("n", DEFAULT_N), 1),
-                              ("seed", seed if seed is not None else raw.get("seed", 0), 0)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < least:
-            raise InputError(f"{path}: {key}: expected an integer >= {least}, got {value!r}")
-    scenes = [load_scene(path.parent / f) for f in files]
-    seen: dict[tuple, Scene] = {}
-    for s in scenes:
-        key = (s.action, s.object1.name, s.object2.name)
-        if key in seen:
-            raise InputError(
-                f"{path}: scenes {seen[key].path} and {s.path} both describe "
-                f"{s.action}({s.object1.name}, {s.object2.name}); their facts would mix in "
-                "one knowledge base (rename an object in one of them, or list one)")
-        seen[key] = s
-    return Catalog(path, scenes, n if n is not None else raw.get("n", DEFAULT_N),
-                   seed if seed is not None else raw.get("seed", 0))
+from qsrsim.pipeline import safety as safety_mod
+from qsrsim.pipeline.catalog import Catalog, pair_name
+from qsrsim.pipeline.datasets import derived_seed
+from qsrsim.pipeline.knowledge import write_knowledge
+from qsrsim.pipeline.run import (
+    DEFAULT_FRESH,
+    FRESH_SALT,
+    RunSettings,
+    finish_run,
+    label_fresh,
+    start_run,
+)
+from qsrsim.sample.dataset import load_training
+from qsrsim.sample.label import LabelRun, run_chunks
+from qsrsim.sample.worker import client_identity
+from qsrsim.world.scene import Scene
 
 
 @dataclass
@@ -126,7 +78,6 @@ class CampaignResult:
 
 
 def _identity(scene: Scene, n: int, seed: int) -> dict:
-    from qsrsim.sample.worker import client_identity
     version, vocabulary = client_identity()
     return {"scene_hash": scene.digest, "n": n, "seed": seed, "version": version,
             "vocabulary_hash": vocabulary}
@@ -158,28 +109,10 @@ def safety_figures(safety: dict | None) -> dict | None:
             "paper": dict(safety["rules"]["paper"])}
 
 
-def precision_cell(f: dict | None) -> str:
-    """One rule's precision as a table cell: value, hits/allowed, Wilson 95 %."""
-    if f is None:
-        return "not measured"
-    if not f["allowed"]:
-        return "none allowed"
-    return (f"{f['precision']:.3f} ({f['allowed_desired']}/{f['allowed']}) "
-            f"[{f['precision_lower']:.3f}, {f['precision_upper']:.3f}]")
-
-
-def coverage_cell(f: dict | None) -> str:
-    if f is None or f.get("coverage") is None:
-        return "-"
-    return f"{f['coverage']:.3f} ({f['allowed_desired']}/{f['desired']})"
-
-
 def run_campaign(catalog: Catalog, out, executor, record: int = 0,
                  progress: bool | None = None, fresh: bool = False,
                  log=print) -> CampaignResult:
     """Run every pair of ``catalog`` into ``out`` on ``executor`` (see module doc)."""
-    from qsrsim.core.util import output_lock
-
     out = Path(out)
     prepare_folder(out)
     with output_lock(out, "--out"):
@@ -194,6 +127,7 @@ class _Pending:
     scene: Scene
     folder: Path
     description: object
+    limits: object        # the step-2 limits of start_run
     runs: dict            # "dataset" / "fresh" -> LabelRun
     files: list
     seconds: float        # description and limits
@@ -212,10 +146,6 @@ def _open_runs(scene, folder, d, n, seed, fresh) -> dict:
     inside the boxes not shown unsafe, certification inside the candidate
     region) depend on round 1's rows: ``finish_run`` labels them pair by
     pair on the campaign's executor."""
-    from qsrsim.pipeline.datasets import derived_seed
-    from qsrsim.pipeline.run import DEFAULT_FRESH, FRESH_SALT
-    from qsrsim.sample.label import LabelRun
-
     plan = {"dataset": (n, seed, False),
             "fresh": (DEFAULT_FRESH, derived_seed(scene.name, FRESH_SALT), True)}
     runs: dict = {}
@@ -233,8 +163,6 @@ def _open_runs(scene, folder, d, n, seed, fresh) -> dict:
 
 
 def _campaign_locked(catalog, out, executor, record, progress, fresh, log) -> CampaignResult:
-    from qsrsim.pipeline.run import start_run
-
     t0 = time.perf_counter()
     outcomes: dict[str, PairOutcome] = {}
     pending: list[_Pending] = []
@@ -252,9 +180,9 @@ def _campaign_locked(catalog, out, executor, record, progress, fresh, log) -> Ca
             started = time.perf_counter()
             log(f"[{name}] {scene.path}")
             prepare_folder(folder)
-            d, files = start_run(scene, folder, log=lambda m: log(f"  {m}"))
+            d, limits, files = start_run(scene, folder, log=lambda m: log(f"  {m}"))
             runs = _open_runs(scene, folder, d, catalog.n, catalog.seed, fresh)
-            pending.append(_Pending(scene, folder, d, runs, files,
+            pending.append(_Pending(scene, folder, d, limits, runs, files,
                                     time.perf_counter() - started,
                                     sum(len(r.todo) for r in runs.values())))
         return _label_and_finish(catalog, out, executor, record, progress, log, t0,
@@ -267,11 +195,6 @@ def _campaign_locked(catalog, out, executor, record, progress, fresh, log) -> Ca
 
 def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcomes,
                       pending) -> CampaignResult:
-    from qsrsim.pipeline import safety as safety_mod
-    from qsrsim.pipeline.run import finish_run, label_fresh
-    from qsrsim.sample.dataset import load_training
-    from qsrsim.sample.label import run_chunks
-
     per_instance = 0.0
     if pending:
         # every pair's round-1 and fresh chunks in one schedule
@@ -297,8 +220,9 @@ def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcome
             test = label_fresh(scene, d, fresh_run.n, fresh_run.seed, executor.workers,
                                folder / "fresh.parquet", progress,
                                least=safety_mod.MIN_FRESH, executor=executor)
-        rr = finish_run(scene, d, lab, folder, catalog.seed, record=record,
-                        log=lambda m: log(f"  {m}"), files=p.files, executor=executor,
+        settings = RunSettings(seed=catalog.seed, record=record, executor=executor,
+                               log=lambda m: log(f"  {m}"))
+        rr = finish_run(scene, d, p.limits, lab, folder, settings, files=p.files,
                         fresh_releases=test)
         seconds = p.seconds + time.perf_counter() - started + p.todo * per_instance
         outcome = PairOutcome(
@@ -315,104 +239,3 @@ def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcome
     files = write_knowledge(catalog, out, pairs)
     return CampaignResult(out, pairs, [pair_name(p.scene) for p in pending], files,
                           time.perf_counter() - t0)
-
-
-def write_knowledge(catalog: Catalog, out: Path, pairs: list[PairOutcome]) -> list[str]:
-    """kb.lp, domain.pddl, problem.pddl and campaign.md from the pairs' folders."""
-    kb = [f"% qsrsim campaign {catalog.path}: the N-Bins results of {len(pairs)} pair(s).",
-          "% Query: python -m clingo logic/allowed.lp kb.lp CANDIDATES.lp", ""]
-    for p in pairs:
-        kb += [f"% ---- {p.pair} ({p.scene})", (out / p.pair / "nbins.lp").read_text(), ""]
-    write_text_atomic(out / "kb.lp", "\n".join(kb))
-    files = ["kb.lp"]
-    files += _write_pddl(catalog, out, pairs)
-    write_text_atomic(out / "campaign.md", campaign_md(catalog, pairs))
-    files.append("campaign.md")
-    return files
-
-
-def _write_pddl(catalog: Catalog, out: Path, pairs: list[PairOutcome]) -> list[str]:
-    """One domain with ``allowed`` in every action of the catalog, one problem."""
-    from pddl import parse_problem
-    from pddl.core import Problem
-    from pddl.formatter import problem_to_string
-    from pddl.logic import Predicate, constants
-    from pddl.logic.base import And
-
-    from qsrsim.allow.pddl import add_allowed
-
-    by_pair = {p.pair: p for p in pairs}
-    with_op = [s for s in catalog.scenes if s.operator is not None]
-    if not with_op:
-        return []
-    domain_file = with_op[0].operator
-    text = domain_file.read_text(encoding="utf-8")
-    for action in dict.fromkeys(s.action for s in with_op if s.operator == domain_file):
-        text = add_allowed(text, action, source=str(domain_file))
-    write_text_atomic(out / "domain.pddl", text)
-    files = ["domain.pddl"]
-
-    objects, init, goals, domain_name = {}, set(), [], None
-    for s in with_op:
-        if s.problem is None or s.operator != domain_file:
-            continue
-        prob = parse_problem(str(s.problem))
-        domain_name = domain_name or prob.domain_name
-        for o in prob.objects:
-            objects.setdefault(str(o.name), o)
-        init |= set(prob.init)
-        if prob.goal is not None:
-            goals.append(prob.goal)
-        if by_pair[pair_name(s)].sval_allowed:
-            o1, o2 = constants(f"{s.object1.name} {s.object2.name}")
-            init.add(Predicate("allowed", o1, o2))
-    if domain_name is None:
-        return files
-    problem = Problem("campaign", domain_name=domain_name, objects=list(objects.values()),
-                      init=init, goal=And(*goals) if len(goals) > 1 else goals[0])
-    write_text_atomic(out / "problem.pddl",
-                      f"; qsrsim campaign {catalog.path}: every pair's task; (allowed o1 o2)"
-                      " where the pair's sVal is allowed\n" + problem_to_string(problem) + "\n")
-    files.append("problem.pddl")
-    return files
-
-
-def campaign_md(catalog: Catalog, pairs: list[PairOutcome]) -> str:
-    lab = {1: "desired", 0: "undesired", None: "unusable"}
-    L = [f"# qsrsim campaign: {catalog.path.name}", "",
-         f"{len(pairs)} pair(s), {catalog.n} instances each, seed {catalog.seed}. "
-         "`python -m clingo logic/allowed.lp kb.lp CANDIDATES.lp` answers "
-         "`allowed(A,O1,O2)` for every pair.", "",
-         "| pair | S_init → S_goal | desired share | sVal landed | sVal allowed | "
-         "precision of allowed/3 [Wilson 95 %] | coverage | paper mode precision "
-         "[Wilson 95 %] | fresh releases | check | time (s) |",
-         "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for p in pairs:
-        usable = p.desired + p.undesired
-        share = f"{p.desired / usable:.1%}" if usable else "-"
-        s = p.safety or {}
-        fresh = (f"{s['fresh']} ({s['fresh_desired']} desired)" if s else "-")
-        L.append(f"| [{p.pair}]({p.pair}/report.md) | `{p.s_init}` → `{p.s_goal}` | {share} "
-                 f"({p.desired}/{usable}) | {lab[p.sval_label]} | "
-                 f"{'yes' if p.sval_allowed else 'no'} | {precision_cell(s.get('default'))} | "
-                 f"{coverage_cell(s.get('default'))} | {precision_cell(s.get('paper'))} | "
-                 f"{fresh} | {'FAILED: ' + '; '.join(p.problems) if p.problems else 'passed'} | "
-                 f"{p.seconds:.1f} |")
-    targets = sorted({p.safety["target"] for p in pairs
-                      if p.safety and p.safety.get("target") is not None})
-    L += ["", "Precision: the share of each pair's fresh releases (`fresh.parquet`, a seed "
-              "never used for fitting) allowed by the default allowed/3 that landed "
-              "desired (desired/allowed), with its Wilson 95 % interval; coverage: the "
-              "share of the desired fresh releases it allows. The paper mode is "
-              "`-c allowed_mode=paper` (any of Conditions 1-3). "
-              + (f"Target precision of the default: {', '.join(f'{x:g}' for x in targets)}. "
-                 if targets else "")
-              + "\"none allowed\": no safe box reached the target on the calibration "
-              "releases, so the default refuses every release of that pair.", "",
-          "Check: the pair's own check, as `qsrsim run` makes it (sVal landed desired, "
-          "every Condition-2 state desired, precision of the default at least the "
-          "target); `qsrsim campaign` exits 3 when a pair failed it.", "",
-          "Time per pair: description, fit, validation and report, plus its share of "
-          "the simulation (all pairs' training, calibration and fresh chunks ran "
-          "together)."]
-    return "\n".join(L) + "\n"

@@ -24,27 +24,53 @@ from pyperplan.search import breadth_first_search
 
 from qsrsim.allow.pddl import add_allowed_file, add_init_facts, write_atomic
 from qsrsim.allow.query import query
+from qsrsim.allow.robust import add_robust, robust_json
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
 from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inputs
 from qsrsim.describe.example import Description, conjunction, describe
-from qsrsim.learn.results import NBinsResult, fit_safe, fit_training, write_result
+from qsrsim.learn.results import NBinsResult, fit_training, write_result
 from qsrsim.pipeline import safety as safety_mod
 from qsrsim.pipeline.certify import certified_safe, nothing_line, plan_stages
 from qsrsim.pipeline.datasets import derived_seed
-from qsrsim.pipeline.validation import Validation, simulate_states, validate
-from qsrsim.present.record import RolloutItem, record_file
-from qsrsim.present.render import render_states
+from qsrsim.pipeline.robustness import pick_robust
+from qsrsim.pipeline.rollouts import record_and_render, shown_states
+from qsrsim.pipeline.validation import Validation, validate
 from qsrsim.present.report import write_description, write_limits, write_run_report
-from qsrsim.present.safety import summary_line
+from qsrsim.present.safety_section import summary_line
 from qsrsim.sample.dataset import load_training
-from qsrsim.sample.label import check_sampling, describe_rollouts, label_dataset
+from qsrsim.sample.label import check_sampling, label_dataset
+from qsrsim.sample.limits import Limits, compute_limits
 from qsrsim.world.scene import Scene
-
 
 FRESH_SALT = "qsrsim-run-fresh"
 DEFAULT_FRESH = 1000
 """Fresh releases labelled by ``qsrsim run`` to measure ``allowed`` (>= 600 usable)."""
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """The numbers and switches of one run: what :func:`run_scene`'s keywords
+    set, handed down as one record.
+
+    ``n``, ``budget`` and ``n_calibration`` are the stages of
+    :func:`qsrsim.pipeline.certify.plan_stages` (``None``: its defaults);
+    ``jobs``, ``executor``, ``progress``, ``fresh`` and ``log`` say how the
+    releases are sampled and what is printed."""
+
+    n: int | None = None
+    seed: int = 0
+    budget: int | None = None
+    n_calibration: int | None = None
+    precision: float = 0.99
+    n_fresh: int = DEFAULT_FRESH
+    robust_trials: int = 200
+    record: int = 20
+    jobs: int = 2
+    executor: object = None
+    progress: bool | None = None
+    fresh: bool = False
+    log: object = print
 
 
 def label_fresh(scene, d, n: int, seed: int, jobs: int, path: Path, progress=None,
@@ -99,9 +125,12 @@ class RunResult:
     robust: dict | None = None
     """With ``[uncertainty]``: the robust sVal (:func:`qsrsim.allow.robust.robust_json`)."""
     safety: dict = field(default_factory=dict)
-    """Precision and coverage of every rule on the fresh releases (:mod:`qsrsim.pipeline.safety`)."""
+    """Precision and coverage of every rule on the fresh releases
+    (:mod:`qsrsim.pipeline.safety`)."""
     problems: list = field(default_factory=list)
     """Why the run failed its own check (empty: passed; ``qsrsim run`` exits 3 otherwise)."""
+    limits: Limits | None = None
+    """The step-2 limits of ``limits.lp`` (the report's step-2 table)."""
 
 
 def run_scene(scene: Scene, n: int | None = None, seed: int = 0, jobs: int = 2,
@@ -130,22 +159,30 @@ def run_scene(scene: Scene, n: int | None = None, seed: int = 0, jobs: int = 2,
     runs on ``executor`` when given, else on a local pool of ``jobs``
     processes."""
     stages = plan_stages(budget, n, n_calibration)
-    n = stages.explore1
-    check_sampling(n, seed, jobs)
-    if record < 0:
-        raise InputError(f"--record {record}: must be >= 0")
-    if robust_trials <= 0:
-        raise InputError(f"--robust-trials {robust_trials}: must be positive")
-    if not 0 < precision < 1:
-        raise InputError(f"--precision {precision}: must be between 0 and 1")
-    if n_fresh < safety_mod.MIN_FRESH:
-        raise InputError(f"fresh releases must be >= {safety_mod.MIN_FRESH}")
+    settings = RunSettings(n=stages.explore1, seed=seed, budget=stages.budget,
+                           n_calibration=stages.certify, precision=precision,
+                           n_fresh=n_fresh, robust_trials=robust_trials, record=record,
+                           jobs=jobs, executor=executor, progress=progress, fresh=fresh,
+                           log=log)
+    check_settings(settings)
     out = Path(out) if out is not None else Path("runs") / scene.name
     refuse_overwriting_inputs([("--out", out / f) for f in RUN_FILES], scene.input_files)
     prepare_folder(out)
     with output_lock(out, "--out"):
-        return _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
-                           precision, stages, n_fresh, robust_trials, executor)
+        return _run_locked(scene, out, settings)
+
+
+def check_settings(s: RunSettings) -> None:
+    """Refuse settings a run cannot use (:class:`InputError`), before anything runs."""
+    check_sampling(s.n, s.seed, s.jobs)
+    if s.record < 0:
+        raise InputError(f"--record {s.record}: must be >= 0")
+    if s.robust_trials <= 0:
+        raise InputError(f"--robust-trials {s.robust_trials}: must be positive")
+    if not 0 < s.precision < 1:
+        raise InputError(f"--precision {s.precision}: must be between 0 and 1")
+    if s.n_fresh < safety_mod.MIN_FRESH:
+        raise InputError(f"fresh releases must be >= {safety_mod.MIN_FRESH}")
 
 
 #: every file ``run_scene`` writes in its folder
@@ -156,145 +193,161 @@ RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.
              "fresh.parquet.parts")
 
 
-def _run_locked(scene, n, seed, jobs, out, record, progress, log, fresh,
-                precision, stages, n_fresh, robust_trials, executor) -> RunResult:
+def _run_locked(scene: Scene, out: Path, s: RunSettings) -> RunResult:
+    """Steps 1 and 2 (round 1 of the stages) in the locked ``out``, then the rest."""
     t0 = time.perf_counter()
-    d, files = start_run(scene, out, log)                                  # step 1
-    lab = label_dataset(scene, n, seed, jobs, out / "dataset.parquet",    # step 2
-                        progress=progress, description=d, fresh=fresh, executor=executor)
+    d, limits, files = start_run(scene, out, s.log)                          # step 1
+    lab = label_dataset(scene, s.n, s.seed, s.jobs, out / "dataset.parquet",  # step 2
+                        progress=s.progress, description=d, fresh=s.fresh,
+                        executor=s.executor)
     share = "" if lab.start_match is None else f"; starts matching S_init {lab.start_match:.1%}"
-    log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
-        f"{lab.unusable} unusable ({lab.seconds:.1f} s){share}"
-        + (f"; {lab.redraws} penetrating starts drawn again" if lab.redraws else ""))
-    return finish_run(scene, d, lab, out, seed, record=record, log=log, t0=t0, files=files,
-                      jobs=jobs, executor=executor, progress=progress, fresh=fresh,
-                      precision=precision, budget=stages.budget,
-                      n_calibration=stages.certify, n_fresh=n_fresh,
-                      robust_trials=robust_trials)
+    s.log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
+          f"{lab.unusable} unusable ({lab.seconds:.1f} s){share}"
+          + (f"; {lab.redraws} penetrating starts drawn again" if lab.redraws else ""))
+    return finish_run(scene, d, limits, lab, out, s, t0=t0, files=files)
 
 
-def start_run(scene: Scene, out: Path, log=print) -> tuple[Description, list]:
-    """Step 1 and the limits: describe the example, write description.lp and limits.lp
-    (``out`` exists and is the caller's to lock)."""
+def start_run(scene: Scene, out: Path, log=print) -> tuple[Description, Limits, list]:
+    """Step 1 and the limits: describe the example, derive its step-2 limits,
+    write description.lp and limits.lp (``out`` exists and is the caller's
+    to lock); the description, the limits and the names of the files."""
     d = describe(scene, record=True)
     write_description(out / "description.lp", d)
     log(f"[1] S_init = {conjunction(d.s_init)}")
     log(f"    S_goal = {conjunction(d.s_goal)}")
-    write_limits(out / "limits.lp", scene, d.limits)
-    return d, ["description.lp", "limits.lp"]
+    limits = compute_limits(d)
+    write_limits(out / "limits.lp", scene, limits)
+    return d, limits, ["description.lp", "limits.lp"]
 
 
-def finish_run(scene: Scene, d: Description, lab, out: Path, seed: int, record: int = 20,
-               log=print, t0: float | None = None, files: list | None = None, *,
-               jobs: int = 2, executor=None, progress=None, fresh: bool = False,
-               precision: float = 0.99, n_calibration: int | None = None,
-               budget: int | None = None,
-               n_fresh: int = DEFAULT_FRESH, robust_trials: int = 200,
+def finish_run(scene: Scene, d: Description, limits: Limits, lab, out: Path,
+               settings: RunSettings, t0: float | None = None, files: list | None = None,
                fresh_releases=None) -> RunResult:
     """Steps 3 and 4, the later exploration round and the certification of
     the safe allowed/3, the fresh releases, the validation, recordings and
     report of the labelled dataset ``out/dataset.parquet`` (``lab``: its
-    LabelResult, round 1 of the budget's stages).
+    LabelResult, round 1 of the budget's stages; ``limits``: the step-2
+    limits of :func:`start_run`).
 
     ``fresh_releases``: the TrainingData of ``out/fresh.parquet`` when the
     caller labelled them already (seed from FRESH_SALT; a campaign labels
     every pair's at once); else they are labelled here."""
+    s = settings
     t0 = time.perf_counter() if t0 is None else t0
     files = list(files or []) + ["dataset.parquet"]
+    data, result, c = _fit_and_certify(scene, d, lab, out, s, files)       # step 3
+    u = result.unit_scale
+    sval = np.array(result.int_sval(), dtype=float) / u
+    worst = np.array(result.int_worst(), dtype=float) / u
+    s.log("[3] sVal  = " + ", ".join(f"{p}={v:.4g}" for p, v in zip(PARAMETERS, sval)))
+    answers = {"sval": _allowed(result, sval), "worst": _allowed(result, worst)}  # step 4
+    operator = _edit_operator(scene, out, answers["sval"], files)
+    s.log(f"[4] sVal allowed: {answers['sval']['allowed']} (paper conditions: "
+          f"{', '.join(answers['sval']['conditions']) or 'none'}); "
+          f"worst allowed: {answers['worst']['allowed']}")
+    validation, special = _validate(scene, d, result, s)
+    safety, problems = _measure_fresh(scene, d, result, out, s, files, validation, c,
+                                      fresh_releases)
+    robust = _robust(scene, d, result, out / "nbins.lp", s.seed, s.jobs, s.log,
+                     s.robust_trials)
+    record_and_render(scene, d, data, special, out, s.record, files,
+                      shown_states(sval, worst, robust), s.log)
+    run = RunResult(out, d, lab, result, validation, files, scene=scene, seed=s.seed,
+                    answers=answers, operator=operator, seconds=time.perf_counter() - t0,
+                    robust=robust, safety=safety, problems=problems, limits=limits)
+    write_run_report(out / "report.md", run)
+    files.append("report.md")
+    _log_outcome(run, s, t0)
+    return run
 
-    # step 3
+
+def _fit_and_certify(scene: Scene, d: Description, lab, out: Path, s: RunSettings,
+                     files: list):
+    """Step 3: N-Bins on round 1 and the certified safe boxes of the later
+    rounds, written to nbins.lp / nbins.json; the training data, the result
+    and the certification's figures."""
     data = load_training(out / "dataset.parquet")
     model = fit_training(data, source=out / "dataset.parquet")
-    stages = plan_stages(budget, lab.n, n_calibration)
-    safe = certified_safe(scene, d, data, out, stages, precision, jobs=jobs,
-                          executor=executor, progress=progress, fresh=fresh, log=log)
+    stages = plan_stages(s.budget, lab.n, s.n_calibration)
+    safe = certified_safe(scene, d, data, out, stages, s.precision, jobs=s.jobs,
+                          executor=s.executor, progress=s.progress, fresh=s.fresh, log=s.log)
     files += [f for f in ("explore.parquet", "certify.parquet") if (out / f).exists()]
     result = NBinsResult.from_model(model, PARAMETERS, scene.action, scene.object1.name,
                                     scene.object2.name, safe=safe)
     write_result(result, out / "nbins.lp")
     files += ["nbins.lp", "nbins.json"]
     c = safe.certification
-    log(f"    certification: {c['draws']} releases inside the candidate region "
-        f"({int(np.count_nonzero(safe.rank))} boxes), {c['desired']} desired")
+    s.log(f"    certification: {c['draws']} releases inside the candidate region "
+          f"({int(np.count_nonzero(safe.rank))} boxes), {c['desired']} desired")
     if c["prefix"]:
-        log(f"    default allowed/3: {c['prefix']} of {len(safe.boxes)} boxes certified at "
-            f"target {precision:g} (exact lower bound {c['lower']:.4f} over "
-            f"{c['certified_draws']} releases, {c['certified_draws'] - c['certified_desired']}"
-            f" failures)")
+        s.log(f"    default allowed/3: {c['prefix']} of {len(safe.boxes)} boxes certified at "
+              f"target {s.precision:g} (exact lower bound {c['lower']:.4f} over "
+              f"{c['certified_draws']} releases, {c['certified_draws'] - c['certified_desired']}"
+              f" failures)")
     else:
-        log("    default allowed/3: " + nothing_line(c, precision))
-    u = result.unit_scale
-    sval = np.array(result.int_sval(), dtype=float) / u
-    worst = np.array(result.int_worst(), dtype=float) / u
-    log("[3] sVal  = " + ", ".join(f"{p}={v:.4g}" for p, v in zip(PARAMETERS, sval)))
+        s.log("    default allowed/3: " + nothing_line(c, s.precision))
+    return data, result, c
 
-    # step 4
-    ans_sval, ans_worst = _allowed(result, sval), _allowed(result, worst)
+
+def _edit_operator(scene: Scene, out: Path, ans_sval: dict, files: list) -> dict:
+    """Step 4 in PDDL: the scene's operator with the allowed precondition and,
+    with a problem, the problem with sVal's ``allowed`` fact and its plan."""
     operator = {}
-    if scene.operator is not None:
-        edit = add_allowed_file(scene.operator, scene.action, out / "domain.pddl")
-        files.append("domain.pddl")
-        operator["domain"] = "domain.pddl"
-        operator["literal"] = f"({edit.predicate} {' '.join(edit.params)})"
-        if scene.problem is not None:
-            facts = [("allowed", scene.object1.name, scene.object2.name)] \
-                if ans_sval["allowed"] else []
-            problem = add_init_facts(scene.problem.read_text(), facts, source=str(scene.problem))
-            write_atomic(out / "problem.pddl", problem)
-            files.append("problem.pddl")
-            operator["plan"] = _plan(out / "domain.pddl", out / "problem.pddl")
-    log(f"[4] sVal allowed: {ans_sval['allowed']} (paper conditions: "
-        f"{', '.join(ans_sval['conditions']) or 'none'}); "
-        f"worst allowed: {ans_worst['allowed']}")
+    if scene.operator is None:
+        return operator
+    edit = add_allowed_file(scene.operator, scene.action, out / "domain.pddl")
+    files.append("domain.pddl")
+    operator["domain"] = "domain.pddl"
+    operator["literal"] = f"({edit.predicate} {' '.join(edit.params)})"
+    if scene.problem is not None:
+        facts = [("allowed", scene.object1.name, scene.object2.name)] \
+            if ans_sval["allowed"] else []
+        problem = add_init_facts(scene.problem.read_text(), facts, source=str(scene.problem))
+        write_atomic(out / "problem.pddl", problem)
+        files.append("problem.pddl")
+        operator["plan"] = _plan(out / "domain.pddl", out / "problem.pddl")
+    return operator
 
-    # validation in simulation
-    validation, special = validate(scene, d, result, seed + 1)
-    log(f"    simulated: sVal label {validation.sval_label}, worst label "
-        f"{validation.worst_label}, Condition-2 states desired "
-        f"{validation.cond2_desired}/{validation.cond2_states}; sVal's start matches "
-        f"S_init: {validation.sval_start_matches(d.s_init)}")
 
-    # precision and coverage of allowed on fresh releases
+def _validate(scene: Scene, d: Description, result, s: RunSettings):
+    """The validation in simulation, logged; its Validation and special rollouts."""
+    validation, special = validate(scene, d, result, s.seed + 1)
+    s.log(f"    simulated: sVal label {validation.sval_label}, worst label "
+          f"{validation.worst_label}, Condition-2 states desired "
+          f"{validation.cond2_desired}/{validation.cond2_states}; sVal's start matches "
+          f"S_init: {validation.sval_start_matches(d.s_init)}")
+    return validation, special
+
+
+def _measure_fresh(scene: Scene, d: Description, result, out: Path, s: RunSettings,
+                   files: list, validation: Validation, c: dict, fresh_releases):
+    """Precision and coverage of allowed on the fresh releases (labelled here
+    unless given), added to the results; the figures and the check's problems."""
     fresh_seed = derived_seed(scene.name, FRESH_SALT)
     test = fresh_releases if fresh_releases is not None else label_fresh(
-        scene, d, n_fresh, fresh_seed, jobs, out / "fresh.parquet", progress, fresh,
-        least=safety_mod.MIN_FRESH, executor=executor)
+        scene, d, s.n_fresh, fresh_seed, s.jobs, out / "fresh.parquet", s.progress, s.fresh,
+        least=safety_mod.MIN_FRESH, executor=s.executor)
     files.append("fresh.parquet")
-    safety = safety_mod.measure(result, np.rint(test.X * u), test.y, seed=fresh_seed)
+    safety = safety_mod.measure(result, np.rint(test.X * result.unit_scale), test.y,
+                                seed=fresh_seed)
     result.safety = safety
     write_result(result, out / "nbins.lp")
-    problems = safety_mod.run_check(safety, validation, precision,
-                                    nothing=None if c["prefix"] else nothing_line(c, precision))
-    log(f"    fresh releases: {summary_line(safety)}")
-    robust = _robust(scene, d, result, out / "nbins.lp", seed, jobs, log, robust_trials)
+    problems = safety_mod.run_check(safety, validation, s.precision,
+                                    nothing=None if c["prefix"] else nothing_line(c, s.precision))
+    s.log(f"    fresh releases: {summary_line(safety)}")
+    return safety, problems
 
-    # recordings and renders
-    record_file(out / "rollouts.rrd", _recorded(scene, d, data, special, record),
-                recording_name=f"qsrsim {scene.name}")
-    files.append("rollouts.rrd")
-    try:
-        shown = [("sVal (suggested)", sval), ("worst", worst)]
-        if robust is not None:
-            shown.append(("robust sVal", np.array(robust["robust_sval"])))
-        render_states(scene, shown, out / "states.png")
-        files.append("states.png")
-    except Exception as exc:  # a renderer failure must not lose the run
-        log(f"    no render: {exc}")
 
-    run = RunResult(out, d, lab, result, validation, files, scene=scene, seed=seed,
-                    answers={"sval": ans_sval, "worst": ans_worst}, operator=operator,
-                    seconds=time.perf_counter() - t0, robust=robust, safety=safety,
-                    problems=problems)
-    write_run_report(out / "report.md", run)
-    files.append("report.md")
-    log(f"wrote {', '.join(files)} to {out}/ in {time.perf_counter() - t0:.1f} s")
-    if problems:
-        log(f"CHECK FAILED (exit {safety_mod.EXIT_CHECK_FAILED}): " + "; ".join(problems))
+def _log_outcome(run: RunResult, s: RunSettings, t0: float) -> None:
+    """The closing lines: the files written and the run's own check."""
+    out = run.out
+    s.log(f"wrote {', '.join(run.files)} to {out}/ in {time.perf_counter() - t0:.1f} s")
+    if run.problems:
+        s.log(f"CHECK FAILED (exit {safety_mod.EXIT_CHECK_FAILED}): " + "; ".join(run.problems))
     else:
-        log("check passed: sVal desired, every Condition-2 state desired, precision of "
-            f"the default allowed/3 >= {precision:g}; open {out / 'report.md'} first: "
-            "it explains every figure and links the other files")
-    return run
+        s.log("check passed: sVal desired, every Condition-2 state desired, precision of "
+              f"the default allowed/3 >= {s.precision:g}; open {out / 'report.md'} first: "
+              "it explains every figure and links the other files")
 
 
 def _robust(scene, d, result, results_path, seed, jobs, log, k) -> dict | None:
@@ -302,8 +355,6 @@ def _robust(scene, d, result, results_path, seed, jobs, log, k) -> dict | None:
     unc = scene.uncertainty
     if unc is None or not (unc.factors or any(unc.noise.values())):
         return None
-    from qsrsim.allow.robust import add_robust, robust_json
-    from qsrsim.pipeline.robustness import pick_robust
     try:
         robust = robust_json(pick_robust(scene, d, result, k=k, seed=seed, jobs=jobs))
     except InputError as exc:     # no candidate qualifies: the run still finishes
@@ -315,21 +366,3 @@ def _robust(scene, d, result, results_path, seed, jobs, log, k) -> dict | None:
         log(f"    {name} under uncertainty: {s['successes']}/{s['trials']} desired, Wilson "
             f"95 % [{s['lower']:.3f}, {s['upper']:.3f}]")
     return robust
-
-
-def _recorded(scene, d, data, special, k: int) -> list[RolloutItem]:
-    """Example, sVal, worst and up to ``k`` training rollouts, half of each label."""
-    labels = data.y
-    pos = np.flatnonzero(labels == 1)[: (k + 1) // 2]
-    neg = np.flatnonzero(labels == 0)[: k // 2]
-    picked = sorted(np.concatenate([pos, neg]).astype(int).tolist())[:k]
-    train = simulate_states(scene, data.X[picked], record=True) if picked else []
-    described = describe_rollouts(scene, d, train) if train else []
-    items = [RolloutItem("example", scene, d.model, d.rollout, d.s_init, d.s_goal, 1,
-                         updated=False)]
-    for name, _, rollout, (ih, fh, lab) in special:
-        items.append(RolloutItem(name, scene, d.model, rollout, ih, fh, lab))
-    for row, rollout, (ih, fh, lab) in zip(picked, train, described):
-        items.append(RolloutItem(f"train_{int(data.instances[row]):05d}", scene, d.model,
-                                 rollout, ih, fh, lab))
-    return items

@@ -16,6 +16,8 @@ from qsrsim.core.params import ASPECTS, AUG_BIN, BIN_MUL, PARAMETERS, UNITS_SI
 from qsrsim.core.util import write_text_atomic
 from qsrsim.describe.example import conjunction
 from qsrsim.present.plots import plot_accuracy
+from qsrsim.present.robust_section import robust_md
+from qsrsim.present.safety_section import safety_md
 from qsrsim.present.tables import accuracy_csv, test_set_csv
 
 LABEL_TEXT = {1: "desired", 0: "undesired", None: "unusable"}
@@ -82,10 +84,26 @@ TERMS = [
 
 def run_report_md(run) -> str:
     """``report.md`` of a :class:`qsrsim.pipeline.run.RunResult`."""
-    scene, d, lab, result, v = run.scene, run.description, run.label, run.result, run.validation
-    limits = d.limits
-    operator = run.operator
-    u = result.unit_scale
+    L = _steps_1_2_md(run) + _step_3_md(run) + _step_4_md(run)
+    if getattr(run, "safety", None):
+        L += ["", "## Allowed/3 on fresh releases", ""] + safety_md(run.safety)
+    L += _validation_md(run)
+    if run.robust:
+        L += robust_md(run.robust).strip("\n").splitlines() + [""]
+    L += ["## Artefacts", ""]
+    L += [f"- [{f}]({f})" for f in run.files + ["report.md"]]
+    L += ["", "## Terms", "", *TERMS, "", f"Total time {run.seconds:.1f} s."]
+    text = "\n".join(L) + "\n"
+    problems = getattr(run, "problems", None)
+    if problems:
+        text = ("> **CHECK FAILED**: " + "; ".join(problems)
+                + ". `qsrsim run` exited with status 3: do not ship this model.\n\n" + text)
+    return text
+
+
+def _steps_1_2_md(run) -> list[str]:
+    """The title, S_init / S_goal (step 1), the limits and the labels (step 2)."""
+    scene, d, lab, limits = run.scene, run.description, run.label, run.limits
     L = [f"# qsrsim run: {scene.name}", "",
          f"{scene.object1.name} released over {scene.object2.name} ({scene.object2.kind}); "
          f"action `{scene.action}`. Scene file `{scene.path}`.", "",
@@ -105,16 +123,29 @@ def run_report_md(run) -> str:
               "differ from S_init in at least one aspect: the limits are a box around "
               "S_init's predicates (for instance, x and y reach object2's edge, where "
               "central_to gives way to a direction).", ""]
-    L += ["## Step 3: N-Bins", ""]
+    return L
+
+
+def _step_3_md(run) -> list[str]:
+    """Step 3: the N-Bins table of weights, bins, sVal, SValLim and the worst state."""
+    result = run.result
+    u = result.unit_scale
     rows = []
     for f, p in enumerate(result.parameters):
         lo, hi = result.int_svallim()[f]
         rows.append((p, f"{result.weights[f]:.4f}", result.n_bins[f],
                      f"{result.int_sval()[f] / u:.4g}", f"[{lo / u:.4g}, {hi / u:.4g}]",
                      f"{result.int_worst()[f] / u:.4g}"))
+    L = ["## Step 3: N-Bins", ""]
     L += _table(["parameter", "weight W_f", "bins NB_f", "sVal", "SValLim", "worst"], rows)
-    L += ["", "![suggested and worst initial states](states.png)", "",
-          "## Step 4: Allowed/3", ""]
+    return L
+
+
+def _step_4_md(run) -> list[str]:
+    """Step 4: the answers of allowed/3 for sVal and the worst state, the operator."""
+    scene, operator = run.scene, run.operator
+    L = ["", "![suggested and worst initial states](states.png)", "",
+         "## Step 4: Allowed/3", ""]
     for name, ans in (("sVal", run.answers["sval"]), ("worst state", run.answers["worst"])):
         verdict = (f"allowed by {', '.join(ans['allowed_by'])}" if ans["allowed"]
                    else "refused by the default rule")
@@ -136,32 +167,23 @@ def run_report_md(run) -> str:
     L += ["", "The default rule (`safe_box`) allows a state only inside the step-2 limits "
               "and in a box of the state space certified at the target precision; "
               "the paper's Conditions 1-3 stay available with `-c allowed_mode=paper`."]
-    if getattr(run, "safety", None):
-        from qsrsim.present.safety import safety_md
-        L += ["", "## Allowed/3 on fresh releases", ""] + safety_md(run.safety)
-    L += ["", "## Validation in simulation (updated model)", ""]
+    return L
+
+
+def _validation_md(run) -> list[str]:
+    """The validation in simulation: sVal, the worst state, the Condition-2 states."""
+    d, v = run.description, run.validation
     start = " & ".join(v.sval_start.get(a, "?") for a in ASPECTS) if v.sval_start else "?"
-    L += [f"- sVal released: **{LABEL_TEXT[v.sval_label]}** "
-          f"(final `{v.sval_final.get('p1', '?')}`, `{v.sval_final.get('p3', '?')}`); "
-          f"its start `{start}` "
-          f"{'matches' if v.sval_start_matches(d.s_init) else '**does not match**'} S_init",
-          f"- worst state released: {LABEL_TEXT[v.worst_label]} "
-          f"(final `{v.worst_final.get('p1', '?')}`, `{v.worst_final.get('p3', '?')}`)",
-          f"- {v.cond2_states} random states inside SValLim (Condition 2): "
-          f"**{v.cond2_desired} desired**, {v.cond2_unusable} unusable "
-          f"(the paper: all desired); {v.cond2_start_matches} start as S_init says", ""]
-    if run.robust:
-        from qsrsim.present.robustness import robust_md
-        L += robust_md(run.robust).strip("\n").splitlines() + [""]
-    L += ["## Artefacts", ""]
-    L += [f"- [{f}]({f})" for f in run.files + ["report.md"]]
-    L += ["", "## Terms", "", *TERMS, "", f"Total time {run.seconds:.1f} s."]
-    text = "\n".join(L) + "\n"
-    problems = getattr(run, "problems", None)
-    if problems:
-        text = ("> **CHECK FAILED**: " + "; ".join(problems)
-                + ". `qsrsim run` exited with status 3: do not ship this model.\n\n" + text)
-    return text
+    return ["", "## Validation in simulation (updated model)", "",
+            f"- sVal released: **{LABEL_TEXT[v.sval_label]}** "
+            f"(final `{v.sval_final.get('p1', '?')}`, `{v.sval_final.get('p3', '?')}`); "
+            f"its start `{start}` "
+            f"{'matches' if v.sval_start_matches(d.s_init) else '**does not match**'} S_init",
+            f"- worst state released: {LABEL_TEXT[v.worst_label]} "
+            f"(final `{v.worst_final.get('p1', '?')}`, `{v.worst_final.get('p3', '?')}`)",
+            f"- {v.cond2_states} random states inside SValLim (Condition 2): "
+            f"**{v.cond2_desired} desired**, {v.cond2_unusable} unusable "
+            f"(the paper: all desired); {v.cond2_start_matches} start as S_init says", ""]
 
 
 def write_run_report(path: Path, run) -> None:
