@@ -1,15 +1,20 @@
-"""The README's shell sessions, run as written (issue 15).
+"""The shell sessions of README.md and docs/*.md, run as written.
 
-Every fenced block of README.md whose lines start with ``$ `` is a
-session: each ``$ COMMAND`` runs in bash, in a folder where ``scenes/``
+Every fenced block of README.md or of a page of docs/ whose lines start
+with ``$ `` is a session: each ``$ COMMAND`` runs in bash, in a folder where ``scenes/``
 and ``logic/`` are the repository's, and the lines shown under it must
 appear in its output in that order (``...`` stands for any text).
 ``$ cat FILE`` shows a file the reader writes: the test writes it.
 ``qsrsim evaluate`` runs with small sizes (the README's figures come from
 the long default run; here only the command and its output form are
-checked).
+checked). The README's sessions run first, then each page's, in one
+folder, so a page may use what the README's sessions wrote
+(``runs/die_table/``). The other tests check that docs/asp.md is what
+tools/asp_doc.py writes, and that every relative link of these pages
+reaches a file and, with ``#anchor``, one of its headings.
 """
 
+import importlib.util
 import os
 import re
 import shlex
@@ -21,6 +26,12 @@ import pytest
 from conftest import ROOT
 
 README = ROOT / "README.md"
+DOCS = ROOT / "docs"
+
+
+def pages() -> list[Path]:
+    """README.md, then every page of docs/ (sorted)."""
+    return [README, *sorted(DOCS.glob("*.md"))]
 
 #: options added to a README command so that the test stays short
 SMALL = {"evaluate": ["--sizes", "60,120", "--seeds", "1", "--test", "40",
@@ -65,9 +76,14 @@ def expect_in_order(shown: list[str], output: str, command: str) -> None:
 def test_readme_has_sessions():
     found = sessions(README.read_text())
     commands = [c for s in found for c, _ in s]
-    assert len(found) >= 2 and any(c.startswith("qsrsim run ") for c in commands)
+    assert found and any(c.startswith("qsrsim run ") for c in commands)
     assert any("python -m clingo logic/allowed.lp" in c for c in commands)
+    everywhere = [s for page in pages() for s in sessions(page.read_text())]
+    commands = [c for s in everywhere for c, _ in s]
+    assert len(everywhere) >= 2
     assert any(c.startswith("qsrsim evaluate ") for c in commands)
+    for verb in ("describe", "label", "fit", "allowed", "certify", "plan"):
+        assert any(c.startswith(f"qsrsim {verb} ") for c in commands), verb
 
 
 @pytest.mark.slow
@@ -81,7 +97,7 @@ def test_readme_sessions_are_true(tmp_path):
     for f in bindir.iterdir():
         f.chmod(0o755)
     env = dict(os.environ, PATH=f"{bindir}{os.pathsep}{os.environ['PATH']}")
-    for steps in sessions(README.read_text()):
+    for steps in [s for page in pages() for s in sessions(page.read_text())]:
         for command, shown in steps:
             argv = shlex.split(command)
             if argv[0] == "cat" and len(argv) == 2:
@@ -105,3 +121,51 @@ def test_matching_rules():
         expect_in_order(["end", "a b"], out, "c")          # order matters
     with pytest.raises(AssertionError):
         expect_in_order(["limit(z,1,3)"], out, "c")
+
+
+def test_asp_reference_is_current():
+    """docs/asp.md is what ``python tools/asp_doc.py`` writes from logic/."""
+    spec = importlib.util.spec_from_file_location("asp_doc", ROOT / "tools" / "asp_doc.py")
+    asp_doc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(asp_doc)
+    assert (DOCS / "asp.md").read_text() == asp_doc.page(), \
+        "docs/asp.md is out of date: run python tools/asp_doc.py"
+
+
+def anchors(text: str) -> set[str]:
+    """The anchors GitHub gives the headings of a Markdown text."""
+    out = set()
+    text = re.sub(r"^```.*?^```", "", text, flags=re.S | re.M)
+    for title in re.findall(r"^#+ (.+)$", text, flags=re.M):
+        slug = re.sub(r"[^\w\- ]", "", title.strip().lower()).replace(" ", "-")
+        base, n = slug, 1
+        while slug in out:
+            slug, n = f"{base}-{n}", n + 1
+        out.add(slug)
+    return out
+
+
+def test_links_reach_a_file_and_a_heading():
+    """Every relative link of README.md and docs/ names a file of the
+    repository and, with #anchor, one of that file's headings."""
+    for page in pages():
+        text = re.sub(r"^```.*?^```", "", page.read_text(), flags=re.S | re.M)
+        for target in re.findall(r"\]\(([^)\s]+)\)", text):
+            if re.match(r"[a-z]+:", target):
+                continue
+            file, _, anchor = target.partition("#")
+            dest = (page.parent / file).resolve() if file else page
+            assert dest.exists(), f"{page.name}: link to {target}: no such file"
+            if anchor and dest.suffix == ".md":
+                assert anchor in anchors(dest.read_text()), \
+                    f"{page.name}: link to {target}: no such heading"
+
+
+def test_readme_is_a_front_page():
+    """At most 250 lines, and no page names an issue or a pass."""
+    assert len(README.read_text().splitlines()) <= 250
+    for page in pages():
+        text = page.read_text()
+        assert not re.search(r"\bissues? \d+|#\d{2,}\b", text), page.name
+        assert not re.search(r"\b(first|second|third|fourth|fifth|sixth|seventh|eighth|"
+                             r"ninth) pass\b", text, flags=re.I), page.name
