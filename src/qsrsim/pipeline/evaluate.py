@@ -29,9 +29,10 @@ simulation); this module runs the protocol and returns an
 
 * **Test set.**  ``--test`` instances, half desired and half undesired,
   sampled uniformly inside the same step-2 limits as the training data.
-  Its random stream is seeded with :func:`qsrsim.pipeline.datasets.derived_seed` (scene name and the
-  salt :data:`qsrsim.pipeline.datasets.TEST_SALT`); that seed has bit 63 set, so it is never equal to
-  a training seed ``1 .. K`` (nor to any seed below 2**63).  The pool is
+  Its random stream is seeded with :func:`qsrsim.pipeline.datasets.derived_seed`
+  (scene name and the salt :data:`qsrsim.pipeline.datasets.TEST_SALT`); that
+  seed has bit 63 set, so it is never equal to a training seed ``1 .. K``
+  (nor to any seed below 2**63).  The pool is
   simulated and labelled with :func:`qsrsim.sample.label.label_dataset` in growing
   rounds until both halves are full; after :data:`qsrsim.pipeline.datasets.BUDGET_FACTOR` x
   ``--test`` samples (``--test-budget``) with one class still short the run
@@ -73,11 +74,19 @@ from qsrsim.core.params import PARAMETERS, UNIT_SCALE
 from qsrsim.core.util import prepare_folder
 from qsrsim.describe.example import describe
 from qsrsim.learn.results import NBinsResult, nbins_model
-from qsrsim.pipeline.datasets import (BUDGET_FACTOR, TEST_SALT, TestSet, build_test_set,
-                                      build_training, row_set)
+from qsrsim.pipeline.datasets import (
+    BUDGET_FACTOR,
+    TEST_SALT,
+    TestSet,
+    build_test_set,
+    build_training,
+    row_set,
+)
 from qsrsim.pipeline.methods import CV_FOLDS, SCORINGS, Method, default_methods, select_task
 from qsrsim.pipeline.validation import SimulatedCheck, check_in_simulation
 from qsrsim.present.report import write_evaluation, write_test_set
+from qsrsim.sample.label import MAX_INSTANCES
+from qsrsim.sample.limits import compute_limits
 
 DEFAULT_SIZES = (100, 250, 500, 1000, 2000, 3000)
 DEFAULT_SEEDS = 3
@@ -101,7 +110,6 @@ def check_arguments(sizes, seeds: int, test: int, jobs: int, budget: int | None,
     budget = BUDGET_FACTOR * test if budget is None else budget
     if budget < test:
         raise InputError(f"--test-budget {budget}: must be at least --test ({test})")
-    from qsrsim.sample.label import MAX_INSTANCES
     for what, v in (("--sizes", max(sizes)), ("--test-budget", budget), ("--seeds", seeds)):
         if v > MAX_INSTANCES:
             raise InputError(f"{what} {v}: at most {MAX_INSTANCES}")
@@ -194,8 +202,40 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
     seconds = {}
 
     d = describe(scene)
-    limits_si = d.limits.si
+    limits = compute_limits(d)
+    testset, train = _build_data(scene, d, sizes, seeds, test, budget, jobs, out, progress,
+                                 log, executor)
+    write_test_set(out / "test_set.csv", testset)
+    seconds["data"] = time.perf_counter() - t0
 
+    t1 = time.perf_counter()
+    rows = _score_methods(methods, sizes, seeds, train, testset, scoring, executor)
+    seconds["models"] = time.perf_counter() - t1
+    summary = summarise(rows, methods, sizes)
+
+    # 5. the suggestion of the largest training set of seed 1, in simulation
+    check = None
+    if validate:
+        t2 = time.perf_counter()
+        check = _check_suggestion(scene, d, train[1], sizes[-1], limits)
+        seconds["validation"] = time.perf_counter() - t2
+    seconds["total"] = time.perf_counter() - t0
+
+    biggest = sizes[-1]
+    train_counts = {k: (int(np.sum(data.y[:biggest] == 1)), int(np.sum(data.y[:biggest] == 0)))
+                    for k, data in train.items()}
+    ev = Evaluation(out, rows, summary, methods, sizes, testset, check, seconds,
+                    ["test_set.csv"], scene=scene, scoring=scoring, seeds=seeds,
+                    train_counts=train_counts)
+    ev.files += write_evaluation(ev)
+    return ev
+
+
+def _build_data(scene, d, sizes, seeds: int, test: int, budget: int, jobs: int, out: Path,
+                progress, log, executor) -> tuple[TestSet, dict]:
+    """Steps 1 and 2 of the protocol: the unseen balanced test set (its pool
+    first, so that an infeasible one fails early) and one training dataset
+    per seed; the test set and ``{seed: TrainingData}``."""
     # 1. the unseen balanced test pool (fails early when infeasible)
     pool_path = out / "test.parquet"
     first = build_test_set(scene, d, test, budget, jobs, pool_path, progress=progress, log=log,
@@ -213,7 +253,7 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
         log(f"[2] seed {k}: {biggest} training instances, {n1} desired, "
             f"{biggest - n1} undesired")
     seen = set()
-    for k, data in train.items():
+    for data in train.values():
         seen |= row_set(data.X[:biggest])
     testset = build_test_set(scene, d, test, budget, jobs, pool_path, exclude=seen,
                              start=first.pool, progress=progress, log=log,
@@ -221,11 +261,14 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
     shared = len(row_set(testset.X) & seen)
     if shared:  # pragma: no cover - _select_balanced excludes them
         raise RuntimeError(f"{shared} test rows equal training rows")
-    write_test_set(out / "test_set.csv", testset)
-    seconds["data"] = time.perf_counter() - t0
+    return testset, train
 
-    # 3. model selection on training data only, in parallel
-    t1 = time.perf_counter()
+
+def _score_methods(methods, sizes, seeds: int, train: dict, testset: TestSet, scoring: str,
+                   executor) -> list[Row]:
+    """Steps 3 and 4: model selection on the training data only, in parallel,
+    then the accuracy on the balanced test set, computed here (never in the
+    selection); one :class:`Row` per (method, size, seed)."""
     keys, tasks = [], []
     for m in methods:
         for k in range(1, seeds + 1):
@@ -239,7 +282,6 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
                       data.y[:n].copy(), k, scoring))
     selections = executor.map(select_task, tasks)
 
-    # 4. accuracy on the balanced test set, computed here (never in selection)
     found = {}
     for (key, k, n), sel in zip(keys, selections):
         m = by_key[key]
@@ -250,27 +292,14 @@ def evaluate_scene(scene, sizes=DEFAULT_SIZES, seeds: int = DEFAULT_SEEDS,
             acc = float(np.mean(pred == testset.y))
         found[(key, k, n)] = Row(key, n, k, acc, int(np.sum(y == 1)), int(np.sum(y == 0)),
                                  sel.params, sel.folds, sel.cv_score, sel.seconds, sel.note)
-    rows = [found[(m.key, k, n)] for m in methods for n in sizes
+    return [found[(m.key, k, n)] for m in methods for n in sizes
             for k in range(1, seeds + 1)]
-    seconds["models"] = time.perf_counter() - t1
-    summary = summarise(rows, methods, sizes)
 
-    # 5. the suggestion of the largest training set of seed 1, in simulation
-    check = None
-    if validate:
-        t2 = time.perf_counter()
-        data = train[1]
-        model = nbins_model(data.limits).fit(data.X[:biggest] * UNIT_SCALE, data.y[:biggest])
-        result = NBinsResult.from_model(model, PARAMETERS, scene.action,
-                                        scene.object1.name, scene.object2.name)
-        check = check_in_simulation(scene, d, result, limits_si)
-        seconds["validation"] = time.perf_counter() - t2
-    seconds["total"] = time.perf_counter() - t0
 
-    train_counts = {k: (int(np.sum(data.y[:biggest] == 1)), int(np.sum(data.y[:biggest] == 0)))
-                    for k, data in train.items()}
-    ev = Evaluation(out, rows, summary, methods, sizes, testset, check, seconds,
-                    ["test_set.csv"], scene=scene, scoring=scoring, seeds=seeds,
-                    train_counts=train_counts)
-    ev.files += write_evaluation(ev)
-    return ev
+def _check_suggestion(scene, d, data, biggest: int, limits) -> SimulatedCheck:
+    """Step 5: N-Bins on the ``biggest`` first rows of ``data``, its
+    suggestion checked in simulation (random states inside ``limits``)."""
+    model = nbins_model(data.limits).fit(data.X[:biggest] * UNIT_SCALE, data.y[:biggest])
+    result = NBinsResult.from_model(model, PARAMETERS, scene.action,
+                                    scene.object1.name, scene.object2.name)
+    return check_in_simulation(scene, d, result, limits)

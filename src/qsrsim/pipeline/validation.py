@@ -13,12 +13,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from qsrsim.core.params import ASPECTS
-
 from qsrsim.allow.query import conditions_batch
+from qsrsim.core.params import ASPECTS
 from qsrsim.describe.example import Description
 from qsrsim.pipeline.datasets import derived_seed
 from qsrsim.sample.label import describe_rollouts
+from qsrsim.sample.limits import Limits
 from qsrsim.world.scene import Scene
 from qsrsim.world.sim import Simulator
 
@@ -107,12 +107,13 @@ def validate(scene: Scene, d: Description, result, seed: int) -> tuple[Validatio
     return v, list(zip(("sval", "worst"), states[:2], rollouts[:2], described[:2]))
 
 
-def check_in_simulation(scene, d, result, limits_si: np.ndarray,
+def check_in_simulation(scene, d, result, limits: Limits,
                         n_random: int = RANDOM_STATES) -> SimulatedCheck:
     """sVal, 100 Condition-2 states and Condition-3-only states released.
 
     ``result`` is an :class:`qsrsim.learn.results.NBinsResult`.  The random states
-    are drawn inside the limits as the training starts are, rounded to the integer units of
+    are drawn inside the step-2 ``limits`` (:func:`qsrsim.sample.limits.compute_limits`
+    of ``d``) as the training starts are, rounded to the integer units of
     the ASP facts (the simulated state is the queried state), classified by
     :func:`qsrsim.allow.query.conditions_batch` (one grounding) and all
     simulated.
@@ -123,7 +124,7 @@ def check_in_simulation(scene, d, result, limits_si: np.ndarray,
     u = result.unit_scale
     # drawn as the training starts are (issue 11: inside the support's
     # outline, the height at the lowest point of each orientation)
-    states_int = np.rint(d.limits.sample(n_random, s3) * u).astype(int)
+    states_int = np.rint(limits.sample(n_random, s3) * u).astype(int)
     conditions = conditions_batch(result, [dict(zip(result.parameters, map(int, row)))
                                            for row in states_int])
     rollouts = simulate_states(scene, states_int / u)
