@@ -182,6 +182,20 @@ def record_rollout(stream: rr.RecordingStream, name: str, scene: Scene,
     """
     root = rollout_path(name)
     world = f"{root}/world"
+    _log_bodies(stream, world, scene, model, updated)
+    _log_poses(stream, world, scene, rollout)
+    stream.log(f"{root}/description",
+               rr.TextDocument(description_text(name, scene, rollout, initial_holds,
+                                                final_holds, label, updated, params),
+                               media_type=rr.MediaType.MARKDOWN),
+               static=True)
+    return root
+
+
+def _log_bodies(stream: rr.RecordingStream, world: str, scene: Scene, model: SceneModel,
+                updated: bool) -> None:
+    """The static part under ``world``: object2 and its markers, the clutter
+    (``updated`` only), object1's mesh and its markers coloured by face."""
     o1, o2 = scene.object1.name, scene.object2.name
     stream.log(world, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
@@ -205,17 +219,24 @@ def record_rollout(stream: rr.RecordingStream, name: str, scene: Scene,
                            class_ids=model.markers.faces.astype(np.uint16)),
                static=True)
 
-    # poses over time
+
+def _pose_frames(scene: Scene, rollout: Rollout):
+    """``(times, positions, orientations)`` of object1: the trajectory, or
+    the initial and final pose (the initial alone when not simulated)."""
     if rollout.trajectory is not None:
-        times, positions, orientations = rollout.trajectory
-    elif rollout.steps == 0:  # not simulated (an unusable initial state)
-        times = np.array([0.0])
-        positions = np.array([rollout.initial.position])
-        orientations = np.array([rollout.initial.orientation])
-    else:
-        times = np.array([0.0, rollout.steps * scene.physics.time_step])
-        positions = np.array([rollout.initial.position, rollout.final.position])
-        orientations = np.array([rollout.initial.orientation, rollout.final.orientation])
+        return rollout.trajectory
+    if rollout.steps == 0:  # not simulated (an unusable initial state)
+        return (np.array([0.0]), np.array([rollout.initial.position]),
+                np.array([rollout.initial.orientation]))
+    return (np.array([0.0, rollout.steps * scene.physics.time_step]),
+            np.array([rollout.initial.position, rollout.final.position]),
+            np.array([rollout.initial.orientation, rollout.final.orientation]))
+
+
+def _log_poses(stream: rr.RecordingStream, world: str, scene: Scene, rollout: Rollout) -> None:
+    """object1's pose on both timelines and its path (static)."""
+    o1_path = f"{world}/{scene.object1.name}"
+    times, positions, orientations = _pose_frames(scene, rollout)
     times = np.asarray(times, dtype=float)
     steps = np.rint(times / scene.physics.time_step).astype(np.int64)
     stream.send_columns(
@@ -225,16 +246,9 @@ def record_rollout(stream: rr.RecordingStream, name: str, scene: Scene,
         columns=rr.Transform3D.columns(translation=np.asarray(positions, dtype=np.float32),
                                        quaternion=np.asarray(orientations, dtype=np.float32)))
     if len(positions) >= 2:
-        stream.log(f"{world}/{o1}-path", rr.LineStrips3D([np.asarray(positions, dtype=np.float32)],
-                                                    radii=0.001, colors=[(60, 60, 60)]),
+        stream.log(f"{o1_path}-path", rr.LineStrips3D([np.asarray(positions, dtype=np.float32)],
+                                                      radii=0.001, colors=[(60, 60, 60)]),
                    static=True)
-
-    stream.log(f"{root}/description",
-               rr.TextDocument(description_text(name, scene, rollout, initial_holds,
-                                                final_holds, label, updated, params),
-                               media_type=rr.MediaType.MARKDOWN),
-               static=True)
-    return root
 
 
 @dataclass
@@ -332,7 +346,7 @@ class Recorder:
                 # atomic_output drops its temporary file when its block fails
                 self._output.__exit__(RuntimeError, RuntimeError("aborted"), None)
 
-    def __enter__(self) -> "Recorder":
+    def __enter__(self) -> Recorder:
         return self
 
     def __exit__(self, exc_type, exc, tb):
