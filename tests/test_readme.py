@@ -127,6 +127,7 @@ def test_asp_reference_is_current():
     """docs/asp.md is what ``python tools/asp_doc.py`` writes from logic/."""
     spec = importlib.util.spec_from_file_location("asp_doc", ROOT / "tools" / "asp_doc.py")
     asp_doc = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("asp_doc", asp_doc)      # its dataclass looks itself up there
     spec.loader.exec_module(asp_doc)
     assert (DOCS / "asp.md").read_text() == asp_doc.page(), \
         "docs/asp.md is out of date: run python tools/asp_doc.py"
