@@ -6,6 +6,7 @@ import argparse
 import importlib
 import sys
 import traceback
+import warnings
 
 from qsrsim import __version__
 from qsrsim.commands import VERBS
@@ -40,7 +41,6 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 
 
 def main(argv: list[str] | None = None) -> int:
-    import warnings
     parser = build_parser()
     args = parser.parse_args(argv)
     warnings.showwarning = _one_line_warning

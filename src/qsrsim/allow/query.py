@@ -14,13 +14,12 @@ from functools import lru_cache
 
 import clingo
 
-from qsrsim.core.asp import atoms
+from qsrsim.allow import DEFAULT_MARGIN, MAX_MARGIN, MODES  # noqa: F401  (re-exported)
+from qsrsim.core.asp import atoms, defined_constants
 from qsrsim.core.errors import InputError
 from qsrsim.core.paths import logic_file
 from qsrsim.core.state import parse_items, to_integer_units
 from qsrsim.learn.results import ASP_VALUE_BOUND, asp_term
-
-from qsrsim.allow import DEFAULT_MARGIN, MAX_MARGIN, MODES  # noqa: F401  (re-exported)
 
 ALLOWED_FILES = ("allowed.lp", "params.lp", "safe_boxes.lp", "touchdown.lp")
 REPAIR_FILE = "repair.lp"
@@ -54,7 +53,6 @@ def parse_state(text: str, names, unit_scale: int) -> dict[str, int]:
 def known_consts() -> dict[str, str]:
     """``#const`` names of the files an allowed query loads, with their defaults
     (read with clingo's parser, :func:`qsrsim.core.asp.defined_constants`)."""
-    from qsrsim.core.asp import defined_constants
     found = defined_constants(logic_file(n) for n in ALLOWED_FILES + (REPAIR_FILE,))
     return {name: (c.default if not c.numeric else "0") for name, c in found.items()}
 
@@ -84,10 +82,10 @@ def parse_consts(items) -> dict[str, int | str]:
                 raise InputError(f"-c {name}: value must be an integer or a symbolic "
                                  f"constant, got {value!r}") from None
             if known[name].lstrip("-").isdigit():
-                raise InputError(f"-c {name}: expects an integer, got {value!r}")
+                raise InputError(f"-c {name}: expects an integer, got {value!r}") from None
             if name == "allowed_mode" and value not in MODES:
                 raise InputError(f"-c allowed_mode: unknown mode {value!r}; expected "
-                                 f"{' or '.join(MODES)}")
+                                 f"{' or '.join(MODES)}") from None
             out[name] = value
             continue
         if not known[name].lstrip("-").isdigit():
@@ -97,7 +95,8 @@ def parse_consts(items) -> dict[str, int | str]:
             raise InputError(f"-c {name}: {number} is beyond +-{ASP_VALUE_BOUND} "
                              "(clingo computes with 32-bit integers)")
         if name == "repair_margin_permille" and not 0 <= number <= 1000 * MAX_MARGIN:
-            raise InputError(f"-c repair_margin_permille: {number} not in 0..{int(1000 * MAX_MARGIN)}")
+            raise InputError(f"-c repair_margin_permille: {number} not in "
+                             f"0..{int(1000 * MAX_MARGIN)}")
         if name.startswith(("sval_tol", "repair_scale")) and number < 0:
             raise InputError(f"-c {name}: must be >= 0, got {number}")
         out[name] = number
@@ -243,10 +242,13 @@ def allowed_batch(result, states: list[dict[str, int]], consts=None) -> list[lis
     ``candidate_allowed_by`` (``safe_box``, or ``cond1``..``cond3`` in mode
     paper; empty when refused).
     """
-    return [sorted(a) for a, _ in _batch(result, states, consts)]
+    return [sorted(a) for a, _ in answers_batch(result, states, consts)]
 
 
-def _batch(result, states, consts):
+def answers_batch(result, states: list[dict[str, int]], consts=None) -> list[tuple]:
+    """Both answers of every integer-unit state, in one grounding of
+    ``allowed.lp``: per state, ``(allowed_by, conditions)``, the unsorted
+    names of ``candidate_allowed_by`` and ``candidate_condition``."""
     key = _key(result)
     for state in states:
         for p, v in state.items():
@@ -267,4 +269,5 @@ def _batch(result, states, consts):
 def conditions_batch(result, states: list[dict[str, int]], consts=None) -> list[list[int]]:
     """The paper's conditions (1, 2, 3) that hold for each state, in one grounding
     (whatever the mode)."""
-    return [sorted(int(c[-1]) for c in conds) for _, conds in _batch(result, states, consts)]
+    return [sorted(int(c[-1]) for c in conds)
+            for _, conds in answers_batch(result, states, consts)]

@@ -22,8 +22,8 @@ import json
 import math
 from pathlib import Path
 
-from qsrsim.core.params import PARAMETERS
 from qsrsim.core.errors import InputError
+from qsrsim.core.params import PARAMETERS
 from qsrsim.learn.results import _write_atomic, asp_term, read_results, twin_paths
 
 BEGIN = "% --- robust sVal (qsrsim robustness --pick) ---"

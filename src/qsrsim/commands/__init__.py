@@ -5,15 +5,17 @@ Each module defines ``HELP`` (one line), ``add_arguments(parser)`` and
 ``VERBS`` in that order.
 """
 
+import argparse
+import os
+from dataclasses import replace
+
 VERBS = ("describe", "vocabulary", "limits", "label", "fit", "certify", "allowed",
          "operator", "record", "run", "evaluate", "robustness", "campaign", "plan")
 
 
 def add_executor_arguments(p, what: str = "simulation") -> None:
     """``--jobs``, ``--executor`` and ``--scheduler`` (every sampling verb)."""
-    import os
-
-    from qsrsim.core.executor import JOBS_HELP
+    from qsrsim.core.executor import JOBS_HELP  # deferred: start-up time
     p.add_argument("--jobs", "-j", type=int, default=os.cpu_count() or 1,
                    help=f"{what}: {JOBS_HELP}; with --executor dask the number of local "
                         "Dask workers; ignored with --scheduler")
@@ -28,8 +30,8 @@ def add_executor_arguments(p, what: str = "simulation") -> None:
 
 def executor_from_args(args):
     """The executor the arguments name (a context manager)."""
-    from qsrsim.core.executor import make_executor
-    from qsrsim.sample.worker import WORKER_SIDE
+    from qsrsim.core.executor_choice import make_executor  # deferred: start-up time
+    from qsrsim.sample.chunks import WORKER_SIDE  # deferred: start-up time
     return make_executor(args.executor, args.jobs, args.scheduler, side=WORKER_SIDE)
 
 
@@ -65,15 +67,13 @@ def add_example_arguments(p) -> None:
 
 def load_scene_arg(args):
     """The scene of ``args.scene``, with ``--accept-unsettled`` applied."""
-    from dataclasses import replace
-    from qsrsim.world.scene import load_scene
+    from qsrsim.world.scene import load_scene  # deferred: start-up time
     scene = load_scene(args.scene)
     return replace(scene, accept_unsettled=bool(getattr(args, "accept_unsettled", False)))
 
 
 def share_arg(text: str) -> float:
     """argparse type: a number strictly between 0 and 1 (a target precision)."""
-    import argparse
     try:
         value = float(text)
     except ValueError:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from qsrsim.commands import add_executor_arguments, executor_from_args
+from qsrsim.core.errors import InputError
 
 HELP = ("steps 1-4 for every scene of a catalog on one executor; one ASP knowledge base "
         "(kb.lp), one PDDL domain and problem, campaign.md")
@@ -30,7 +31,6 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from qsrsim.core.errors import InputError
     from qsrsim.pipeline.campaign import run_campaign  # deferred: start-up time
     from qsrsim.pipeline.catalog import load_catalog  # deferred: start-up time
 
@@ -40,7 +40,7 @@ def run(args) -> int:
     with executor_from_args(args) as executor:
         res = run_campaign(catalog, args.out, executor, record=args.record,
                            progress=args.progress, fresh=args.fresh)
-    from qsrsim.pipeline.safety import EXIT_CHECK_FAILED
+    from qsrsim.pipeline.safety import EXIT_CHECK_FAILED  # deferred: start-up time
 
     print(f"{len(res.pairs)} pair(s), {len(res.redone)} run now; wrote "
           f"{', '.join(res.files)} to {res.out}/ in {res.seconds:.1f} s "

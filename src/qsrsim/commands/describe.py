@@ -5,9 +5,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from qsrsim.commands import add_example_arguments, load_scene_arg
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import ASPECT_NAMES, ASPECTS
-from qsrsim.commands import add_example_arguments, load_scene_arg
+from qsrsim.core.util import output_lock, refuse_overwriting_inputs, write_text_atomic
 
 HELP = "run the example simulation and print S_init and S_goal (step 1)"
 
@@ -27,7 +28,7 @@ def mass_properties_line(scene) -> str:
     if inertial.inertia is None:
         moments = ""
     else:
-        import numpy as np
+        import numpy as np  # deferred: start-up time
         moments = " [" + ", ".join(f"{v:.3g}" for v in np.linalg.eigvalsh(
             np.asarray(inertial.inertia))) + "] kg m^2"
     center_from = "the primitive's centre" if inertial.source == "primitive" \
@@ -47,10 +48,7 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from qsrsim.describe.example import describe
-    from qsrsim.core.util import write_text_atomic
-
-    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
+    from qsrsim.describe.example import describe  # deferred: start-up time
 
     scene = load_scene_arg(args)
     if args.facts and Path(args.facts).is_dir():

@@ -10,10 +10,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from qsrsim.commands import add_executor_arguments, executor_from_args
-
+from qsrsim.commands import (
+    add_example_arguments,
+    add_executor_arguments,
+    executor_from_args,
+    load_scene_arg,
+)
 from qsrsim.core.errors import InputError
-from qsrsim.commands import add_example_arguments, load_scene_arg
+from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inputs
 
 HELP = "accuracy of N-Bins and other learners on an unseen balanced test set (Fig. 10)"
 
@@ -73,10 +77,9 @@ def parse_sizes(text: str) -> list[int]:
 
 
 def run(args) -> int:
-    from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inputs
-    from qsrsim.pipeline.evaluate import check_arguments, evaluate_scene
-    from qsrsim.pipeline.methods import default_methods, pick_methods
-    from qsrsim.present.report import summary_text
+    from qsrsim.pipeline.evaluate import check_arguments, evaluate_scene  # deferred: start-up time
+    from qsrsim.pipeline.methods import default_methods, pick_methods  # deferred: start-up time
+    from qsrsim.present.report import summary_text  # deferred: start-up time
 
     sizes = parse_sizes(args.sizes)
     check_arguments(sizes, args.seeds, args.test, args.jobs, args.test_budget,

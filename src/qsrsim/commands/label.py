@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-from qsrsim.commands import add_example_arguments, add_sampling_arguments, executor_from_args, load_scene_arg
+from pathlib import Path
+
+from qsrsim.commands import (
+    add_example_arguments,
+    add_sampling_arguments,
+    executor_from_args,
+    load_scene_arg,
+)
 
 HELP = "sample releases inside the limits, simulate and label them (step 2)"
 
@@ -16,9 +23,7 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from qsrsim.sample.label import label_dataset
+    from qsrsim.sample.sampling import label_dataset  # deferred: start-up time
 
     scene = load_scene_arg(args)
     with executor_from_args(args) as executor:

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+
 from qsrsim.commands import add_example_arguments, load_scene_arg
+from qsrsim.core.params import PARAMETERS, UNITS_SI
 
 HELP = "print the limits of the release parameters derived from S_init (step 2)"
 
@@ -17,12 +19,12 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from qsrsim.core.params import PARAMETERS, UNITS_SI
-    from qsrsim.describe.example import conjunction, describe
+    from qsrsim.describe.example import conjunction, describe  # deferred: start-up time
+    from qsrsim.sample.limits import compute_limits  # deferred: start-up time
 
     scene = load_scene_arg(args)
     d = describe(scene)
-    lim = d.limits
+    lim = compute_limits(d)
     if args.json:
         print(json.dumps({"scene": scene.name, "S_init": d.s_init, "limits": lim.as_dict()},
                          indent=2))

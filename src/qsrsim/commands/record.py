@@ -10,12 +10,14 @@ to a rerun recording under ``rollouts/<name>``.  ``rerun FILE.rrd`` opens it.
 from __future__ import annotations
 
 import math
+import os
 import time
 from pathlib import Path
 
+from qsrsim.commands import add_example_arguments, load_scene_arg
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
-from qsrsim.commands import add_example_arguments, load_scene_arg
+from qsrsim.core.util import output_lock, refuse_overwriting_inputs
 
 # Heavy modules (rerun, pybullet, trimesh, clingo) are imported in the
 # functions: the CLI imports every verb module to build its parser.
@@ -52,21 +54,19 @@ def label_release(scene, description, rollout):
 
     Returns (initial holds, final holds, label or None when unusable).
     """
-    from qsrsim.sample.label import describe_rollouts
+    from qsrsim.sample.batch_labels import describe_rollouts  # deferred: start-up time
     return describe_rollouts(scene, description, [rollout])[0]
 
 
 def _same_output(a, b) -> bool:
-    import os
     return os.path.realpath(a) == os.path.realpath(b)
 
 
 def run(args) -> int:
-    from qsrsim.core.state import parse_state
-    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
-    from qsrsim.describe.example import conjunction, describe
-    from qsrsim.present.record import Recorder, rollout_path
-    from qsrsim.world.sim import Simulator
+    from qsrsim.core.state import parse_state  # deferred: start-up time
+    from qsrsim.describe.example import conjunction, describe  # deferred: start-up time
+    from qsrsim.present.record import Recorder, rollout_path  # deferred: start-up time
+    from qsrsim.world.sim import Simulator  # deferred: start-up time
 
     state = parse_state(args.state) if args.state is not None else None
     out = Path(args.output)
@@ -76,7 +76,7 @@ def run(args) -> int:
         raise InputError(f"--duration {args.duration:g}: expected a positive number of seconds")
     scene = load_scene_arg(args)
     if args.duration is not None:
-        from qsrsim.world.scene import check_steps
+        from qsrsim.world.scene import check_steps  # deferred: start-up time
         try:
             check_steps(args.duration, scene.physics.time_step, "--duration")
         except ValueError as exc:
@@ -110,7 +110,7 @@ def run(args) -> int:
                 updated=updated, params=params)
     t2 = time.perf_counter()
     if args.png:
-        from qsrsim.present.render import render_state
+        from qsrsim.present.render import render_state  # deferred: start-up time
         render_state(scene, params, args.png, updated=updated)
 
     dt = scene.physics.time_step

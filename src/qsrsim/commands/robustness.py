@@ -17,6 +17,7 @@ import json
 import os
 from pathlib import Path
 
+from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
 
 HELP = "success rate of a release under the scene's uncertainty; --pick: the robust sVal"
@@ -40,11 +41,10 @@ def add_arguments(p) -> None:
 
 
 def _state(text: str, result, results_path):
-    import numpy as np
+    import numpy as np  # deferred: start-up time
 
-    from qsrsim.allow.robust import read_robust
-    from qsrsim.core.errors import InputError
-    from qsrsim.core.state import parse_state
+    from qsrsim.allow.robust import read_robust  # deferred: start-up time
+    from qsrsim.core.state import parse_state  # deferred: start-up time
     if text == "sval":
         return np.array(result.int_sval(), dtype=float) / result.unit_scale
     if text == "robust_sval":
@@ -64,11 +64,10 @@ def _line(name: str, d: dict) -> str:
 
 
 def run(args) -> int:
-    from qsrsim.core.errors import InputError
-    from qsrsim.describe.example import describe
-    from qsrsim.learn.results import read_results
-    from qsrsim.pipeline import robustness
-    from qsrsim.world.scene import load_scene
+    from qsrsim.describe.example import describe  # deferred: start-up time
+    from qsrsim.learn.results import read_results  # deferred: start-up time
+    from qsrsim.pipeline import robustness  # deferred: start-up time
+    from qsrsim.world.scene import load_scene  # deferred: start-up time
 
     if args.trials <= 0:
         raise InputError(f"-k {args.trials}: the number of trials must be positive")
@@ -81,7 +80,7 @@ def run(args) -> int:
     robustness.require_uncertainty(scene)
     robustness.check_match(scene, result)
     if args.pick:
-        from qsrsim.allow.robust import add_robust, robust_json
+        from qsrsim.allow.robust import add_robust, robust_json  # deferred: start-up time
         d = describe(scene)
         pick = robustness.pick_robust(scene, d, result, args.trials, args.seed, args.jobs)
         doc = robust_json(pick)

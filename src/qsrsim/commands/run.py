@@ -11,8 +11,14 @@ say why.  2 on bad input.
 
 from __future__ import annotations
 
-from qsrsim.commands import (add_example_arguments, add_sampling_arguments, executor_from_args,
-                             load_scene_arg, share_arg)
+from qsrsim.commands import (
+    add_example_arguments,
+    add_sampling_arguments,
+    executor_from_args,
+    load_scene_arg,
+    share_arg,
+)
+from qsrsim.core.errors import InputError
 
 HELP = "run steps 1-4 on a scene and write every artefact (runs/<scene>/)"
 
@@ -46,9 +52,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from qsrsim.core.errors import InputError
-    from qsrsim.pipeline.run import run_scene
-    from qsrsim.pipeline.safety import EXIT_CHECK_FAILED, MIN_FRESH
+    from qsrsim.pipeline.run import run_scene  # deferred: start-up time
+    from qsrsim.pipeline.safety import EXIT_CHECK_FAILED, MIN_FRESH  # deferred: start-up time
 
     if args.fresh_test < MIN_FRESH:
         raise InputError(f"--fresh-test {args.fresh_test}: at least {MIN_FRESH}")

@@ -19,7 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from qsrsim.describe.vocabulary import load_vocabulary
+    from qsrsim.describe.vocabulary import load_vocabulary  # deferred: start-up time
 
     preds = [p for p in load_vocabulary()
              if args.aspect is None or p.aspect == args.aspect]

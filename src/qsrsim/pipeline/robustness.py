@@ -22,14 +22,22 @@ selection bias.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from qsrsim.core.params import PARAMETERS
+from qsrsim.allow.query import conditions_batch
+from qsrsim.core import asp
 from qsrsim.core.errors import InputError
+from qsrsim.core.params import PARAMETERS
 from qsrsim.core.stats import wilson_interval
+from qsrsim.describe import schema
+from qsrsim.describe.example import holds_by_state
+from qsrsim.describe.vocabulary import DESCRIPTION_FILES
+from qsrsim.sample.sampling import label_states
 from qsrsim.sample.uncertainty import TRIAL_FACTOR_TAG, add_noise, draw_factors, factor_names
+from qsrsim.world.measure import BodyState
 
 #: trials per state unless told otherwise
 TRIALS = 200
@@ -100,7 +108,6 @@ def success_rates(scene, description, states, k: int = TRIALS, seed: int = 0,
     ``seed``; all ``m * k`` trials are simulated in parallel and labelled
     in ASP in batches.
     """
-    from qsrsim.sample.label import label_states
     if k <= 0:
         raise InputError(f"-k {k}: the number of trials must be positive")
     states = np.atleast_2d(np.asarray(states, dtype=float))
@@ -175,7 +182,6 @@ def candidates(result, top_parameters: int = COMBINE_PARAMETERS,
     then ``extra`` (name, integer state) pairs, e.g. states of another
     allowed model.
     """
-    import itertools
     sval, box = list(result.int_sval()), box_centre(result)
     found: list[tuple[str, list[int]]] = [("sval", sval), ("box", box)]
     order = np.argsort(-np.asarray(result.weights), kind="stable")[:top_parameters]
@@ -205,11 +211,6 @@ def candidates(result, top_parameters: int = COMBINE_PARAMETERS,
 
 def initial_holds(scene, description, states_si) -> list[dict]:
     """The predicates of each state (SI) as an initial state, decided in ASP."""
-    from qsrsim.core import asp
-    from qsrsim.describe import schema
-    from qsrsim.describe.example import holds_by_state
-    from qsrsim.describe.vocabulary import DESCRIPTION_FILES
-    from qsrsim.world.measure import BodyState
     model = description.model
     facts = schema.scene_facts(model) + "".join(
         schema.state_facts(schema.term_initial(i), model, BodyState.from_params(s))
@@ -316,7 +317,6 @@ def choose(cands: list[Candidate]) -> Candidate:
 def pick_robust(scene, description, result, k: int = TRIALS, seed: int = 0, jobs: int = 1,
                 extra=()) -> RobustPick:
     """Choose the robust sVal of ``result`` for ``scene`` (see the module doc)."""
-    from qsrsim.allow.query import conditions_batch
     require_uncertainty(scene)
     check_match(scene, result)
     u = result.unit_scale

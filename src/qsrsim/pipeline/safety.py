@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from qsrsim.learn.safe import wilson_interval
+from qsrsim.allow.query import answers_batch
+from qsrsim.core.stats import cp_upper, wilson_interval
 
 EXIT_CHECK_FAILED = 3
 """Exit status of ``qsrsim run`` when the run fails its own check."""
 
 RULES = ("safe_box", "cond1", "cond2", "cond3", "paper")
-"""The rules measured, in this order (the report says them: ``present.safety``)."""
+"""The rules measured, in this order (the report says them: ``present.safety_section``)."""
 MIN_FRESH = 600
 """At least this many usable fresh releases are measured."""
 
@@ -46,9 +47,8 @@ def measure(result, X_int: np.ndarray, y: np.ndarray, seed=None) -> dict:
     ASP decides (one grounding of ``allowed.lp`` in the default mode, which
     also reports the paper's conditions).
     """
-    from qsrsim.allow.query import _batch
     states = [dict(zip(result.parameters, map(int, row))) for row in X_int]
-    answers = _batch(result, states, None)
+    answers = answers_batch(result, states, None)
     allowed = {r: np.zeros(len(states), dtype=bool) for r in RULES}
     for k, (by, conds) in enumerate(answers):
         allowed["safe_box"][k] = "safe_box" in by
@@ -82,7 +82,6 @@ def run_check(safety: dict, validation, target: float, nothing: str | None = Non
     target (a region certified at the target itself has a point estimate
     below it about half the time, which is no evidence against it).
     ``nothing``: the certification's line when it allowed nothing."""
-    from qsrsim.learn.certify import cp_upper
     problems = []
     if validation.sval_label != 1:
         problems.append("sVal did not land desired")
