@@ -18,9 +18,8 @@ from pddl.logic.predicates import Predicate
 from pddl.parser.domain import DomainParser
 from pddl.parser.problem import ProblemParser
 
+from qsrsim.allow.pddl import add_allowed, add_allowed_file, add_init_facts, edit_domain
 from qsrsim.core.errors import InputError
-from qsrsim.allow.pddl import (add_allowed, add_allowed_file, add_init_facts,
-                             edit_domain)
 
 ROOT = Path(__file__).resolve().parents[1]
 DOMAIN = ROOT / "scenes" / "release.pddl"
@@ -34,7 +33,6 @@ PYPERPLAN = Path(sys.executable).with_name("pyperplan")
 pyperplan_planner = pytest.importorskip("pyperplan.planner")
 from pyperplan.pddl.parser import Parser as PyperplanParser  # noqa: E402
 from pyperplan.search import breadth_first_search  # noqa: E402
-
 
 # ---------------------------------------------------------------- helpers
 
@@ -338,7 +336,7 @@ def test_parse_with_one_grammar_equals_pddl_parsers(path):
     """``allow.pddl`` builds the pddl grammar once and gives each text a
     fresh transformer: the result is what pddl's own parser classes give,
     and a second text does not see what the first declared."""
-    from qsrsim.allow.pddl import parse_domain_text, parse_problem_text
+    from qsrsim.allow.pddl_grammar import parse_domain_text, parse_problem_text
     text = path.read_text()
     kind = "domain" if "(domain " in text.split("(:")[0] else "problem"
     ours, theirs = ((parse_domain_text, DomainParser()) if kind == "domain"
@@ -346,7 +344,7 @@ def test_parse_with_one_grammar_equals_pddl_parsers(path):
     try:
         expected = theirs(text)
     except Exception:
-        with pytest.raises(Exception):
+        with pytest.raises(Exception):  # noqa: B017 - lark and pddl raise many kinds
             ours(text)
         return
     assert ours(text) == expected
@@ -354,15 +352,16 @@ def test_parse_with_one_grammar_equals_pddl_parsers(path):
 
 
 def test_one_grammar_keeps_no_constants_between_domains():
-    from qsrsim.allow.pddl import parse_domain_text
+    from qsrsim.allow.pddl_grammar import parse_domain_text
     with_constant = """(define (domain a) (:requirements :strips :typing)
       (:types thing) (:constants c - thing) (:predicates (p ?x - thing))
       (:action go :parameters (?x - thing) :precondition (p c) :effect (not (p ?x))))"""
     without = with_constant.replace("(:constants c - thing) ", "")
     assert {str(c) for c in parse_domain_text(with_constant).constants} == {"c"}
-    with pytest.raises(Exception):
+    # lark and pddl raise many kinds of exception (hence noqa: B017)
+    with pytest.raises(Exception):  # noqa: B017
         DomainParser()(without)               # pddl refuses the undeclared constant
-    with pytest.raises(Exception):
+    with pytest.raises(Exception):  # noqa: B017
         parse_domain_text(without)            # and so do we, after the first domain
 
 
@@ -370,7 +369,7 @@ def test_the_grammar_cache_is_written_read_back_and_survives_damage(tmp_path, mo
     """Lark's analysis of the grammar is kept under $XDG_CACHE_HOME/qsrsim;
     a grammar loaded from it parses as one built afresh, a damaged cache is
     rebuilt, and a cache folder that cannot be made means no cache."""
-    from qsrsim.allow import pddl
+    from qsrsim.allow import pddl_grammar as pddl
     text = (ROOT / "scenes" / "release.pddl").read_text()
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     cache = tmp_path / "cache" / "qsrsim" / "pddl-grammar.lark"

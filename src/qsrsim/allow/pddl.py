@@ -14,8 +14,9 @@ How the domain is edited
 The domain is parsed with the ``pddl`` package to check it and to read the
 action's parameters and their types, but the output is *not* printed by the
 ``pddl`` formatter (which drops comments and reorders predicates and actions).
-Instead the original text is edited in place at the positions of an
-s-expression reading of it: one declaration is inserted into ``:predicates``
+Instead the original text is edited in place by :mod:`qsrsim.allow.pddl_writer`
+at the positions of an s-expression reading of it
+(:mod:`qsrsim.allow.sexpr`): one declaration is inserted into ``:predicates``
 and one literal into the action's precondition.  Everything else (comments,
 order, layout, other actions, requirements, types, constants) is kept byte for
 byte.  The result is parsed with ``pddl`` again before it is returned.
@@ -26,20 +27,18 @@ there is reused, and a literal that is already a conjunct is not added again.
 
 from __future__ import annotations
 
-import functools
 import os
 import re
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
 
-from lark import Lark
 from pddl.logic.base import And
 from pddl.logic.predicates import Predicate
-from pddl.parser import GRAMMAR_FILE, PARSERS_DIRECTORY
-from pddl.parser.domain import DomainTransformer
-from pddl.parser.problem import ProblemTransformer
 
+from qsrsim.allow.pddl_grammar import parse_domain_text, parse_problem_text
+from qsrsim.allow.pddl_writer import add_conjunct, add_section, append_items, apply_edits, form
+from qsrsim.allow.sexpr import Atom, Form, define_form, read_sexp, same_atom
 from qsrsim.core.errors import InputError
 from qsrsim.core.util import write_text_atomic
 
@@ -57,121 +56,8 @@ _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
 # Words that cannot be a predicate's name.
 _RESERVED = {"and", "or", "not", "imply", "exists", "forall", "when",
              "either", "oneof", "define", "domain", "problem", "object"}
-
-
-# --------------------------------------------------------------------------
-# A small s-expression reader that remembers where everything is in the text.
-
-@dataclass
-class _Atom:
-    text: str
-    start: int
-    end: int
-
-    @property
-    def key(self) -> str:
-        return self.text.lower()
-
-
-@dataclass
-class _List:
-    start: int          # index of "("
-    end: int            # index just after ")"
-    items: list         # of _Atom | _List
-
-    def head(self) -> str | None:
-        if self.items and isinstance(self.items[0], _Atom):
-            return self.items[0].key
-        return None
-
-    def lists(self, head: str) -> list["_List"]:
-        return [i for i in self.items if isinstance(i, _List) and i.head() == head]
-
-
-def _read_sexp(text: str, source: str) -> list:
-    """All top-level forms of ``text``; ``;`` starts a comment to line end."""
-    stack: list[_List] = []
-    top: list = []
-    i, n = 0, len(text)
-    while i < n:
-        c = text[i]
-        if c == ";":
-            j = text.find("\n", i)
-            i = n if j < 0 else j
-        elif c.isspace():
-            i += 1
-        elif c == "(":
-            stack.append(_List(i, -1, []))
-            i += 1
-        elif c == ")":
-            if not stack:
-                raise InputError(f"{source}: unbalanced ')' at {_where(text, i)}")
-            node = stack.pop()
-            node.end = i + 1
-            (stack[-1].items if stack else top).append(node)
-            i += 1
-        else:
-            j = i
-            while j < n and not text[j].isspace() and text[j] not in "();":
-                j += 1
-            (stack[-1].items if stack else top).append(_Atom(text[i:j], i, j))
-            i = j
-    if stack:
-        raise InputError(f"{source}: unbalanced '(' at {_where(text, stack[-1].start)}")
-    return top
-
-
-def _where(text: str, pos: int) -> str:
-    line = text.count("\n", 0, pos) + 1
-    col = pos - (text.rfind("\n", 0, pos) + 1) + 1
-    return f"line {line} column {col}"
-
-
-def _define(forms: list, kind: str, source: str) -> _List:
-    for f in forms:
-        if isinstance(f, _List) and f.head() == "define":
-            return f
-    raise InputError(f"{source}: no (define ({kind} ...) ...) form")
-
-
-def _same_atom(node, words: Sequence[str]) -> bool:
-    """Whether ``node`` is the list ``(w0 w1 ...)``, case-insensitively."""
-    return (isinstance(node, _List) and len(node.items) == len(words)
-            and all(isinstance(a, _Atom) and a.key == w.lower()
-                    for a, w in zip(node.items, words)))
-
-
-def _insertion(text: str, node: _List, items: list[str]) -> tuple[int, str]:
-    """Where and what to insert so ``items`` become ``node``'s last elements.
-
-    A list laid out one element per line gets one new line per item at the
-    indentation of its last element (after a comment that ends that line, so
-    the comment stays with its element); a one-line list gets the items
-    appended on the same line.
-    """
-    if len(node.items) <= 1:
-        return node.end - 1, "".join(" " + s for s in items)
-    last = node.items[-1]
-    body = text[node.start:node.end]
-    if "\n" not in body:
-        return last.end, "".join(" " + s for s in items)
-    line_start = text.rfind("\n", 0, last.start) + 1
-    lead = text[line_start:last.start]
-    indent = lead if lead.strip() == "" else re.match(r"[ \t]*", lead).group(0)
-    pos = last.end
-    newline = text.find("\n", last.end, node.end)
-    if newline >= 0:
-        rest = text[last.end:newline]
-        if rest.strip() == "" or rest.lstrip().startswith(";"):
-            pos = newline
-    return pos, "".join("\n" + indent + s for s in items)
-
-
-def _apply(text: str, edits: list[tuple[int, int, str]]) -> str:
-    """Replace ``text[start:end]`` by ``new`` for each edit (non-overlapping)."""
-    for start, end, new in sorted(edits, key=lambda e: e[0], reverse=True):
-        text = text[:start] + new + text[end:]
-    return text
+# The domain sections that must come after :predicates (the PDDL grammar's order).
+_AFTER_PREDICATES = (":functions", ":action", ":derived")
 
 
 def _one_line(exc: BaseException) -> str:
@@ -200,47 +86,8 @@ class OperatorEdit:
 
     @property
     def changed(self) -> bool:
+        """Whether the edit added anything to the domain."""
         return self.declaration is not None or self.literal is not None
-
-
-@functools.cache
-def _grammar() -> Lark:
-    """The pddl package's LALR grammar, for both start symbols (``domain``
-    and ``problem``), built once per process.
-
-    ``pddl``'s own parser classes build it anew for every instance (about
-    0.1 s each), and their transformer keeps what it read (constants,
-    predicates) between texts, so one parser cannot safely be reused.  The
-    grammar holds no such state; each text gets a fresh transformer.  Lark
-    keeps its analysis of the grammar in :func:`grammar_cache` (a tenth of
-    the time to load; rebuilt when the grammar or lark changes, skipped
-    when that folder cannot be written).
-    """
-    return Lark(GRAMMAR_FILE.read_text(), parser="lalr", import_paths=[PARSERS_DIRECTORY],
-                start=["domain", "problem"], cache=grammar_cache() or False)
-
-
-def grammar_cache() -> str | None:
-    """File for lark's cached grammar analysis: ``qsrsim/pddl-grammar.lark``
-    under ``$XDG_CACHE_HOME`` (default ``~/.cache``); None when the folder
-    cannot be made or written."""
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    folder = Path(base) / "qsrsim"
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return None
-    return str(folder / "pddl-grammar.lark") if os.access(folder, os.W_OK) else None
-
-
-def parse_domain_text(text: str):
-    """A :class:`pddl.core.Domain` from PDDL text (raises as lark and pddl do)."""
-    return DomainTransformer().transform(_grammar().parse(text, start="domain"))
-
-
-def parse_problem_text(text: str):
-    """A :class:`pddl.core.Problem` from PDDL text (raises as lark and pddl do)."""
-    return ProblemTransformer().transform(_grammar().parse(text, start="problem"))
 
 
 def _parse_domain(text: str, source: str):
@@ -259,16 +106,16 @@ def _missing_part(text: str) -> str | None:
     that into a message that says what to change.
     """
     try:
-        forms = _read_sexp(text, "")
+        forms = read_sexp(text, "")
     except InputError:
         return None
     for top in forms:
-        if not (isinstance(top, _List) and top.head() == "define"):
+        if not (isinstance(top, Form) and top.head() == "define"):
             continue
         for act in top.lists(":action"):
-            keys = {i.key for i in act.items if isinstance(i, _Atom)}
+            keys = {i.key for i in act.items if isinstance(i, Atom)}
             name = act.items[1].text if len(act.items) > 1 and isinstance(
-                act.items[1], _Atom) else "?"
+                act.items[1], Atom) else "?"
             for part in (":precondition", ":effect"):
                 if part not in keys:
                     return (f"action {name!r} has no {part} (the pddl parser "
@@ -325,124 +172,116 @@ def edit_domain(domain_text: str, action: str, predicate: str = "allowed",
     where = f"{source}: action {action!r}"
     _check_predicate_name(predicate, source)
     domain = _parse_domain(domain_text, source)
+    act = _find_action(domain, action, where)
+    chosen = _chosen_parameters(list(act.parameters), params, predicate, where)
+    pnames = tuple("?" + v.name for v in chosen)
+    declaration = _declaration(domain, predicate, chosen, where, source)
+    literal_words = (predicate, *pnames)
+    literal = form(*literal_words)
 
+    top = define_form(read_sexp(domain_text, source), "domain", source)
+    edits = [] if declaration is None else [_declare(domain_text, top, declaration)]
+    node = _action_form(top, act.name)
+    added_literal: str | None = None
+    if not _has_conjunct(node, literal_words):
+        edits.append(add_conjunct(domain_text, node, literal))
+        added_literal = literal
+
+    text = apply_edits(domain_text, edits)
+    _verify(text, act.name, literal_words, source)
+    return OperatorEdit(text=text, domain=str(domain.name), action=str(act.name),
+                        predicate=predicate, params=pnames,
+                        declaration=declaration, literal=added_literal)
+
+
+def _find_action(domain, action: str, where: str):
+    """The action of ``domain`` named ``action`` (case-insensitively)."""
     matches = [a for a in domain.actions if a.name.lower() == action.lower()]
     if not matches:
         names = ", ".join(sorted(a.name for a in domain.actions)) or "none"
         raise InputError(f"{where}: no such action in domain "
                          f"{domain.name!r} (actions: {names})")
-    act = matches[0]
-    variables = list(act.parameters)
+    return matches[0]
 
+
+def _chosen_parameters(variables: list, params: Sequence[str] | None, predicate: str,
+                       where: str) -> list:
+    """The two parameters of the action that ``params`` names (default: its first two)."""
     if params is None:
         if len(variables) < 2:
             raise InputError(
                 f"{where}: has {len(variables)} parameter(s); the "
                 f"{predicate} precondition needs two object parameters "
                 "(the object released and the object it is released over)")
-        chosen = variables[:2]
-    else:
-        names = [p.strip().lstrip("?") for p in params]
-        if len(names) != 2 or not all(names):
-            raise InputError(f"{where}: give exactly two parameters for "
-                             f"{predicate}, got {list(params)!r}")
-        if names[0].lower() == names[1].lower():
-            raise InputError(f"{where}: the two parameters must differ, "
-                             f"got ?{names[0]} twice")
-        by_name = {v.name.lower(): v for v in variables}
-        chosen = []
-        for nm in names:
-            if nm.lower() not in by_name:
-                have = " ".join("?" + v.name for v in variables) or "none"
-                raise InputError(f"{where}: has no parameter ?{nm} "
-                                 f"(its parameters: {have})")
-            chosen.append(by_name[nm.lower()])
-    pnames = tuple("?" + v.name for v in chosen)
+        return variables[:2]
+    names = [p.strip().lstrip("?") for p in params]
+    if len(names) != 2 or not all(names):
+        raise InputError(f"{where}: give exactly two parameters for "
+                         f"{predicate}, got {list(params)!r}")
+    if names[0].lower() == names[1].lower():
+        raise InputError(f"{where}: the two parameters must differ, "
+                         f"got ?{names[0]} twice")
+    by_name = {v.name.lower(): v for v in variables}
+    chosen = []
+    for nm in names:
+        if nm.lower() not in by_name:
+            have = " ".join("?" + v.name for v in variables) or "none"
+            raise InputError(f"{where}: has no parameter ?{nm} "
+                             f"(its parameters: {have})")
+        chosen.append(by_name[nm.lower()])
+    return chosen
 
-    # The predicate: reuse a declaration if there is one.
+
+def _declaration(domain, predicate: str, chosen: list, where: str,
+                 source: str) -> str | None:
+    """The declaration to add to ``:predicates``, or None when a fitting
+    two-place declaration of ``predicate`` is already there."""
     declared = [p for p in domain.predicates if p.name.lower() == predicate.lower()]
-    declaration = None
-    if declared:
-        decl = declared[0]
-        if decl.arity != 2:
-            raise InputError(
-                f"{source}: predicate {predicate!r} is already declared with "
-                f"{decl.arity} argument(s); the {predicate} precondition needs two")
-        for v, slot in zip(chosen, decl.terms):
-            if not _fits(v.type_tags, slot.type_tags, domain.types):
-                raise InputError(
-                    f"{where}: parameter ?{v.name} of type "
-                    f"{_type_text(v.type_tags) or 'object'} does not fit the "
-                    f"declared ({predicate} ...) argument of type "
-                    f"{_type_text(slot.type_tags)}")
-    else:
+    if not declared:
         parts = [predicate]
         for v in chosen:
             t = _type_text(v.type_tags)
             parts.append(f"?{v.name} - {t}" if t else f"?{v.name}")
-        declaration = "(" + " ".join(parts) + ")"
-    literal_words = (predicate, *pnames)
-    literal = "(" + " ".join(literal_words) + ")"
+        return form(*parts)
+    decl = declared[0]
+    if decl.arity != 2:
+        raise InputError(
+            f"{source}: predicate {predicate!r} is already declared with "
+            f"{decl.arity} argument(s); the {predicate} precondition needs two")
+    for v, slot in zip(chosen, decl.terms):
+        if not _fits(v.type_tags, slot.type_tags, domain.types):
+            raise InputError(
+                f"{where}: parameter ?{v.name} of type "
+                f"{_type_text(v.type_tags) or 'object'} does not fit the "
+                f"declared ({predicate} ...) argument of type "
+                f"{_type_text(slot.type_tags)}")
+    return None
 
-    # Locate the places to edit in the text.
-    top = _define(_read_sexp(domain_text, source), "domain", source)
-    edits: list[tuple[int, int, str]] = []
 
-    if declaration is not None:
-        preds = top.lists(":predicates")
-        if preds:
-            pos, new = _insertion(domain_text, preds[0], [declaration])
-            edits.append((pos, pos, new))
-        else:
-            # A new section goes before the first :functions, :action or
-            # :derived form (the order the PDDL grammar requires).
-            later = [i for i in top.items if isinstance(i, _List)
-                     and i.head() in (":functions", ":action", ":derived")]
-            anchor = later[0].start if later else top.end - 1
-            line_start = domain_text.rfind("\n", 0, anchor) + 1
-            lead = domain_text[line_start:anchor]
-            if lead.strip() == "" and later:
-                new = f"(:predicates {declaration})\n{lead}"
-            else:
-                new = f" (:predicates {declaration}) "
-            edits.append((anchor, anchor, new))
+def _declare(text: str, top: Form, declaration: str):
+    """The edit that adds ``declaration`` to ``:predicates`` (made when missing)."""
+    preds = top.lists(":predicates")
+    if preds:
+        return append_items(text, preds[0], [declaration])
+    return add_section(text, top, form(":predicates", declaration), _AFTER_PREDICATES)
 
-    act_nodes = [i for i in top.lists(":action")
-                 if len(i.items) > 1 and isinstance(i.items[1], _Atom)
-                 and i.items[1].key == act.name.lower()]
-    if not act_nodes:  # pddl found it, so this would be a bug here
-        raise AssertionError(f"action {act.name} not found in the text")
-    node = act_nodes[0]
-    keys = [i.key if isinstance(i, _Atom) else None for i in node.items]
-    added_literal: str | None = literal
-    if ":precondition" in keys and keys.index(":precondition") + 1 < len(node.items):
-        pre = node.items[keys.index(":precondition") + 1]
-        if isinstance(pre, _List) and pre.head() == "and":
-            if any(_same_atom(c, literal_words) for c in pre.items[1:]):
-                added_literal = None
-            else:
-                pos, new = _insertion(domain_text, pre, [literal])
-                edits.append((pos, pos, new))
-        elif isinstance(pre, _List) and not pre.items:          # ()
-            edits.append((pre.start, pre.end, f"(and {literal})"))
-        elif _same_atom(pre, literal_words):
-            added_literal = None
-        else:                                                   # one formula
-            old = domain_text[pre.start:pre.end]
-            edits.append((pre.start, pre.end, f"(and {old} {literal})"))
-    else:
-        # No precondition: add one right after the parameter list.
-        if ":parameters" in keys and keys.index(":parameters") + 1 < len(node.items):
-            after = node.items[keys.index(":parameters") + 1].end
-        else:
-            after = node.items[1].end
-        edits.append((after, after, f" :precondition (and {literal})"))
 
-    text = _apply(domain_text, edits)
-    _verify(text, act.name, literal_words, source)
-    return OperatorEdit(text=text, domain=str(domain.name), action=str(act.name),
-                        predicate=predicate, params=pnames,
-                        declaration=declaration, literal=added_literal)
+def _action_form(top: Form, name: str) -> Form:
+    """The ``(:action name ...)`` form of the domain's text."""
+    nodes = [i for i in top.lists(":action")
+             if len(i.items) > 1 and isinstance(i.items[1], Atom)
+             and i.items[1].key == name.lower()]
+    if not nodes:  # pddl found it, so this would be a bug here
+        raise AssertionError(f"action {name} not found in the text")
+    return nodes[0]
+
+
+def _has_conjunct(action: Form, literal_words: Sequence[str]) -> bool:
+    """Whether the action's precondition is the literal or a conjunction holding it."""
+    pre = action.after(":precondition")
+    if isinstance(pre, Form) and pre.head() == "and":
+        return any(same_atom(c, literal_words) for c in pre.items[1:])
+    return same_atom(pre, literal_words)
 
 
 def _verify(text: str, action: str, literal_words: Sequence[str], source: str) -> None:
@@ -460,8 +299,6 @@ def _verify(text: str, action: str, literal_words: Sequence[str], source: str) -
              for c in conj)
     if not ok:
         raise AssertionError(f"edited precondition of {action} lacks {literal_words}")
-
-
 def add_allowed(domain_text: str, action: str, predicate: str = "allowed",
                 params: Sequence[str] | None = None,
                 source: str = "<domain>") -> str:
@@ -544,16 +381,15 @@ def add_init_facts(problem_text: str, facts: Iterable[Sequence[str]],
                    for a in atoms):
             atoms.append(words)
 
-    top = _define(_read_sexp(problem_text, source), "problem", source)
+    top = define_form(read_sexp(problem_text, source), "problem", source)
     inits = top.lists(":init")
     if not inits:  # the pddl grammar requires :init, so a bug if reached
         raise AssertionError("problem has no :init")
     init = inits[0]
-    new = [a for a in atoms if not any(_same_atom(c, a) for c in init.items[1:])]
+    new = [a for a in atoms if not any(same_atom(c, a) for c in init.items[1:])]
     if not new:
         return problem_text
-    pos, ins = _insertion(problem_text, init, ["(" + " ".join(a) + ")" for a in new])
-    text = _apply(problem_text, [(pos, pos, ins)])
+    text = apply_edits(problem_text, [append_items(problem_text, init, [form(*a) for a in new])])
     try:
         parse_problem_text(text)
     except Exception as exc:

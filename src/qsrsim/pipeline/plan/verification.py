@@ -1,4 +1,4 @@
-"""The verification of a plan of several releases (issue 23).
+"""The verification of a plan of several releases.
 
 The plan is executed again from the start in one pybullet world holding
 the whole task (:class:`qsrsim.world.plan_world.PlanWorld`), with the
@@ -16,8 +16,13 @@ import numpy as np
 
 from qsrsim.core import asp
 from qsrsim.core.params import PARAMETERS
+from qsrsim.core.paths import logic_file
 from qsrsim.core.stats import wilson_interval
 from qsrsim.core.util import stream_seed
+from qsrsim.describe import schema
+from qsrsim.sample.kept import describe_states
+from qsrsim.world.measure import SceneModel
+from qsrsim.world.plan_world import PlanWorld
 
 #: stream salt of the verification's draws
 VERIFY_SALT = 23
@@ -44,10 +49,6 @@ def _draws(task, seed: int, run: int) -> tuple[np.ndarray, dict]:
 def describe_ends(task, ends: list[dict]) -> tuple[list[bool], list[list], list[dict]]:
     """Decide in ASP which runs reached the goal: (reached per run, missed
     goal atoms per run, holds per run {object: {aspect: pred}})."""
-    from qsrsim.describe import schema
-    from qsrsim.core.paths import logic_file
-    from qsrsim.sample.kept import describe_states
-    from qsrsim.world.measure import SceneModel
     runs = list(range(len(ends)))
     holds: list[dict] = [{} for _ in runs]
     facts = [f"run(0..{len(ends) - 1}).\n"]
@@ -72,7 +73,6 @@ def describe_ends(task, ends: list[dict]) -> tuple[list[bool], list[list], list[
 def verify_plan(task, order: list[str], states: list, *, k: int, seed: int, out=None) -> dict:
     """Execute the plan once as chosen (recorded to ``out`` when given) and
     ``k`` times noisy; success rate with its Wilson 95 % interval."""
-    from qsrsim.world.plan_world import PlanWorld
     world = PlanWorld(task)
     try:
         world.start()
@@ -96,7 +96,7 @@ def verify_plan(task, order: list[str], states: list, *, k: int, seed: int, out=
     successes = int(sum(reached[1:]))
     lo, hi = wilson_interval(successes, k)
     if out is not None:
-        from qsrsim.present.plan import record_plan
+        from qsrsim.present.plan_recording import record_plan  # deferred: rerun
         record_plan(out, task, nominal, holds[0], reached[0])
     failures: dict[str, int] = {}
     for m in missed[1:]:
