@@ -9,7 +9,7 @@ Labelling: simulates ``max(sizes)`` releases sampled inside the scene's
 limits once (about 1 ms each; ``--cache`` keeps the measurements in a
 pickle for the next run), renders their final states as the workers do
 (``schema.measurement_facts``, not timed: workers do it in parallel), and
-times ``label.label_batch`` on the first N for each size.  Each call is
+times ``batch_labels.label_batch`` on the first N for each size.  Each call is
 split into the clingo steps it makes (Control + loading the encodings,
 ``add`` = parsing the facts, ``ground``, ``solve``) and the Python rest
 (building the facts text, reading the model).
@@ -42,7 +42,7 @@ import numpy as np
 
 from qsrsim import PARAMETERS
 from qsrsim.core import asp
-from qsrsim.sample import label
+from qsrsim.sample import batch_labels
 from qsrsim.describe import schema
 
 STEPS = ("setup", "add", "ground", "solve")
@@ -145,17 +145,17 @@ def measurements(scene_path: Path, n: int, cache: Path | None):
 def bench_labels(args):
     scene, model, base, done = measurements(args.scene, max(args.sizes), args.cache)
     # the workers' output (simulate_chunk): facts rendered per final state
-    results = [label.Simulated(i, reason, steps, settled, None if m is None else
+    results = [batch_labels.Simulated(i, reason, steps, settled, None if m is None else
                                schema.measurement_facts(schema.term_final(i), model, m))
                for i, reason, steps, settled, m in done]
     for n in args.sizes:
         batch = results[:n]
-        text = label.label_facts(scene, batch)
-        out = label.label_batch(scene, base, batch)
+        text = batch_labels.label_facts(scene, batch)
+        out = batch_labels.label_batch(scene, base, batch)
         desired = sum(1 for v in out.values() if v.get("label") == 1)
         report(f"label_batch, {n} instances ({len(text) / 1e6:.2f} MB of facts, "
                f"{desired} desired of {len(out)})",
-               split_timed(lambda: label.label_batch(scene, base, batch), args.repeats))
+               split_timed(lambda: batch_labels.label_batch(scene, base, batch), args.repeats))
 
 
 # -------------------------------------------------------------- allowed
@@ -222,7 +222,7 @@ def bench_compare(args):
                                  else (("ours", ours), ("dir", other))):
                 paths.logic_dir = lambda folder=folder: folder
                 got = split_timed(lambda: outputs.__setitem__(
-                    name, label.label_batch(scene, base, batch)), 1)
+                    name, batch_labels.label_batch(scene, base, batch)), 1)
                 for k, v in got.items():
                     runs.setdefault(name, {}).setdefault(k, []).extend(v)
     finally:

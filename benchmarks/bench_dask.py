@@ -62,7 +62,7 @@ def _children_cpu() -> dict[int, float]:
 
 def timed_label(scene, d, n, executor, folder) -> dict:
     """One ``label_dataset`` run: wall and CPU seconds, load before and after."""
-    from qsrsim.sample.label import label_dataset
+    from qsrsim.sample.sampling import label_dataset
     out = Path(folder) / f"d-{time.perf_counter_ns()}.parquet"
     load0 = os.getloadavg()[0]
     kids0 = _children_cpu()

@@ -12,7 +12,7 @@ one run of this script, each of the first three timed as a whole process:
     libraries the command needs (numpy, pyarrow.parquet, shapely, clingo,
     pybullet);
 and in process:
-  * pipeline: ``qsrsim.sample.label.label_dataset`` (simulate, measure,
+  * pipeline: ``qsrsim.sample.sampling.label_dataset`` (simulate, measure,
     describe and label in ASP, Parquet);
   * grounding: one ``label_batch`` of the N instances as the workers
     write them (final state and start, ``measured/23``), and of their N
@@ -136,7 +136,7 @@ def main() -> None:
     import pyarrow.parquet as pq
     from qsrsim import PARAMETERS
     from qsrsim.describe.example import describe
-    from qsrsim.sample import label
+    from qsrsim.sample import batch_labels, chunks, sampling
     from qsrsim.sample.limits import compute_limits
     from qsrsim.sample.worker import close_worker_scenes, scene_ref
     from qsrsim.world.scene import load_scene
@@ -177,7 +177,7 @@ def main() -> None:
             side.append(tc / tb)
             loads.append(os.getloadavg())
             t0 = time.perf_counter()
-            res = label.label_dataset(scene, args.n, 0, args.jobs, tmp / f"p{r}.parquet",
+            res = sampling.label_dataset(scene, args.n, 0, args.jobs, tmp / f"p{r}.parquet",
                                       progress=False, description=d)
             times["pipeline"].append(time.perf_counter() - t0)
         table = pq.read_table(tmp / "c.parquet").sort_by("instance")
@@ -186,17 +186,17 @@ def main() -> None:
         cmd_steps = int(np.sum(table.column("steps").to_numpy()))
 
     base = d.label_base()
-    results = label.simulate_chunk(label.ChunkTask(scene_ref(scene, d.model, base), 0,
+    results = chunks.simulate_chunk(chunks.ChunkTask(scene_ref(scene, d.model, base), 0,
                                                    list(states)))
     close_worker_scenes()
     finals = [dataclasses.replace(r, compact=(r.compact[0], None)) if r.compact else r
               for r in results]
     for _ in range(args.repeats):
         t0 = time.perf_counter()
-        label.label_batch(scene, base, results)
+        batch_labels.label_batch(scene, base, results)
         times["grounding"].append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        label.label_batch(scene, base, finals)
+        batch_labels.label_batch(scene, base, finals)
         times["grounding_final"].append(time.perf_counter() - t0)
 
     loads.append(os.getloadavg())

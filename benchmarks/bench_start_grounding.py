@@ -27,7 +27,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
     from qsrsim.describe.example import describe
-    from qsrsim.sample import label
+    from qsrsim.sample import batch_labels, chunks
     from qsrsim.sample.limits import compute_limits, sample
     from qsrsim.sample.worker import close_worker_scenes, scene_ref
     from qsrsim.world.scene import load_scene
@@ -35,7 +35,8 @@ def main() -> None:
     d = describe(scene)
     base = d.label_base()
     states = sample(compute_limits(d).si, args.n, 0)
-    with_starts = label.simulate_chunk(label.ChunkTask(scene_ref(scene, d.model, base), 0, states))
+    ref = scene_ref(scene, d.model, base)
+    with_starts = chunks.simulate_chunk(chunks.ChunkTask(ref, 0, states))
     close_worker_scenes()
 
     def final_only(r):      # the workers' compact measurements without the start
@@ -43,12 +44,12 @@ def main() -> None:
             return r
         return dataclasses.replace(r, compact=(r.compact[0], None))
     without = [final_only(r) for r in with_starts]
-    facts = [len(label.label_symbols(rs)) for rs in (with_starts, without)]
+    facts = [len(batch_labels.label_symbols(rs)) for rs in (with_starts, without)]
     times = {"with starts": [], "final only": []}
     for _ in range(args.repeats):
         for name, rs in (("with starts", with_starts), ("final only", without)):
             t0 = time.perf_counter()
-            label.label_batch(scene, base, rs)
+            batch_labels.label_batch(scene, base, rs)
             times[name].append(time.perf_counter() - t0)
     w, f = (statistics.median(times[k]) * 1000 for k in ("with starts", "final only"))
     print(f"label_batch, {args.n} die/table instances, median of {args.repeats}")

@@ -33,33 +33,34 @@ def main() -> None:
     args = ap.parse_args()
 
     from qsrsim.describe.example import describe
-    from qsrsim.sample import label
+    from qsrsim.sample import batch_labels, chunks
+    from qsrsim.sample.limits import compute_limits
     from qsrsim.sample.worker import scene_ref, worker_scene
     from qsrsim.world.scene import load_scene
 
     scene = load_scene(args.scene)
     d = describe(scene)
-    states = np.asarray(d.limits.sample(args.n, 0), dtype=float)
+    states = np.asarray(compute_limits(d).sample(args.n, 0), dtype=float)
     ref = scene_ref(scene, d.model, d.label_base())
     w = worker_scene(ref)
     release = w.sim.release
     t = time.process_time()
     rollouts = [release(s) for s in states]
     physics = time.process_time() - t
-    task = label.ChunkTask(ref, 0, states)
+    task = chunks.ChunkTask(ref, 0, states)
     best: dict[str, float] = {}
     try:
         for _ in range(args.repeats):
             replay = iter(rollouts)
             w.sim.release = lambda params: next(replay)
             t = time.process_time()
-            results = label.simulate_chunk(task)
+            results = chunks.simulate_chunk(task)
             measured = time.process_time() - t
             t = time.process_time()
-            labels = label.label_batch(w.scene, w.base, results)
+            labels = batch_labels.label_batch(w.scene, w.base, results)
             grounding = time.process_time() - t
             t = time.process_time()
-            label.chunk_table(states, results, labels, 0, None, ())
+            chunks.chunk_table(states, results, labels, 0, None, ())
             table = time.process_time() - t
             for k, v in (("measure finals and starts", measured),
                          ("label_batch (one grounding)", grounding), ("chunk_table", table)):

@@ -105,7 +105,7 @@ def oracle(scene: Path, out: Path, jobs: int) -> dict:
     from qsrsim.learn.certify import ALPHA
     from qsrsim.learn.safe import Z_LOWER, wilson_interval as wilson_arr
     from qsrsim.sample.dataset import load_training
-    from qsrsim.sample.label import label_dataset
+    from qsrsim.sample.sampling import label_dataset
     from qsrsim.world.scene import load_scene
 
     sc = load_scene(scene)

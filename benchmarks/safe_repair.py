@@ -37,7 +37,7 @@ def main(argv=None) -> int:
     from qsrsim.learn.safe import wilson_interval
     from qsrsim.pipeline.validation import simulate_states
     from qsrsim.sample.dataset import load_training
-    from qsrsim.sample.label import describe_rollouts
+    from qsrsim.sample.batch_labels import describe_rollouts
     from qsrsim.world.scene import load_scene
 
     scene = load_scene(args.scene)

@@ -13,7 +13,7 @@ from conftest import SCENES, frozen, popen_cli, run_cli, wait_until
 
 import qsrsim
 from qsrsim.core.errors import InputError
-from qsrsim.sample.worker import WORKER_SIDE
+from qsrsim.sample.chunks import WORKER_SIDE
 
 distributed = pytest.importorskip("distributed")
 
@@ -97,14 +97,15 @@ def test_scene_goes_to_each_worker_once_also_to_a_worker_joining_later(cluster):
 
     from qsrsim.core.dask_executor import DaskExecutor
     from qsrsim.describe.example import describe
-    from qsrsim.sample.label import ChunkTask, process_chunk
+    from qsrsim.sample.chunks import ChunkTask, process_chunk
+    from qsrsim.sample.limits import compute_limits
     from qsrsim.sample.worker import scene_ref
     from qsrsim.world.scene import load_scene
 
     scene = load_scene(DIE)
     d = describe(scene)
     ref = scene_ref(scene, d.model, d.label_base(), ship_files=True)
-    states = d.limits.sample(40, 5)
+    states = compute_limits(d).sample(40, 5)
     tasks = [ChunkTask(ref, k, states[k:k + 10]) for k in range(0, 40, 10)]
 
     def installed():
@@ -137,9 +138,14 @@ def test_detach_scenes_and_install_by_hand(tmp_path):
     """Hand-worked: a task in a tuple loses its scene's payload, which comes
     back from what the process installed; without it, a clear error."""
     from qsrsim.sample import worker
-    from qsrsim.sample.label import ChunkTask
-    from qsrsim.sample.worker import (SceneRef, detach_scenes, install_scene,
-                                      uninstall_scene, worker_scene)
+    from qsrsim.sample.chunks import ChunkTask
+    from qsrsim.sample.worker import (
+        SceneRef,
+        detach_scenes,
+        install_scene,
+        uninstall_scene,
+        worker_scene,
+    )
 
     ref = SceneRef("ab" * 32, b"payload-bytes")
     task = ChunkTask(ref, 7, __import__("numpy").zeros((1, 12)))

@@ -46,7 +46,8 @@ def test_cli_describe_and_plain_clingo_agree(tmp_path, cli):
 
 
 def test_describe_facts_unwritable(tmp_path, cli):
-    r = cli("describe", ROOT / "scenes" / "die_table.toml", "--facts", tmp_path / "no" / "x" / "f.lp")
+    r = cli("describe", ROOT / "scenes" / "die_table.toml", "--facts",
+            tmp_path / "no" / "x" / "f.lp")
     # parent folders are created; a path under a file cannot be
     (tmp_path / "file").write_text("x")
     r = cli("describe", ROOT / "scenes" / "die_table.toml", "--facts", tmp_path / "file" / "f.lp")

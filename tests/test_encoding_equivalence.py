@@ -16,10 +16,10 @@ from types import SimpleNamespace
 import pytest
 
 from qsrsim.core import asp
-from qsrsim.sample import label
-from qsrsim.describe import schema
 from qsrsim.core.paths import logic_file
+from qsrsim.describe import schema
 from qsrsim.describe.vocabulary import LABEL_FILES, LIMIT_FILES
+from qsrsim.sample import batch_labels as label
 
 OLD = Path(__file__).parent / "data" / "old_logic"
 FACES = ("top", "bottom", "front", "back", "left", "right")
@@ -98,7 +98,10 @@ def random_measurement(rng, w, tols):
     angles = [0, 261, 262, 263, 279, 280, 281, 784, 785, 786, 1571, 3142, 1000,
               rng.randint(0, 3142)]
     edges = [-1, 0, 1, 19, 20, 21, 199, 200, 201, -20, -21, -200, -201, 500, -500]
-    comp = lambda: rng.choice(edges) if rng.random() < 0.8 else rng.randint(-4000, 4000)
+
+    def comp():
+        return rng.choice(edges) if rng.random() < 0.8 else rng.randint(-4000, 4000)
+
     lin = [comp(), comp(), comp()]
     ang = [comp(), comp(), comp()]
     return {
@@ -332,10 +335,11 @@ def test_allowed_decides_as_the_reference():
     """allowed.lp (bins joined by range) == the reference (atoms per bin
     edge), on random, edge, omitted, conflicting and unknown values."""
     import numpy as np
+    from test_allowed import KEY, LIM, synthetic
+
     from qsrsim import PARAMETERS
     from qsrsim.learn.nbins import NBinsClassifier
     from qsrsim.learn.results import UNIT_SCALE, write_results
-    from test_allowed import KEY, LIM, synthetic
 
     X, y = synthetic(n=600, seed=5)
     model = NBinsClassifier(limits=LIM * UNIT_SCALE).fit(X * UNIT_SCALE, y)

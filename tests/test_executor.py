@@ -10,16 +10,32 @@ import time
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import (SCENES, frozen, group_members, ignores_sigint, part_rows, popen_cli,
-                      run_cli, wait_until)
+from conftest import (
+    SCENES,
+    frozen,
+    group_members,
+    ignores_sigint,
+    part_rows,
+    popen_cli,
+    run_cli,
+    wait_until,
+)
 
 import qsrsim
 from qsrsim.core.errors import InputError
-from qsrsim.core.executor import LocalExecutor, check_jobs, make_executor, max_jobs
+from qsrsim.core.executor import LocalExecutor, check_jobs, max_jobs
+from qsrsim.core.executor_choice import make_executor
 from qsrsim.describe.example import describe
-from qsrsim.sample.label import ChunkTask, LabelRun, label_dataset, process_chunk, run_chunks
-from qsrsim.sample.worker import (WorkerMismatch, close_worker_scenes, scene_files,
-                                  scene_ref, worker_scene)
+from qsrsim.sample.chunks import ChunkTask, process_chunk
+from qsrsim.sample.dataset_run import LabelRun
+from qsrsim.sample.sampling import label_dataset, run_chunks
+from qsrsim.sample.worker import (
+    WorkerMismatch,
+    close_worker_scenes,
+    scene_files,
+    scene_ref,
+    worker_scene,
+)
 from qsrsim.world.scene import load_scene
 
 DIE = SCENES / "die_table.toml"

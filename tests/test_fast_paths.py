@@ -10,15 +10,19 @@ import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_geometry import model_for
 
 from qsrsim.core.errors import InputError
 from qsrsim.describe import schema
-from qsrsim.world.geometry import quat_to_matrix, xy_relations
-from qsrsim.world.measure import (MEASURE_COLUMNS, BodyState, measure_batch, measure_table,
-                                  row_measurement)
+from qsrsim.world.geometry import xy_relations
+from qsrsim.world.measure import (
+    MEASURE_COLUMNS,
+    BodyState,
+    measure_batch,
+    measure_table,
+    row_measurement,
+)
 from qsrsim.world.sim import Simulator, close_spare, keep_spare, take_spare
-
-from test_geometry import model_for
 
 
 def random_states(rng, n, far=False):
@@ -113,7 +117,7 @@ def test_no_spare_world_for_another_scene_or_with_clutter(die_scene):
 
 
 def test_a_label_run_builds_one_world_in_process(die_scene, tmp_path, monkeypatch):
-    from qsrsim.sample import label
+    from qsrsim.sample import sampling
     from qsrsim.sample.worker import close_worker_scenes
     built = []
     init = Simulator.__init__
@@ -123,7 +127,7 @@ def test_a_label_run_builds_one_world_in_process(die_scene, tmp_path, monkeypatc
         init(self, *a, **k)
     monkeypatch.setattr(Simulator, "__init__", counting)
     close_worker_scenes()
-    res = label.label_dataset(die_scene, 30, 0, 1, tmp_path / "d.parquet", progress=False)
+    res = sampling.label_dataset(die_scene, 30, 0, 1, tmp_path / "d.parquet", progress=False)
     assert res.desired + res.undesired == 30
     assert len(built) == 1      # the example's world labelled the chunks too
 
@@ -138,9 +142,10 @@ def _has_spare(scene):
 
 
 def test_forked_workers_inherit_the_spare_world_and_the_parent_drops_it(die_scene):
+    import os
+
     from qsrsim.core.executor import LocalExecutor
     from qsrsim.describe.example import describe
-    import os
     close_spare()
     describe(die_scene)                       # keeps the example's world
     with LocalExecutor(2) as ex:

@@ -113,7 +113,7 @@ def test_second_run_on_one_output_is_refused_and_first_completes(tmp_path):
 
 
 def test_final_row_count_is_checked_against_n(tmp_path, capsys, monkeypatch):
-    import qsrsim.sample.label as label
+    import qsrsim.sample.dataset_run as label
     out = tmp_path / "x.parquet"
     real = label._sorted_concat
 
@@ -483,7 +483,7 @@ def test_far_too_large_mesh_names_the_size_and_the_scale(tmp_path, capsys):
 
 
 def test_help_states_the_bounds(capsys):
-    from qsrsim.sample.label import MAX_INSTANCES
+    from qsrsim.sample.dataset_run import MAX_INSTANCES
     with pytest.raises(SystemExit):
         main(["label", "--help"])
     text = " ".join(capsys.readouterr().out.split())

@@ -10,9 +10,11 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import ROOT, frozen, part_rows, popen_cli, wait_until
 
-from qsrsim.sample.dataset import load_training, read_meta
 from qsrsim.describe.example import describe
-from qsrsim.sample.label import ChunkTask, label_batch, label_dataset, simulate_chunk
+from qsrsim.sample.batch_labels import label_batch
+from qsrsim.sample.chunks import ChunkTask, simulate_chunk
+from qsrsim.sample.dataset import load_training, read_meta
+from qsrsim.sample.sampling import label_dataset
 from qsrsim.sample.worker import close_worker_scenes, scene_ref
 
 DIE = ROOT / "scenes" / "die_table.toml"

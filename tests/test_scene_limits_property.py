@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 from conftest import SCENES
 
-
 from qsrsim.core import asp
 from qsrsim.describe import schema
 from qsrsim.describe.example import describe, holds_by_state
 from qsrsim.describe.vocabulary import DESCRIPTION_FILES
+from qsrsim.sample.limits import compute_limits
 from qsrsim.world.measure import BodyState, measure_batch
 from qsrsim.world.scene import load_scene
 from qsrsim.world.sim import PENETRATION, Simulator
@@ -46,8 +46,9 @@ def described(request):
 
 def test_sampled_starts_hold_s_init_orientation_and_velocities(described):
     scene, d = described
-    states = d.limits.sample(N, seed=11)
-    lo, hi = d.limits.si[:, 0], d.limits.si[:, 1]
+    limits = compute_limits(d)
+    states = limits.sample(N, seed=11)
+    lo, hi = limits.si[:, 0], limits.si[:, 1]
     assert np.all(states >= lo - 1e-12) and np.all(states <= hi + 1e-12)
     for k, holds in enumerate(start_holds(d, states)):
         for a in ("p3", "p4", "p5"):
@@ -56,7 +57,7 @@ def test_sampled_starts_hold_s_init_orientation_and_velocities(described):
 
 def test_no_sampled_start_lies_inside_the_support(described):
     scene, d = described
-    states = d.limits.sample(N, seed=11)
+    states = compute_limits(d).sample(N, seed=11)
     with Simulator(scene, updated=False) as sim:     # object2 and the ground
         for k, s in enumerate(states):
             sim.reset(s)
@@ -66,12 +67,13 @@ def test_no_sampled_start_lies_inside_the_support(described):
 def test_xy_of_starts_over_a_support_reach_its_edge_but_stay_in_its_outline(described):
     import shapely
     scene, d = described
-    if d.limits.outline is None:
+    limits = compute_limits(d)
+    if limits.outline is None:
         pytest.skip("x, y do not come from object2's extent in this scene")
-    states = d.limits.sample(N, seed=11)
-    assert shapely.contains_xy(d.limits.outline, states[:, 0], states[:, 1]).all()
+    states = limits.sample(N, seed=11)
+    assert shapely.contains_xy(limits.outline, states[:, 0], states[:, 1]).all()
     # near the edge too: some origin within 5 cm of the outline's boundary
-    dist = shapely.distance(d.limits.outline.exterior, shapely.points(states[:, :2]))
+    dist = shapely.distance(limits.outline.exterior, shapely.points(states[:, :2]))
     assert dist.min() < 0.05
 
 

@@ -124,7 +124,7 @@ def test_every_scene_file_is_run():
 def _release_both_ways(scene_file, state):
     """Label one release in the updated model and in the example's model."""
     from qsrsim.describe.example import describe
-    from qsrsim.sample.label import describe_rollouts
+    from qsrsim.sample.batch_labels import describe_rollouts
     from qsrsim.world.scene import load_scene
     from qsrsim.world.sim import Simulator
     scene = load_scene(scene_file)

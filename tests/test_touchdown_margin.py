@@ -214,7 +214,7 @@ def test_a_scene_gives_its_outline_to_the_dataset(tmp_path):
     from conftest import ROOT
 
     from qsrsim.describe.example import describe
-    from qsrsim.sample.label import run_meta
+    from qsrsim.sample.dataset_run import run_meta
     from qsrsim.sample.limits import compute_limits
     from qsrsim.world.scene import load_scene
     scene = load_scene(ROOT / "scenes" / "die_halfround.toml")

@@ -7,18 +7,16 @@ import textwrap
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from conftest import MINIMAL_SCENE, SCENES
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qsrsim.core.errors import SceneError
 from qsrsim.core.stats import wilson_interval
-from qsrsim.sample.label import label_dataset
-from qsrsim.sample.uncertainty import (TRIAL_FACTOR_TAG, add_noise, draw_factors,
-                                       factor_names)
+from qsrsim.sample.sampling import label_dataset
+from qsrsim.sample.uncertainty import TRIAL_FACTOR_TAG, add_noise, draw_factors, factor_names
 from qsrsim.world.scene import FACTORS, Uncertainty, load_scene
 from qsrsim.world.sim import Simulator
-
-from conftest import MINIMAL_SCENE, SCENES
 
 BASE = MINIMAL_SCENE
 

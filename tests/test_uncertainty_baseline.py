@@ -18,7 +18,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from qsrsim.sample.label import label_dataset
+from qsrsim.sample.sampling import label_dataset
 from qsrsim.world.scene import load_scene
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"

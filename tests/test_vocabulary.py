@@ -23,8 +23,13 @@ from hypothesis import strategies as st
 from qsrsim.core import asp
 from qsrsim.core.params import ASPECTS
 from qsrsim.core.paths import logic_dir, logic_file
-from qsrsim.describe.vocabulary import (DESCRIPTION_FILES, LABEL_FILES, LIMIT_FILES,
-                                        load_vocabulary, vocabulary_hash)
+from qsrsim.describe.vocabulary import (
+    DESCRIPTION_FILES,
+    LABEL_FILES,
+    LIMIT_FILES,
+    load_vocabulary,
+    vocabulary_hash,
+)
 
 GOLDEN = Path(__file__).parent / "golden"
 FACES = ("top", "bottom", "front", "back", "left", "right")
@@ -42,7 +47,7 @@ def scene_text(o1: str, o2: dict, faces=FACES, ground=0) -> str:
     out = [f"object1({o1}).", f"object2({o2['name']},{o2['kind']}).",
            "action(release).", f"top_height({o2['name']},{o2['top']}).",
            f"surface_extent({o2['name']},{xmin},{xmax},{ymin},{ymax}).",
-           "half_size(%s,20,20,20)." % o1]
+           f"half_size({o1},20,20,20)."]
     if ground is not None:
         out.append(f"ground_height({ground}).")
     if o2["floor"] is not None:

@@ -30,7 +30,7 @@ _PUBLIC = {
     "load_scene": "qsrsim.world.scene",
     "Description": "qsrsim.describe.example",
     "compute_limits": "qsrsim.sample.limits",
-    "label_dataset": "qsrsim.sample.label",
+    "label_dataset": "qsrsim.sample.sampling",
     "load_training": "qsrsim.sample.dataset",
     "run_scene": "qsrsim.pipeline.run",
     "evaluate_scene": "qsrsim.pipeline.evaluate",

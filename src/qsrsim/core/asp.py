@@ -79,7 +79,7 @@ def defined_constants(paths: Iterable[Path | str]) -> dict[str, Constant]:
     paths = list(paths)
     if not paths:            # (clingo.ast takes some 10 ms to import)
         return {}
-    import clingo.ast
+    import clingo.ast  # deferred: start-up time (some 10 ms; not every run has constants)
 
     found: dict[str, Constant] = {}
     for path in paths:
@@ -95,7 +95,8 @@ def defined_constants(paths: Iterable[Path | str]) -> dict[str, Constant]:
 
         try:
             clingo.ast.parse_files([str(path)], on_statement,
-                                   logger=lambda code, msg: messages.append(" ".join(msg.split())),
+                                   logger=lambda code, msg, messages=messages: messages.append(
+                                       " ".join(msg.split())),
                                    message_limit=5)
         except RuntimeError as exc:
             detail = "; ".join(messages) or str(exc)

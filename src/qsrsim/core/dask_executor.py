@@ -80,7 +80,7 @@ class DaskExecutor(Executor):
         Address of a running scheduler, ``tcp://HOST:PORT``.
     side : WorkerSide, optional
         What the workers need besides the tasks, from the side that makes
-        them (the sampling side's is :data:`qsrsim.sample.worker.WORKER_SIDE`):
+        them (the sampling side's is :data:`qsrsim.sample.chunks.WORKER_SIDE`):
         the identity every worker must share with the client, what to
         import at start-up, and the payloads to send once.  Without it,
         tasks travel whole and no worker is checked.
@@ -92,7 +92,7 @@ class DaskExecutor(Executor):
     def __init__(self, jobs: int = 1, scheduler: str | None = None,
                  side: WorkerSide | None = None):
         try:
-            import distributed
+            import distributed  # deferred: dask, optional and heavy
         except ImportError:
             raise InputError("--executor dask: the package 'distributed' is not installed "
                              "(pip install 'qsrsim[dask]')") from None
@@ -103,7 +103,7 @@ class DaskExecutor(Executor):
         try:
             if scheduler is None:
                 check_jobs(jobs)
-                import dask
+                import dask  # deferred: dask, optional and heavy
                 with warnings.catch_warnings(), dask.config.set(LOCAL_CONFIG):
                     # the scheduler's HTTP server says so when 8787 is taken (it
                     # takes another port): not the user's concern; the nannies
@@ -173,7 +173,7 @@ class DaskExecutor(Executor):
         return light
 
     def map_unordered(self, fn, tasks):
-        from distributed import as_completed
+        from distributed import as_completed  # deferred: dask, optional and heavy
         tasks = list(tasks)
         if not tasks:
             return

@@ -20,6 +20,9 @@ Implementations
     A Dask cluster (optional extra ``qsrsim[dask]``): a local one of
     ``jobs`` worker processes, or a running one at ``tcp://HOST:PORT``.
 
+:func:`qsrsim.core.executor_choice.make_executor` picks one of them by the
+name given on the command line; this module knows none but its own.
+
 Both are context managers; leaving the block stops every process they
 started.  Ctrl-C in the parent stops the workers quietly (they ignore
 SIGINT; the parent terminates them), so the command prints one
@@ -28,10 +31,13 @@ SIGINT; the parent terminates them), so the command prints one
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
+import threading
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future
 from dataclasses import dataclass
 
 from qsrsim.core.errors import InputError
@@ -41,8 +47,6 @@ from qsrsim.core.errors import InputError
 WORKER_MEMORY = 60 * 2**20
 #: at most this many worker processes per core (they are CPU bound)
 JOBS_PER_CORE = 4
-
-EXECUTORS = ("local", "dask")
 
 TERMINATE_WAIT = 20.0
 """Seconds :meth:`LocalExecutor._terminate` gives ``Pool.terminate`` before
@@ -97,7 +101,7 @@ def check_jobs(jobs: int) -> int:
 @dataclass(frozen=True)
 class WorkerSide:
     """What workers need besides the tasks, handed to an executor by the side
-    that makes the tasks (the sampling side's: ``qsrsim.sample.worker``), so
+    that makes the tasks (the sampling side's: ``qsrsim.sample.chunks``), so
     the executor itself knows nothing of scenes.  Executors whose workers
     live apart (Dask) use it; the local pool's forked workers need none.
 
@@ -152,7 +156,6 @@ class Executor(ABC):
 
     def submit(self, fn: Callable, *args):
         """Run ``fn(*args)`` on a worker: a future (``.result()``)."""
-        from concurrent.futures import Future
         future: Future = Future()
         try:
             (result,) = list(self.map_unordered(_Star(fn), [args]))
@@ -162,7 +165,7 @@ class Executor(ABC):
             future.set_result(result)
         return future
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - a hook: an executor that starts nothing keeps it
         """Stop every process this executor started."""
 
     def describe(self) -> str:
@@ -224,7 +227,6 @@ def _quiet_worker() -> None:
     collector's reach (``gc.freeze``): its collections then scan only what
     the worker makes, and do not touch (and so copy) the shared pages.
     """
-    import gc
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     gc.freeze()
 
@@ -260,7 +262,7 @@ class LocalExecutor(Executor):
 
     def _start(self):
         if self._pool is None:
-            import multiprocessing as mp   # not needed (nor imported) with jobs == 1
+            import multiprocessing as mp  # deferred: start-up time (none with jobs == 1)
             method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
             # while the workers are forked, a Ctrl-C is held, not raised: a
             # child forked before its initializer ran only notes it (no
@@ -306,7 +308,6 @@ class LocalExecutor(Executor):
         most :data:`TERMINATE_WAIT` seconds; after that the workers are
         killed and the pool's threads are left behind (daemon threads, so
         the process can still exit)."""
-        import threading
         pool, self._pool = self._pool, None
         if pool is None:
             return
@@ -332,24 +333,3 @@ class LocalExecutor(Executor):
             for fn in _IN_PROCESS_CLEANUP:
                 fn()
 
-
-def make_executor(kind: str | None = None, jobs: int = 1,
-                  scheduler: str | None = None, side: WorkerSide | None = None) -> Executor:
-    """The executor named on the command line.
-
-    ``kind`` "local" (process pool of ``jobs``) or "dask" (a local Dask
-    cluster of ``jobs`` workers, or the running cluster at ``scheduler``).
-    None means "dask" when a ``scheduler`` is given, else "local".  ``side``
-    is what workers apart from this process need (see :class:`WorkerSide`).
-    """
-    if kind is None:
-        kind = "dask" if scheduler is not None else "local"
-    if kind not in EXECUTORS:
-        raise InputError(f"--executor {kind!r}: expected one of {', '.join(EXECUTORS)}")
-    if scheduler is not None and kind == "local":
-        raise InputError(f"--scheduler {scheduler}: a scheduler is a Dask cluster's; "
-                         "use it with --executor dask (or leave --executor out)")
-    if kind == "local":
-        return LocalExecutor(jobs)
-    from qsrsim.core.dask_executor import DaskExecutor
-    return DaskExecutor(jobs=jobs, scheduler=scheduler, side=side)

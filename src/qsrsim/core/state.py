@@ -52,7 +52,7 @@ def parse_state(text: str, what: str = "--state") -> np.ndarray:
     Each value must fit clingo's integers once in mm, mrad, mm/s or mrad/s
     (at most :data:`qsrsim.core.asp.INT_BOUND` / 1000 = 46.34 in SI units).
     """
-    from qsrsim.core.asp import INT_BOUND
+    from qsrsim.core.asp import INT_BOUND  # deferred: start-up time (clingo)
     values = parse_items(text, PARAMETERS, what)
     limit = Decimal(INT_BOUND) / 1000
     for name, v in values.items():

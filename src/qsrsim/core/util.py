@@ -161,7 +161,7 @@ def stream_seed(*entropy: int) -> int:
     """A 63-bit seed from integers (``numpy.random.SeedSequence`` of them):
     the seed of one stream of a run, e.g. (seed, salt, block) or (seed,
     salt, row, attempt)."""
-    import numpy as np
+    import numpy as np  # deferred: start-up time (the CLI imports this module)
     a, b = np.random.SeedSequence([int(e) for e in entropy]).generate_state(2, np.uint32)
     return (int(a) << 31) ^ int(b)
 

@@ -5,8 +5,14 @@ encodings and predicates of ``logic/``, ``example`` runs and describes the
 example.
 """
 
-from qsrsim.describe.example import (Description, conjunction, describe, example_facts,
-                                     holds_by_state, run_example)
+from qsrsim.describe.example import (
+    Description,
+    conjunction,
+    describe,
+    example_facts,
+    holds_by_state,
+    run_example,
+)
 
 __all__ = ["Description", "conjunction", "describe", "example_facts", "holds_by_state",
            "run_example"]

@@ -8,14 +8,14 @@ decides the predicates: S_init from state ``init``, S_goal from ``goal``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 from qsrsim.core import asp
+from qsrsim.core.errors import InputError, SceneError
 from qsrsim.core.params import ASPECTS
 from qsrsim.describe import schema
 from qsrsim.describe.vocabulary import DESCRIPTION_FILES
-from qsrsim.core.errors import InputError, SceneError
-from qsrsim.world.measure import SceneModel
+from qsrsim.world.geometry import GeometryError
+from qsrsim.world.measure import SceneModel, measure
 from qsrsim.world.scene import Scene
 from qsrsim.world.sim import Rollout, Simulator, keep_spare
 
@@ -26,6 +26,9 @@ class Description:
 
     holds : {state term: {aspect: predicate text}}
     facts : the measurement facts (scene + init + goal) as ASP text
+
+    The step-2 limits are not part of it: they are derived from it by
+    :func:`qsrsim.sample.limits.compute_limits`, which whoever samples calls.
     """
 
     scene: Scene
@@ -42,21 +45,12 @@ class Description:
     def s_goal(self) -> dict[str, str]:
         return self.holds["goal"]
 
-    @cached_property
-    def limits(self):
-        """The step-2 limits derived from S_init (computed once per description)."""
-        # imported here: step 2's limits read a Description (an import cycle)
-        from qsrsim.sample.limits import compute_limits
-        return compute_limits(self)
-
     def label_base(self) -> str:
         """What every labelling grounding starts from: the scene facts and
-        the measured ``init`` and ``goal`` states (S_init and S_goal are
-        derived again with them: the labels compare with S_goal, the start
-        matches with S_init)."""
-        return (schema.scene_facts(self.model)
-                + schema.state_facts("init", self.model, self.rollout.initial)
-                + schema.state_facts("goal", self.model, self.rollout.final))
+        the measured ``init`` and ``goal`` states (:func:`example_facts`;
+        S_init and S_goal are derived again with them: the labels compare
+        with S_goal, the start matches with S_init)."""
+        return example_facts(self.scene, self.model, self.rollout)
 
 
 def holds_by_state(symbols) -> dict[str, dict[str, str]]:
@@ -92,7 +86,12 @@ def run_example(scene: Scene, record: bool = False) -> Rollout:
     except BaseException:
         sim.close()
         raise
-    if not keep_spare(sim):     # the first chunks of the same scene may use it
+    # the example's world is kept, not closed: it becomes the first sampling
+    # world of the same scene (take_spare in qsrsim.sample.worker.worker_scene,
+    # in this process or in the workers forked from it), which saves building
+    # the world again; keep_spare refuses a world with clutter or placed
+    # objects, whose sampling world differs from the example's
+    if not keep_spare(sim):
         sim.close()
     return rollout
 
@@ -158,7 +157,6 @@ def describe(scene: Scene, record: bool = False, accept_unsettled: bool = False)
         example did not go right (:func:`example_problems`): its end would
         become the goal.
     """
-    from qsrsim.world.geometry import GeometryError
     try:
         model = SceneModel.from_scene(scene)
     except GeometryError as exc:
@@ -207,7 +205,6 @@ def penetration_hint(scene: Scene, model: SceneModel, rollout: Rollout) -> str:
     """Why the example starts inside object2: object1's size against the
     room it has, and which setting to change (a mesh's scale when object1
     is larger than object2's surface, else the release height)."""
-    from qsrsim.world.measure import measure
     o1, o2 = scene.object1, scene.object2
     size = 2 * float(max(model.half_size))
     lo_x, lo_y, hi_x, hi_y = model.surface.hull.bounds

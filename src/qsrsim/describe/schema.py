@@ -11,12 +11,12 @@ the number of facts and terms, and a batch has thousands of states.
 
 from __future__ import annotations
 
+import clingo
 import numpy as np
 
 from qsrsim.core.asp import AREA_BOUND, INT_BOUND, check_int
 from qsrsim.core.params import AREA_SCALE, UNIT_SCALE
-from qsrsim.world.measure import (MEASURE_COLUMNS, BodyState, SceneModel, measure,
-                                  row_measurement)
+from qsrsim.world.measure import MEASURE_COLUMNS, BodyState, SceneModel, measure, row_measurement
 
 
 def _check_range(where: str, linear, areas=()) -> None:
@@ -77,7 +77,8 @@ def scene_facts(model: SceneModel) -> str:
                  [("surface_area", round(s.hull.area * AREA_SCALE))])
     lines += [f"has_face({o1},{f})." for f in model.faces]
     rmin, rmax = model.radius_range
-    lines.append(f"radius_spread({o1},{int(round(1000 * (rmax - rmin) / rmax)) if rmax > 0 else 0}).")
+    spread = int(round(1000 * (rmax - rmin) / rmax)) if rmax > 0 else 0
+    lines.append(f"radius_spread({o1},{spread}).")
     return "\n".join(lines) + "\n"
 
 
@@ -182,7 +183,6 @@ def measured_rows(table, term) -> list[list[int]]:
     The range check is vectorised; the first row out of range raises the
     InputError :func:`measured_values` gives for it.
     """
-    import numpy as np
     table = np.asarray(table, dtype=np.int64)
     bad = ((np.abs(table[:, _LINEAR_COLUMNS]) > INT_BOUND).any(axis=1)
            | (np.abs(table[:, _AREA_COLUMNS]) > AREA_BOUND).any(axis=1))
@@ -209,7 +209,6 @@ def measured_symbols(states) -> list:
     ``"final"`` or ``"initial"``) and the 22 :func:`measured_values`.
     The same atoms as :func:`measured_fact`'s text, without clingo parsing
     it (each number symbol is made once per call)."""
-    import clingo
     function = clingo.Function
     numbers = _Numbers()
     numbers[None] = clingo.Supremum
@@ -222,7 +221,6 @@ class _Numbers(dict):
     """int -> clingo.Number, each made on first use."""
 
     def __missing__(self, value):
-        import clingo
         sym = self[value] = clingo.Number(value)
         return sym
 

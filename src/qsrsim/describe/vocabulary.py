@@ -79,7 +79,7 @@ class Predicate:
 
 def _fact_positions() -> dict[tuple[str, str], tuple[int, int]]:
     """(aspect, name) -> (file index, line) of each vocabulary/4 fact."""
-    from clingo import ast     # some 10 ms to import; only listings need it
+    from clingo import ast  # deferred: start-up time (some 10 ms; only listings need it)
     positions: dict[tuple[str, str], tuple[int, int]] = {}
     for index, name in enumerate(ASPECT_FILES):
         def on_statement(stm, index=index):

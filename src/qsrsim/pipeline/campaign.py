@@ -37,7 +37,8 @@ from qsrsim.pipeline.run import (
     start_run,
 )
 from qsrsim.sample.dataset import load_training
-from qsrsim.sample.label import LabelRun, run_chunks
+from qsrsim.sample.dataset_run import LabelRun
+from qsrsim.sample.sampling import run_chunks
 from qsrsim.sample.worker import client_identity
 from qsrsim.world.scene import Scene
 

@@ -1,6 +1,6 @@
 """The data of the evaluation: the unseen balanced test set and the
 training datasets, each simulated and labelled with
-:func:`qsrsim.sample.label.label_dataset` (so a rerun resumes them).
+:func:`qsrsim.sample.sampling.label_dataset` (so a rerun resumes them).
 
 Seeds: training seeds are the small integers ``1 .. K``; every other
 stream (the test pool, the states of the simulation checks) is seeded by
@@ -19,7 +19,7 @@ import numpy as np
 
 from qsrsim.core.errors import InputError
 from qsrsim.sample.dataset import TrainingData, load_training
-from qsrsim.sample.label import label_dataset
+from qsrsim.sample.sampling import label_dataset
 
 BUDGET_FACTOR = 50
 """Default budget of the test pool: this many times ``--test`` samples."""

@@ -16,7 +16,7 @@ from qsrsim.describe.example import Description
 from qsrsim.pipeline.validation import simulate_states
 from qsrsim.present.record import RolloutItem, record_file
 from qsrsim.present.render import render_states
-from qsrsim.sample.label import describe_rollouts
+from qsrsim.sample.batch_labels import describe_rollouts
 from qsrsim.world.scene import Scene
 
 

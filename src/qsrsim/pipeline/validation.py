@@ -17,7 +17,7 @@ from qsrsim.allow.query import conditions_batch
 from qsrsim.core.params import ASPECTS
 from qsrsim.describe.example import Description
 from qsrsim.pipeline.datasets import derived_seed
-from qsrsim.sample.label import describe_rollouts
+from qsrsim.sample.batch_labels import describe_rollouts
 from qsrsim.sample.limits import Limits
 from qsrsim.world.scene import Scene
 from qsrsim.world.sim import Simulator

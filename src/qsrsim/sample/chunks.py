@@ -4,8 +4,10 @@ A :class:`ChunkTask` carries consecutive instances of one dataset and the
 scene they belong to (:mod:`qsrsim.sample.worker`).  A worker simulates
 them in its world of that scene (built once per scene), draws a start
 again when it penetrates a solid (:func:`redraw_seed`), measures the final
-states and labels the chunk in one grounding (:mod:`qsrsim.sample.
-labelling`); :func:`process_chunk` hands the rows back as one Arrow table.
+states and labels the chunk in one grounding
+(:mod:`qsrsim.sample.batch_labels`); :func:`process_chunk` hands the rows
+back as one Arrow table.  :data:`WORKER_SIDE` is what executors whose
+workers live apart (Dask) need besides these tasks.
 """
 
 from __future__ import annotations
@@ -15,14 +17,23 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
+from qsrsim.core.executor import WorkerSide
 from qsrsim.core.params import ASPECTS, PARAMETERS
 from qsrsim.core.util import stream_seed
 from qsrsim.describe import schema
+from qsrsim.sample.batch_labels import Simulated, consecutive_runs, label_batch
 from qsrsim.sample.dataset import table_schema
 from qsrsim.sample.kept import kept_facts
-from qsrsim.sample.labelling import Simulated, _runs, label_batch  # noqa: F401
+from qsrsim.sample.limits import Limits
 from qsrsim.sample.uncertainty import factor_column, factor_names
-from qsrsim.sample.worker import SceneRef, worker_scene
+from qsrsim.sample.worker import (
+    SceneRef,
+    client_identity,
+    detach_scenes,
+    install_scene,
+    uninstall_scene,
+    worker_scene,
+)
 from qsrsim.world.measure import measure_table
 
 #: redraws of one penetrating start at most (then the row stays unusable)
@@ -57,7 +68,7 @@ class ChunkTask:
     factors: np.ndarray | None = None
     #: ``(limits, seed)``: a start that penetrates a solid is drawn again
     #: (:func:`redraw_seed`) from these limits; None: it stays unusable
-    redraw: tuple | None = None
+    redraw: tuple[Limits, int] | None = None
 
 
 @dataclass
@@ -201,7 +212,7 @@ def _numeric(values: np.ndarray, type_: pa.DataType) -> pa.Array:
     return pa.Array.from_buffers(type_, len(v), [None, pa.py_buffer(v)])
 
 
-def _guided_chunks(indices: list[int], workers: int) -> list[tuple[int, int]]:
+def guided_chunks(indices: list[int], workers: int) -> list[tuple[int, int]]:
     """Runs of consecutive indices cut into tasks: (start, length).
 
     Guided sizes: each task takes half of the remaining instances' share
@@ -219,7 +230,7 @@ def _guided_chunks(indices: list[int], workers: int) -> list[tuple[int, int]]:
     remaining = len(indices)
     per = 2 * max(1, workers)
     out = []
-    for first, last in _runs(indices):
+    for first, last in consecutive_runs(indices):
         start = first
         while start <= last:
             size = max(MIN_CHUNK, min(CHUNK, -(-remaining // per)))
@@ -228,3 +239,18 @@ def _guided_chunks(indices: list[int], workers: int) -> list[tuple[int, int]]:
             start += count
             remaining -= count
     return out
+
+
+def preload() -> None:
+    """Import what chunks need (pybullet, clingo, ...) once, at a worker's start.
+
+    Unpickling this function on a worker imports this module, and with it
+    the labelling, the datasets' columns and the limits; the simulator is
+    the one thing left to import."""
+    import qsrsim.world.sim  # noqa: F401  deferred: pybullet, which a Dask client need not have
+
+
+#: what workers apart from the client (Dask) need besides the tasks: checked
+#: to run the client's version and vocabulary, the scenes sent once to each
+WORKER_SIDE = WorkerSide(identity=client_identity, preload=preload, detach=detach_scenes,
+                         install=install_scene, uninstall=uninstall_scene)

@@ -20,6 +20,7 @@ the multiplier that instance was simulated with.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -85,7 +86,6 @@ def content_hash(table: pa.Table) -> str:
     buffers with numpy (see :func:`_column_bytes`); columns of other
     layouts go through Python values.
     """
-    import hashlib
     h = hashlib.sha256()
     for name, col in zip(table.column_names, table.columns):
         h.update(name.encode() + b"\0" + str(col.type).encode() + b"\0")
@@ -279,7 +279,7 @@ def load_training(path: Path) -> TrainingData:
 def _check_state_range(path, X: np.ndarray, ids: np.ndarray, limits: np.ndarray) -> None:
     """Every state and limit must be finite and fit clingo's integers in
     integer units (x 1000): ``|v| <= INT_BOUND / 1000``."""
-    from qsrsim.core.asp import INT_BOUND
+    from qsrsim.core.asp import INT_BOUND  # deferred: start-up time (clingo)
     bound = INT_BOUND / 1000
     bad = ~np.isfinite(X) | (np.abs(X) > bound)
     if bad.any():

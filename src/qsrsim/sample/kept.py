@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from qsrsim.core import asp
 from qsrsim.describe import schema
+from qsrsim.describe.vocabulary import DESCRIPTION_FILES
 from qsrsim.world.measure import measure_table
 
 
@@ -29,7 +30,6 @@ def describe_states(model, facts: str, states, instances, consts=None, logic=())
     {instance: {aspect: predicate}}, in one grounding of the description
     vocabulary (``model``: that pair's measurement model, ``facts`` its
     scene facts; the states compact)."""
-    from qsrsim.describe.vocabulary import DESCRIPTION_FILES
     out: dict = {}
     if not len(instances):
         return out

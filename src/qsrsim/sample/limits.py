@@ -10,11 +10,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
+from shapely.geometry import MultiPoint
+from shapely.geometry.polygon import orient
 
 from qsrsim.core import asp
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS, UNIT_SCALE
 from qsrsim.describe.vocabulary import BOUND_FILES
+from qsrsim.world.geometry import shape_mesh
+from qsrsim.world.touchdown import outline_edges
 
 
 @dataclass(frozen=True)
@@ -119,7 +124,6 @@ def compute_limits(description) -> Limits:
 def _convex_outline_mm(polygon) -> np.ndarray | None:
     """(k, 2) mm: counter-clockwise vertices of ``polygon``'s convex hull,
     simplified to 1 mm (None when it has no area)."""
-    from shapely.geometry.polygon import orient
     hull = polygon.convex_hull
     if hull.geom_type != "Polygon" or hull.area <= 0:
         return None
@@ -158,7 +162,6 @@ def sample_states(limits: Limits, n: int, seed: int) -> np.ndarray:
     lim = limits.si
     states = sample(lim, n, seed)
     if limits.outline is not None and n:
-        import shapely
         inside = shapely.contains_xy(limits.outline, states[:, 0], states[:, 1])
         for i in np.flatnonzero(~inside):
             rng = np.random.default_rng([seed, int(i), 1])
@@ -194,9 +197,6 @@ def clutter_footprints(scene) -> list[np.ndarray]:
     whose projection has no area is left out.  Clutter is static and placed
     in the world frame, so each shape's mesh placed in its body's frame is
     where the sampled releases meet it."""
-    from shapely.geometry import MultiPoint
-
-    from qsrsim.world.geometry import shape_mesh
     out = []
     for body in scene.clutter:
         xy = np.vstack([np.asarray(shape_mesh(s).vertices)[:, :2] for s in body.shapes])
@@ -210,5 +210,4 @@ def clutter_edges(scene) -> list[list[list[int]]]:
     """Per clutter body, the integer half-planes of its footprint
     (:func:`clutter_footprints`, :func:`qsrsim.learn.safe.outline_edges`):
     what the safe default's ``td_clear`` needs.  Empty without clutter."""
-    from qsrsim.learn.safe import outline_edges
     return [outline_edges(f).tolist() for f in clutter_footprints(scene)]

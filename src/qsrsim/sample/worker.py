@@ -33,8 +33,10 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
+import qsrsim
 from qsrsim.core.errors import InputError
-from qsrsim.core.executor import WorkerSide, after_workers_forked, on_close_in_process
+from qsrsim.core.executor import after_workers_forked, on_close_in_process
+from qsrsim.describe.vocabulary import vocabulary_hash
 
 #: simulators a worker keeps at most (least recently used ones are closed)
 MAX_SCENES = 8
@@ -76,13 +78,12 @@ class SceneRef:
 
 def client_identity() -> tuple[str, str]:
     """(qsrsim version, vocabulary hash) of this process."""
-    import qsrsim
     return qsrsim.__version__, _vocabulary_hash()
 
 
 @cache
 def _vocabulary_hash() -> str:
-    from qsrsim.describe.vocabulary import vocabulary_hash
+    """The vocabulary's hash, computed once per process."""
     return vocabulary_hash()
 
 
@@ -284,18 +285,6 @@ def detach_scenes(task, found: dict[str, bytes], depth: int = 3):
     return task
 
 
-def preload() -> None:
-    """Import what chunks need (pybullet, clingo, ...) once, at a worker's start."""
-    import qsrsim.sample.label  # noqa: F401
-    import qsrsim.world.sim  # noqa: F401
-
-
-#: what workers apart from the client (Dask) need besides the tasks: checked
-#: to run the client's version and vocabulary, the scenes sent once to each
-WORKER_SIDE = WorkerSide(identity=client_identity, preload=preload, detach=detach_scenes,
-                         install=install_scene, uninstall=uninstall_scene)
-
-
 def worker_scene(ref: SceneRef) -> WorkerScene:
     """This worker's world for ``ref``: built on first use, then cached.
 
@@ -317,11 +306,18 @@ def worker_scene(ref: SceneRef) -> WorkerScene:
             f"worker {socket.gethostname()} (pid {os.getpid()}) runs qsrsim {mine[0]} with "
             f"vocabulary {mine[1][:12]}, the client qsrsim {work.version} with vocabulary "
             f"{work.vocabulary[:12]}; refusing it (install the same qsrsim on every worker)")
-    from qsrsim.world.sim import Simulator, take_spare
+    from qsrsim.world.sim import Simulator, take_spare  # deferred: pybullet (see _close_spare)
     scene, folder = work.scene, None
     if work.files:
         scene, folder = _materialise(work)
     try:
+        # the first world of a scene may be the example's: run_example
+        # (qsrsim.describe.example) keeps it with keep_spare, so that labelling
+        # in this process, or in workers forked from it, builds no second
+        # world of the same scene; a release does not depend on what its
+        # world simulated before.  Only a world of the scene's own files (not
+        # shipped copies) in its updated model qualifies, and take_spare
+        # hands it over only when that model equals the example's (no clutter)
         sim = (work.updated and not folder and take_spare(scene)) or Simulator(
             scene, updated=work.updated)
     except BaseException:
@@ -337,7 +333,7 @@ def worker_scene(ref: SceneRef) -> WorkerScene:
 
 def close_worker_scenes() -> None:
     """Close every simulator this thread holds (a spare world too)."""
-    from qsrsim.world.sim import close_spare
+    from qsrsim.world.sim import close_spare  # deferred: pybullet (see _close_spare)
     scenes = _cache()
     while scenes:
         _, old = scenes.popitem()
@@ -351,7 +347,7 @@ on_close_in_process(close_worker_scenes)
 def _close_spare() -> None:
     """:func:`qsrsim.world.sim.close_spare`, imported on call (that module
     loads pybullet, which a Dask client need not have)."""
-    from qsrsim.world.sim import close_spare
+    from qsrsim.world.sim import close_spare  # deferred: pybullet, not on a Dask client
     close_spare()
 
 

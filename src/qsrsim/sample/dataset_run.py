@@ -1,14 +1,14 @@
-"""Step 2b: a labelled dataset of sampled releases, simulated in parallel.
+"""Step 2b: one dataset being labelled, and what it keeps on disk.
 
 A :class:`LabelRun` is one dataset being labelled: it draws every state up
 front (the scene's sampler, or a given draw such as one inside a region),
-resumes what an interrupted run finished, cuts the rest into chunks
-(:mod:`qsrsim.sample.chunks`: what a worker does with one, labelling in
-ASP by :mod:`qsrsim.sample.labelling`) that run on an executor
-(:mod:`qsrsim.core.executor`: a local process pool or a Dask cluster), and
-appends their rows to the dataset's part folder.  An
-interrupted run keeps every finished batch; the same command resumes it.
-Same seed, same rows, whatever the executor and the number of workers.
+resumes what an interrupted run finished (its identity in the dataset's
+metadata must be this run's), cuts the rest into chunks
+(:mod:`qsrsim.sample.chunks`) and appends the rows of each finished chunk
+to the dataset's part folder; when all are in, it merges them into the
+dataset.  An interrupted run keeps every finished batch; the same command
+resumes it.  Same seed, same rows, whatever the executor and the number of
+workers.  :mod:`qsrsim.sample.sampling` runs the chunks on an executor.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ import contextlib
 import json
 import os
 import shutil
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,22 +25,19 @@ import numpy as np
 import pyarrow as pa
 
 from qsrsim import __version__
-from qsrsim.core.params import SAMPLER_VERSION
 from qsrsim.core.errors import InputError
-from qsrsim.core.executor import Executor, LocalExecutor, check_jobs
-from qsrsim.core.params import UNIT_SCALE
-from qsrsim.core.util import write_text_atomic
-from qsrsim.sample.chunks import (CHUNK, MAX_REDRAWS, MIN_CHUNK, ChunkResult,  # noqa: F401
-                                  ChunkTask, Simulated, _guided_chunks, chunk_table,
-                                  process_chunk, redraw_seed, simulate_chunk)
+from qsrsim.core.params import SAMPLER_VERSION, UNIT_SCALE
+from qsrsim.core.util import output_lock, refuse_overwriting_inputs, write_text_atomic
+from qsrsim.describe.example import describe
+from qsrsim.describe.vocabulary import vocabulary_hash
+from qsrsim.sample.chunks import ChunkTask, guided_chunks
 from qsrsim.sample.dataset import read_meta, read_verified, rows_to_table, write_table
 from qsrsim.sample.dataset import schema as dataset_schema
-from qsrsim.sample.labelling import (Described, describe_rollouts, label_batch,  # noqa: F401
-                                     label_facts, label_symbols)
-from qsrsim.sample.limits import Limits
+from qsrsim.sample.limits import Limits, clutter_edges, compute_limits
 from qsrsim.sample.uncertainty import draw_factors, factor_names
 from qsrsim.sample.worker import SceneRef, scene_ref
 from qsrsim.world.scene import Scene
+from qsrsim.world.touchdown import outline_edges
 
 #: instances per clingo grounding and per part file
 BATCH = 500
@@ -85,7 +81,9 @@ def _check_output(out: Path) -> None:
 
 
 def run_meta(scene: Scene, n: int, seed: int, limits: Limits) -> dict:
-    from qsrsim.describe.vocabulary import vocabulary_hash
+    """The metadata of a dataset of ``scene``: its identity (scene, seed,
+    vocabulary, sampler, ...), the limits, and what the safe default's
+    touchdown features and the domain randomisation need."""
     return {"scene": scene.name, "scene_path": str(scene.path), "scene_hash": scene.digest,
             "vocabulary_hash": vocabulary_hash(), "seed": seed, "n": n,
             "version": __version__, "action": scene.action,
@@ -99,12 +97,19 @@ def run_meta(scene: Scene, n: int, seed: int, limits: Limits) -> dict:
 
 def _touchdown_meta(scene: Scene, limits: Limits) -> dict:
     """What the safe default's touchdown features need: object2's surface
-    height and the gravity, and the half-planes of the surface's outline."""
-    from qsrsim.learn.safe import outline_edges
+    height and the gravity, the half-planes of the surface's outline and,
+    with the outline, per clutter body the half-planes of its footprint
+    (key ``clutter``, only when the scene has clutter with footprints).
+
+    The content hash of a dataset covers its values only, so the keys
+    stored here do not change it."""
     out = {"height": limits.surface_height,
            "gravity": int(round(abs(scene.physics.gravity) * UNIT_SCALE))}
     if limits.surface_outline is not None and len(limits.surface_outline) >= 3:
         out["edges"] = outline_edges(limits.surface_outline).tolist()
+        clutter = clutter_edges(scene) if getattr(scene, "clutter", ()) else []
+        if clutter:
+            out["clutter"] = clutter
     return out
 
 
@@ -146,32 +151,6 @@ def _read_parts(parts: Path) -> list[pa.Table]:
     return tables
 
 
-class _NoBar:
-    """The progress bar when none is shown (tqdm is not even imported)."""
-
-    def update(self, n: int = 1) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def _progress(total: int, initial: int, enabled: bool | None):
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return _NoBar()
-    from tqdm import tqdm
-    try:
-        width, height = os.get_terminal_size(sys.stderr.fileno())
-    except (OSError, ValueError):
-        width = height = 0
-    # a terminal of unknown size reports 0 x 0, which would hide tqdm's bar
-    return tqdm(total=total, initial=initial, unit="inst", disable=not enabled,
-                desc="simulating", smoothing=0.1, file=sys.stderr,
-                ncols=width if width >= 40 else 80, nrows=height if height > 0 else 24)
-
-
 class LabelRun:
     """One dataset being labelled: what it holds, what is left, where rows go.
 
@@ -180,14 +159,18 @@ class LabelRun:
     data), and draws every state up front.  :meth:`tasks` cuts the missing
     instances into chunks, :meth:`accept` takes the rows of each finished
     chunk (any order; part files every :data:`BATCH` rows), :meth:`finish`
-    merges everything into ``out``.  :func:`label_dataset` runs one; a
-    campaign runs several on one executor.
+    merges everything into ``out``.
+    :func:`qsrsim.sample.sampling.label_dataset` runs one; a campaign runs
+    several on one executor.
+
+    ``description`` is the scene's (described here when None), ``limits``
+    those of the description (:func:`~qsrsim.sample.limits.compute_limits`
+    of it when None).
     """
 
     def __init__(self, scene: Scene, n: int, seed: int, out: Path, description=None,
                  fresh: bool = False, keep_extra: bool = False, draw=None,
-                 extra_meta: dict | None = None):
-        from qsrsim.core.util import output_lock, refuse_overwriting_inputs
+                 extra_meta: dict | None = None, limits: Limits | None = None):
         check_sampling(n, seed)
         self.t0 = time.perf_counter()
         self.scene, self.seed = scene, seed
@@ -200,7 +183,8 @@ class LabelRun:
         self._locks = contextlib.ExitStack()
         self._locks.enter_context(output_lock(out, "-o"))
         try:
-            self._open(scene, n, seed, description, fresh, keep_extra, draw, extra_meta)
+            self._open(scene, n, seed, description, fresh, keep_extra, draw, extra_meta,
+                       limits)
         except BaseException:
             self.close()
             raise
@@ -209,11 +193,11 @@ class LabelRun:
         """Release the output's lock (finish() does so too)."""
         self._locks.close()
 
-    def _open(self, scene, n, seed, description, fresh, keep_extra, draw, extra_meta) -> None:
-        from qsrsim.describe.example import describe
+    def _open(self, scene, n, seed, description, fresh, keep_extra, draw, extra_meta,
+              limits) -> None:
         out = self.out
         self.description = d = description or describe(scene)
-        self.limits = d.limits
+        self.limits = compute_limits(d) if limits is None else limits
         meta = run_meta(scene, n, seed, self.limits)
         meta.update(extra_meta or {})
         self.parts = parts = _parts_dir(out)
@@ -284,7 +268,7 @@ class LabelRun:
         redraw = (self.limits, self.seed) if self.redraw else None
         return [ChunkTask(ref, start, self.states[start:start + count], dataset,
                           None if f is None else f[start:start + count], redraw)
-                for start, count in _guided_chunks(self.todo, workers)]
+                for start, count in guided_chunks(self.todo, workers)]
 
     def accept(self, rows: list[dict]) -> None:
         """Rows (dicts) of one finished chunk; see :meth:`accept_table`."""
@@ -378,98 +362,6 @@ def _sorted_concat(tables: list[pa.Table], target: pa.Schema) -> pa.Table:
     idx = np.lexsort((np.arange(len(ids)), ids))
     first = np.concatenate([[True], ids[idx][1:] != ids[idx][:-1]])
     return whole.take(pa.array(idx[first])).combine_chunks()
-
-
-def run_chunks(executor: Executor, runs: list[LabelRun], progress: bool | None = None) -> None:
-    """Simulate and label the missing chunks of several runs on one executor.
-
-    All runs' chunks are scheduled at once (scene by scene); each run keeps
-    its part files up to date, so an interrupted call loses at most the
-    rows of the chunks in flight.
-    """
-    tasks = []
-    for k, run in enumerate(runs):
-        if run.todo:
-            tasks += run.tasks(run.scene_ref(executor.ships_files), executor.workers, k)
-    total = sum(r.n for r in runs)
-    bar = _progress(total, sum(r.resumed for r in runs), progress)
-    try:
-        for res in executor.map_unordered(process_chunk, tasks):
-            runs[res.dataset].accept_table(res.table, res.redraws)
-            bar.update(res.table.num_rows)
-    finally:
-        try:
-            for run in runs:
-                run.flush()     # Ctrl-C or an error: keep every finished row
-        finally:
-            bar.close()
-
-
-def label_dataset(scene: Scene, n: int, seed: int, jobs: int, out: Path,
-                  progress: bool | None = None, description=None,
-                  fresh: bool = False, keep_extra: bool = False,
-                  executor: Executor | None = None, draw=None,
-                  extra_meta: dict | None = None) -> LabelResult:
-    """Sample, simulate and label ``n`` releases of ``scene`` into ``out``.
-
-    Resumes a run interrupted earlier (same scene, seed, vocabulary);
-    extends a finished dataset when ``n`` grew.  ``fresh`` discards what
-    ``out`` (and its part folder) held and starts over.  A dataset holding
-    more than ``n`` instances is an error, unless ``keep_extra`` (then it is
-    kept whole: the first ``n`` instances are there).  The chunks run on
-    ``executor`` when given (it stays open), else on a local pool of
-    ``jobs`` processes.  ``draw`` (``(n, seed) -> (n, 12)`` SI states, row
-    i the same for any n > i) replaces the sampler, e.g. to draw inside a
-    region; ``extra_meta`` joins the dataset's metadata (its ``region``
-    key its identity).
-    """
-    check_sampling(n, seed)
-    if executor is None:
-        check_jobs(jobs)
-    run = LabelRun(scene, n, seed, out, description=description, fresh=fresh,
-                   keep_extra=keep_extra, draw=draw, extra_meta=extra_meta)
-    try:
-        if run.todo:
-            if executor is not None:
-                run_chunks(executor, [run], progress)
-            else:
-                with LocalExecutor(jobs) as ex:
-                    run_chunks(ex, [run], progress)
-        return run.finish()
-    finally:
-        run.close()
-
-
-def label_states(scene: Scene, description, states: np.ndarray, jobs: int,
-                 factors: np.ndarray | None = None,
-                 executor: Executor | None = None) -> list[dict]:
-    """Simulate and label given states (outside a dataset), in parallel.
-
-    Row ``i`` (a dataset row, see :mod:`qsrsim.sample.dataset`) is state
-    ``i`` released with the physical factors ``factors[i]`` (columns in
-    :func:`~qsrsim.sample.uncertainty.factor_names` order of the scene), or
-    with the scene's own physics when ``factors`` is None.  The chunks run
-    on ``executor`` when given, else on a local pool of ``jobs`` processes.
-    """
-    states = np.asarray(states, dtype=float)
-    if not len(states):
-        return []
-
-    def run(ex: Executor) -> list[dict]:
-        ref = scene_ref(scene, description.model, description.label_base(),
-                        ship_files=ex.ships_files)
-        tasks = [ChunkTask(ref, start, states[start:start + count], 0,
-                           None if factors is None else factors[start:start + count])
-                 for start, count in _guided_chunks(list(range(len(states))), ex.workers)]
-        return [r for res in ex.map_unordered(process_chunk, tasks) for r in res.rows]
-
-    if executor is not None:
-        rows = run(executor)
-    else:
-        check_jobs(jobs)
-        with LocalExecutor(jobs) as ex:
-            rows = run(ex)
-    return sorted(rows, key=lambda r: r["instance"])
 
 
 def check_sampling(n: int, seed: int, jobs: int | None = None) -> None:

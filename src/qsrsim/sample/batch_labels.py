@@ -1,4 +1,4 @@
-"""Labelling in ASP: a batch of simulated releases in one grounding.
+"""One batch of simulated releases labelled in ASP, in one grounding.
 
 Every final state (and start) goes in as a compact ``measured/23`` fact
 through clingo's backend; ``labels.lp`` and ``start.lp`` decide each
@@ -12,13 +12,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import numpy as np
-
 import clingo
+import numpy as np
 
 from qsrsim.core import asp
 from qsrsim.core.params import ASPECTS, DEFAULT_LABEL_ASPECTS
 from qsrsim.describe import schema
+from qsrsim.describe.example import holds_by_state
+from qsrsim.describe.vocabulary import BATCH_FILES, COMPACT_TUPLE_FILES, LABEL_FILES
+from qsrsim.sample.kept import kept_goal_facts
 from qsrsim.world.scene import Scene
 
 
@@ -60,7 +62,6 @@ def label_facts(scene: Scene, results: list[Simulated]) -> str:
     if tuple(scene.label_aspects) != DEFAULT_LABEL_ASPECTS:  # the scene's own replace the defaults
         parts += [f"user_label_aspect({a}).\n" for a in scene.label_aspects]
     if getattr(scene, "placed", ()):  # a plan step: earlier objects' goal atoms
-        from qsrsim.sample.kept import kept_goal_facts
         parts.append(kept_goal_facts(scene))
     return "".join(parts)
 
@@ -78,7 +79,7 @@ def label_symbols(results: list[Simulated]) -> list:
     return schema.measured_symbols(states)
 
 
-def _runs(indices: list[int]) -> list[tuple[int, int]]:
+def consecutive_runs(indices: list[int]) -> list[tuple[int, int]]:
     """Maximal runs of consecutive integers in sorted ``indices``: (first, last)."""
     runs = []
     for i in indices:
@@ -94,7 +95,7 @@ def _instance_ranges(indices: list[int]) -> str:
     if not indices:
         return ""
     return "instance(" + ";".join(f"{a}..{b}" if a != b else f"{a}"
-                                  for a, b in _runs(indices)) + ").\n"
+                                  for a, b in consecutive_runs(indices)) + ").\n"
 
 
 def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict[int, dict]:
@@ -104,7 +105,6 @@ def label_batch(scene: Scene, base_facts: str, results: list[Simulated]) -> dict
     reports the greatest in clingo's symbol order, as a sorted listing of
     the holds/3 atoms would last.
     """
-    from qsrsim.describe.vocabulary import BATCH_FILES, COMPACT_TUPLE_FILES
     # a scene's own rules may read the tuples of the compact states too
     files = BATCH_FILES + (COMPACT_TUPLE_FILES if scene.logic else [])
     # the output is that of logic/show/batch_rows.lp: (I, (L, P1..P5), M)
@@ -204,8 +204,6 @@ def describe_rollouts(scene: Scene, description, rollouts) -> list[Described]:
     Returns, per rollout, (initial-state holds, final-state holds, label);
     the label is None for a rollout whose simulation went wrong.
     """
-    from qsrsim.describe.example import holds_by_state
-    from qsrsim.describe.vocabulary import LABEL_FILES
     model = description.model
     results = [Simulated(i, r.reason, r.steps, r.settled,
                          schema.state_facts(schema.term_final(i), model, r.final)
