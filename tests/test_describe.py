@@ -6,7 +6,7 @@ import sys
 
 from conftest import ROOT
 
-from qsrsim.describe.example import describe
+from qsrsim.describe.example import describe, example_facts
 
 
 def test_die_example_description(die_scene):
@@ -19,6 +19,14 @@ def test_die_example_description(die_scene):
     assert d.s_init["p4"] == "at_rest(die)" and d.s_goal["p4"] == "at_rest(die)"
     assert d.s_goal["p2"] == "central_to(die,table)"
     assert set(d.s_init) == set(d.s_goal) == {"p1", "p2", "p3", "p4", "p5"}
+
+
+def test_a_description_holds_its_facts_once_and_no_limits(die_scene):
+    """The labelling base is the description's facts (one writer of them),
+    and the step-2 limits are not computed by the description."""
+    d = describe(die_scene)
+    assert d.label_base() == example_facts(d.scene, d.model, d.rollout) == d.facts
+    assert not hasattr(d, "limits")
 
 
 def _holds(text):

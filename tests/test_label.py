@@ -14,7 +14,8 @@ from qsrsim.describe.example import describe
 from qsrsim.sample.batch_labels import label_batch
 from qsrsim.sample.chunks import ChunkTask, simulate_chunk
 from qsrsim.sample.dataset import load_training, read_meta
-from qsrsim.sample.sampling import label_dataset
+from qsrsim.sample.limits import compute_limits
+from qsrsim.sample.sampling import Sampling, label_dataset
 from qsrsim.sample.worker import close_worker_scenes, scene_ref
 
 DIE = ROOT / "scenes" / "die_table.toml"
@@ -50,6 +51,26 @@ def test_small_run_has_both_labels(tmp_path, die_scene, die_description):
     X = td.X
     for k, p in enumerate(["x", "y", "z"]):
         assert np.all(X[:, k] >= lim[p][0]) and np.all(X[:, k] <= lim[p][1])
+
+
+def test_a_sampling_record_labels_what_the_separate_arguments_label(tmp_path, die_scene,
+                                                                    die_description):
+    """One Sampling record in place of jobs, progress, fresh and executor:
+    the same rows; given limits are used as they are; both forms at once
+    are refused."""
+    d = die_description
+    apart, together = tmp_path / "apart.parquet", tmp_path / "together.parquet"
+    one = label_dataset(die_scene, 60, 3, 1, apart, progress=False, description=d)
+    how = Sampling(1, progress=False, fresh=True)
+    two = label_dataset(die_scene, 60, 3, how, together, description=d,
+                        limits=compute_limits(d))
+    assert (one.desired, one.undesired, one.unusable) == (two.desired, two.undesired,
+                                                           two.unusable)
+    assert pq.read_table(apart).equals(pq.read_table(together))
+    assert (pq.read_schema(apart).metadata[b"qsrsim_sha256"]
+            == pq.read_schema(together).metadata[b"qsrsim_sha256"])
+    with pytest.raises(TypeError, match="Sampling record"):
+        label_dataset(die_scene, 60, 3, how, together, progress=False, description=d)
 
 
 def test_die_beyond_the_edge_is_undesired_and_centre_desired(die_scene, die_description):
