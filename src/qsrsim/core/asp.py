@@ -125,8 +125,6 @@ def check_constants(values: Mapping[str, object], extra: Iterable[Path | str] = 
     integer where a symbol is expected or the reverse, and for an integer
     outside :data:`INT_BOUND`.  ``values``: {name: int or str}; ``where(name)``
     says where the value was given (default ``-c NAME``)."""
-    import difflib
-
     if not values:       # nothing to check; a user's file must still parse
         defined_constants(extra)
         return
@@ -134,6 +132,7 @@ def check_constants(values: Mapping[str, object], extra: Iterable[Path | str] = 
     for name, value in values.items():
         c = known.get(name)
         if c is None:
+            import difflib  # deferred: start-up time (only a misspelt constant needs it)
             close = difflib.get_close_matches(name, known, n=1)
             hint = f" (did you mean {close[0]}?)" if close else ""
             raise InputError(f"{where(name)}: unknown constant{hint}; the encodings define "

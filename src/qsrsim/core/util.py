@@ -102,7 +102,7 @@ def output_lock(path, what: str | None = None):
     writing PATH (pid N)``.  Re-entrant within one process (a pipeline
     locks its folder, then the dataset inside it).
     """
-    from filelock import FileLock, Timeout
+    from filelock import FileLock, Timeout  # deferred: start-up time (only writers lock)
 
     path = Path(os.path.realpath(path))
     key = str(path)

@@ -50,6 +50,10 @@ MAX_SEED = 2**64 - 1
 
 @dataclass
 class LabelResult:
+    """What a finished run reports: where the dataset is, its row counts by
+    outcome, how many rows an earlier run had finished, the time taken and
+    the limits the states were drawn in."""
+
     path: Path
     n: int
     desired: int
@@ -65,10 +69,13 @@ class LabelResult:
 
 
 def _parts_dir(out: Path) -> Path:
+    """The folder of ``out``'s part files while its run is unfinished."""
     return out.with_name(out.name + ".parts")
 
 
 def _check_output(out: Path) -> None:
+    """InputError for an output that is a folder or lies in one that cannot
+    be created or written."""
     if out.is_dir():
         raise InputError(f"-o {out}: is a directory")
     parent = out.parent if str(out.parent) else Path(".")
@@ -118,6 +125,8 @@ _IDENTITY = ("scene_hash", "region", "sampler", "seed", "vocabulary_hash", "labe
 
 
 def _same_run(old: dict, new: dict, where: Path) -> None:
+    """InputError when ``old`` (what ``where`` holds) is not a run of the
+    identity of ``new`` (:data:`_IDENTITY`)."""
     for key in _IDENTITY:
         if old.get(key) != new.get(key):
             what = {"scene_hash": "another scene (or an edited scene file)",
@@ -142,6 +151,7 @@ def _redraws_of(table: pa.Table) -> int:
 
 
 def _read_parts(parts: Path) -> list[pa.Table]:
+    """The verified part files of ``parts``; a damaged one is removed."""
     tables = []
     for f in sorted(parts.glob("part-*.parquet")):
         try:
@@ -376,6 +386,7 @@ def check_sampling(n: int, seed: int, jobs: int | None = None) -> None:
 
 
 def _write_part(table: pa.Table, parts: Path, meta: dict) -> None:
+    """Write ``table`` as the part file named by its first instance."""
     first = table.column("instance")[0].as_py()
     write_table(table.replace_schema_metadata(dataset_schema(meta).metadata),
                 parts / f"part-{first:09d}.parquet")
