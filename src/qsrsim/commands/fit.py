@@ -15,7 +15,8 @@ from pathlib import Path
 
 from qsrsim.commands import share_arg
 from qsrsim.core.errors import InputError
-from qsrsim.core.params import AUG_BIN, BIN_MUL, PARAMETERS
+from qsrsim.core.params import AUG_BIN, BIN_MUL, PARAMETERS, UNIT_SCALE
+from qsrsim.core.util import output_lock, refuse_overwriting_inputs
 
 HELP = "step 3: fit N-Bins on a labelled dataset; write sVal, SValLim, worst as ASP facts"
 
@@ -61,8 +62,6 @@ def add_arguments(parser) -> None:
                              "1 - (1 - P)/2 (0.995 for 0.99)")
 
 
-
-
 def _fmt(v: float) -> str:
     # Bin centres of a range symmetric about 0 come out as ~1e-17: show 0.
     return f"{0.0 if abs(v) < 1e-12 else v:.4g}"
@@ -70,7 +69,7 @@ def _fmt(v: float) -> str:
 
 def format_table(result) -> str:
     """The per-parameter table, in SI units."""
-    from qsrsim.learn.results import si_unit
+    from qsrsim.learn.asp_numbers import si_unit  # deferred: start-up time
 
     u = float(result.unit_scale)
     header = ("param", "unit", "weight", "rank", "bins", "sVal", "SValLim", "worst")
@@ -81,7 +80,10 @@ def format_table(result) -> str:
                      str(result.n_bins[f]), _fmt(result.sval[f] / u),
                      f"[{_fmt(lo / u)}, {_fmt(hi / u)}]", _fmt(result.worst[f] / u)))
     widths = [max(len(r[i]) for r in rows + [header]) for i in range(len(header))]
-    line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()
+
+    def line(r):
+        return "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()
+
     out = [line(header), line(tuple("-" * w for w in widths))]
     out += [line(r) for r in rows]
     return "\n".join(out)
@@ -98,14 +100,11 @@ def _refuse_region_data(path, data, what: str) -> None:
 
 
 def run(args) -> int:
-    # Imported here so that building the CLI parser stays cheap.
-    import numpy as np
+    import numpy as np  # deferred: start-up time (the CLI parser stays cheap)
 
-    from qsrsim.sample.dataset import load_training
-    from qsrsim.learn.results import (UNIT_SCALE, fit_safe, fit_training, twin_paths,
-                                      write_results)
-
-    from qsrsim.core.util import output_lock, refuse_overwriting_inputs
+    from qsrsim.learn.result_files import twin_paths, write_fitted_model  # deferred: start-up
+    from qsrsim.pipeline.fitting import fit_safe, fit_training  # deferred: start-up time
+    from qsrsim.sample.dataset import load_training  # deferred: start-up time
 
     lp, js = twin_paths(args.output)
     refuse_overwriting_inputs([("-o", lp), ("-o (JSON twin)", js)], [("DATA", args.data)])
@@ -131,8 +130,8 @@ def run(args) -> int:
     safe = fit_safe(data, cal, args.precision, source=args.data,
                     calibration_source=args.calibration)
     with output_lock(lp, "-o"):
-        result = write_results(model, PARAMETERS, data.action, data.object1,
-                               data.object2, lp, safe=safe)
+        result = write_fitted_model(model, PARAMETERS, data.action, data.object1,
+                                    data.object2, lp, safe=safe)
     n0, n1 = (int(c) for c in model.class_counts_)
     print(f"N-Bins for {data.action}({data.object1}, {data.object2}): "
           f"{n0 + n1} instances, {n1} desired, {n0} undesired; "
@@ -147,6 +146,8 @@ def run(args) -> int:
           f"95 % lower bound {c['lower']:.4f} (aim {c.get('aim', args.precision):g})"
           + ("" if not safe.touchdown else ", boxes also bound the touchdown point"
              + (" and its margin inside object2's outline" if safe.touchdown.get("edges")
+                else "")
+            + (" and its clearance from the clutter" if safe.touchdown.get("clutter")
                 else ""))
           + ("" if safe.threshold_permille is not None else
              " -- no box reached the aim: the default allowed/3 allows nothing"))
