@@ -12,18 +12,20 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_allowed import KEY, LIM, ROOT, cli
 
 from qsrsim import PARAMETERS
 from qsrsim.allow.query import allowed_batch, query
 from qsrsim.core.asp import atoms, solve
+from qsrsim.core.params import UNIT_SCALE
 from qsrsim.core.paths import logic_file
+from qsrsim.core.stats import wilson_interval
+from qsrsim.learn.asp_numbers import ASP_VALUE_BOUND
+from qsrsim.learn.box_fit import calibrate_threshold, fit_safe_boxes, int_limits
+from qsrsim.learn.boxes import SafeBoxes
 from qsrsim.learn.nbins import NBinsClassifier
-from qsrsim.learn.results import (ASP_VALUE_BOUND, UNIT_SCALE, NBinsResult, read_results,
-                                  write_results)
-from qsrsim.learn.safe import (SafeBoxes, calibrate_threshold, fit_safe_boxes, int_limits,
-                               wilson_interval)
-
-from test_allowed import KEY, LIM, ROOT, cli
+from qsrsim.learn.result_files import read_results, write_fitted_model
+from qsrsim.learn.result_format import NBinsResult
 
 LIM_INT = int_limits(LIM * UNIT_SCALE)
 
@@ -51,7 +53,7 @@ def results(tmp_path_factory):
     model = NBinsClassifier(limits=LIM * UNIT_SCALE, moment_scale=1e-3).fit(X, y)
     safe = fit_safe_boxes(X, y, LIM_INT, Xc, yc, target=0.99)
     lp = tmp_path_factory.mktemp("safe") / "nbins.lp"
-    result = write_results(model, PARAMETERS, "release", "die", "table", lp, safe=safe)
+    result = write_fitted_model(model, PARAMETERS, "release", "die", "table", lp, safe=safe)
     return model, result, lp
 
 
@@ -339,7 +341,7 @@ def test_safe_boxes_round_trip(results):
 
 
 def test_calibration_aims_at_half_the_failure_rate(results):
-    from qsrsim.learn.safe import calibration_aim
+    from qsrsim.learn.box_fit import calibration_aim
     assert calibration_aim(0.99) == pytest.approx(0.995)
     assert calibration_aim(0.9) == pytest.approx(0.95)
     _, result, _ = results
@@ -414,7 +416,8 @@ def test_outside_box_decides_as_every_value_against_every_end(world):
     boxes, cands = world
     shown = solve([logic_file("safe_boxes.lp")], _box_world_facts(boxes, cands),
                   extra_text="#show outside_box/5. #show in_box/5.")
-    got_out = {(s.arguments[0].number, s.arguments[4].number) for s in atoms(shown, "outside_box", 5)}
+    got_out = {(s.arguments[0].number, s.arguments[4].number)
+               for s in atoms(shown, "outside_box", 5)}
     got_in = {(s.arguments[0].number, s.arguments[4].number) for s in atoms(shown, "in_box", 5)}
     want_out = {(k, b) for k, values in enumerate(cands) for b, box in enumerate(boxes, 1)
                 if _naive_outside(box, values)}
@@ -443,7 +446,7 @@ def _naive_in(boxes, cands):
 
 
 def _index_facts(boxes):
-    from qsrsim.learn.safe import box_index
+    from qsrsim.learn.box_index import box_index
     B = np.array([[box.get(f, (-WIDE, WIDE)) for f in BOX_FEATURES] for box in boxes])
     splits, buckets = box_index(B)
     return ([f"box_split(KEY,{n},{BOX_FEATURES[f]},{c},{lo},{hi})." for n, f, c, lo, hi in splits]
@@ -503,7 +506,7 @@ def test_a_search_tree_missing_one_listing_falls_back_to_every_box():
 
 
 def test_the_results_carry_a_sound_search_tree_of_their_boxes():
-    from qsrsim.learn.safe import box_index
+    from qsrsim.learn.box_index import box_index
     rng = np.random.default_rng(3)
     X = uniform_mm(LIM, 3000, 5)
     y = (np.abs(X[:, 0] - X[:, 0].mean()) < 40).astype(int) | (rng.random(3000) < 0.5)
@@ -515,5 +518,21 @@ def test_the_results_carry_a_sound_search_tree_of_their_boxes():
     # a tree's leaves: each box in exactly one leaf of the search tree
     assert text.count("box_bucket(") == len(buckets) == len(sb.boxes)
     assert {b for _, b in buckets} == set(range(len(sb.boxes)))
-    shown = solve([logic_file("safe_boxes.lp")], text, extra_text="#show index_gap/3. #show use_index/3.")
+    shown = solve([logic_file("safe_boxes.lp")], text,
+                  extra_text="#show index_gap/3. #show use_index/3.")
     assert atoms(shown, "use_index", 3) and not atoms(shown, "index_gap", 3)
+
+
+def test_the_old_import_paths_keep_working():
+    # qsrsim.learn.safe and qsrsim.learn.results re-export the moved names
+    # (qsrsim.learn.safe.touchdown_margin and qsrsim.learn.results.read_results
+    # and nbins_model are documented)
+    from qsrsim.learn import box_fit, boxes, result_files, result_format, results, safe
+    from qsrsim.world import touchdown
+    assert safe.touchdown_margin is touchdown.touchdown_margin
+    assert safe.SafeBoxes is boxes.SafeBoxes and safe.fit_safe_boxes is box_fit.fit_safe_boxes
+    assert all(hasattr(safe, name) for name in safe.__all__)
+    assert results.read_results is result_files.read_results
+    assert results.nbins_model is result_format.nbins_model
+    assert results.write_results is result_files.write_fitted_model
+    assert all(hasattr(results, name) for name in results.__all__)
