@@ -203,7 +203,7 @@ class NBinsClassifier(ClassifierMixin, BaseEstimator):
 
     See Also
     --------
-    qsrsim.learn.results.write_results : the model as ASP facts and JSON.
+    qsrsim.learn.result_files.write_fitted_model : the model as ASP facts and JSON.
 
     Notes
     -----
