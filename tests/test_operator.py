@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pddl.logic.base import And
 from pddl.logic.predicates import Predicate
 from pddl.parser.domain import DomainParser
@@ -391,3 +394,112 @@ def test_the_grammar_cache_is_written_read_back_and_survives_damage(tmp_path, mo
         assert pddl.parse_domain_text(text) == expected
     finally:
         pddl._grammar.cache_clear()
+
+
+# ------------------------------------------- the one writer keeps the rest
+
+def _without(after: str, inserted: str) -> str:
+    """``after`` without the one insertion of ``inserted`` (after a newline and
+    an indentation, or after a space, as the writer lays items out) in its
+    ``define`` (the comments above it may name the atom)."""
+    rx = re.compile(r"(\n[ \t]*| )" + re.escape(inserted))
+    found = list(rx.finditer(after, after.index("(define")))
+    assert len(found) == 1, (inserted, after)
+    return after[:found[0].start()] + after[found[0].end():]
+
+
+_comment = st.text(alphabet="abc ()?-;", max_size=12).map(lambda s: " ; " + s)
+_indent = st.sampled_from(["", " ", "  ", "\t", "      "])
+
+
+@settings(max_examples=60, deadline=None)
+@given(comments=st.lists(st.one_of(st.just(""), _comment), min_size=60, max_size=60),
+       indents=st.lists(_indent, min_size=60, max_size=60))
+def test_edit_keeps_any_layout_and_comments_byte_for_byte(comments, indents):
+    """A release domain with other indentation and comments (holding
+    parentheses) at line ends: the edit only inserts, and what it inserts is
+    the declaration and the literal, each after whitespace."""
+    lines = DOMAIN.read_text().splitlines()
+    text = "\n".join(
+        (ind + line.lstrip() if line.strip() else line)
+        + (com if line.strip() and not line.lstrip().startswith(";") else "")
+        for line, com, ind in zip(lines, comments, indents)) + "\n"
+    edit = edit_domain(text, "release")
+    assert _without(_without(edit.text, edit.declaration), edit.literal) == text
+    assert edit_domain(edit.text, "release").text == edit.text
+
+
+@settings(max_examples=40, deadline=None)
+@given(comment=_comment, facts=st.lists(st.sampled_from(
+    [("allowed", "die", "table"), ("free", "die"), ("above", "die", "table")]), max_size=4))
+def test_init_facts_only_insert(comment, facts):
+    text = PROBLEM.read_text().replace("(free die))", f"(free die){comment}\n  )")
+    out = add_init_facts(text, facts)
+    for fact in dict.fromkeys(facts):
+        if fact != ("free", "die"):                 # already in :init
+            out = _without(out, "(" + " ".join(fact) + ")")
+    assert out == text
+
+
+def test_operator_on_release_pddl_is_the_golden_file(tmp_path):
+    """``qsrsim operator scenes/release.pddl`` writes tests/data/pddl's golden copy."""
+    out = tmp_path / "out.pddl"
+    add_allowed_file(DOMAIN, "release", out)
+    assert out.read_bytes() == (DATA / "release_allowed.pddl").read_bytes()
+
+
+# ------------------------------------------------------ qsrsim plan's PDDL
+
+def test_plan_problem_is_written_as_before(tmp_path):
+    """The problem of two_in_bin's second round (the brick refused in the
+    world the ball left), byte for byte as qsrsim plan wrote it before."""
+    from types import SimpleNamespace
+
+    from qsrsim.pipeline.plan import write_problem
+    objects = [SimpleNamespace(body=SimpleNamespace(name=n), target="bin")
+               for n in ("ball", "brick")]
+    task = SimpleNamespace(objects=objects, name="two_in_bin",
+                           path=Path("scenes/tasks/two_in_bin.toml"),
+                           obj=lambda n: next(o for o in objects if o.body.name == n))
+    worlds = {(): "f67294ba7882", ("ball",): "4496fabffd1a"}
+    knowledge = {("f67294ba7882", "ball"): SimpleNamespace(usable=True),
+                 ("4496fabffd1a", "brick"): SimpleNamespace(usable=False)}
+    named = write_problem(task, worlds, knowledge, tmp_path / "problem.pddl")
+    assert (tmp_path / "problem.pddl").read_bytes() == \
+        (DATA / "plan_two_in_bin_problem.pddl").read_bytes()
+    assert named["w_4496fabffd1a"] == ("ball",) and named["u3"] == ("brick", "ball")
+
+
+def _signatures(domain) -> dict:
+    """{predicate: [type tags of each argument]} of a parsed domain."""
+    return {p.name: [sorted(t.type_tags) for t in p.terms] for p in domain.predicates}
+
+
+def test_plan_domain_agrees_with_release_pddl():
+    """The plan's domain (package data) is scenes/release.pddl with worlds:
+    the same types of object, the same declarations of the predicates both
+    have, and a release that needs and does what release.pddl's does."""
+    from qsrsim.pipeline.plan.pddl_problem import DOMAIN_FILE, domain_text
+    assert domain_text() == DOMAIN_FILE.read_text()
+    plan_dom, release = DomainParser()(domain_text()), DomainParser()(DOMAIN.read_text())
+    assert {"movable", "surface"} <= {str(t) for t in plan_dom.types}
+    ours, theirs = _signatures(plan_dom), _signatures(release)
+    common = set(ours) & set(theirs)
+    assert common >= {"hand-empty", "holding", "above", "on"}
+    assert {p: ours[p] for p in common} == {p: theirs[p] for p in common}
+    a, b = (next(x for x in d.actions if x.name == "release") for d in (plan_dom, release))
+
+    def words(formula):
+        return {str(c) for c in (formula.operands if isinstance(formula, And) else [formula])}
+    assert words(b.precondition) <= words(a.precondition)
+    assert words(b.effect) <= words(a.effect)
+    assert [str(v) for v in a.parameters][:2] == [str(v) for v in b.parameters]
+
+
+def test_one_writer_of_new_pddl_files():
+    """Only allow/pddl_writer.py lays out a PDDL file of its own; the rest of
+    the package edits texts through it."""
+    src = ROOT / "src" / "qsrsim"
+    writers = sorted(str(p.relative_to(src)) for p in src.rglob("*.py")
+                     if re.search(r"\(define \((domain|problem) ", p.read_text()))
+    assert writers == ["allow/pddl_writer.py"]
