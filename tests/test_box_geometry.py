@@ -6,11 +6,12 @@ import shapely
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from qsrsim.world import geometry
-from qsrsim.world.geometry import (_box_mesh, _boxes_mesh, _up_surfaces, body_mesh,
-                                   object1_markers, object2_surface, shape_mesh)
+from qsrsim.world import markers, meshes
+from qsrsim.world.markers import object1_markers
 from qsrsim.world.measure import SceneModel, _hull_points, _radius_range
+from qsrsim.world.meshes import body_mesh, box_mesh, boxes_mesh, shape_mesh
 from qsrsim.world.scene import Body, Shape
+from qsrsim.world.surfaces import _up_surfaces, object2_surface
 
 sizes = st.tuples(*[st.floats(0.005, 1.0)] * 3)
 offsets = st.tuples(*[st.floats(-0.5, 0.5)] * 3)
@@ -36,7 +37,7 @@ def trimesh_markers(body, seed):
 def test_box_meshes_and_markers_equal_trimesh(shapes, seed, n):
     body = Body("b", tuple(shapes), mass=1.0, markers=n)
     ref = body_mesh(body)
-    light = _boxes_mesh(body)
+    light = boxes_mesh(body)
     assert np.array_equal(light.triangles, ref.triangles)
     assert np.array_equal(light.area_faces, ref.area_faces)
     # for turns under about 1e-6 rad trimesh either keeps the axis normals or
@@ -49,7 +50,7 @@ def test_box_meshes_and_markers_equal_trimesh(shapes, seed, n):
                        atol=1e-6)
     assert np.allclose(light.face_normals, ref.face_normals, atol=1e-6)
     for s in shapes:
-        assert np.array_equal(_box_mesh(s).vertices, shape_mesh(s).vertices)
+        assert np.array_equal(box_mesh(s).vertices, shape_mesh(s).vertices)
     points, _ = trimesh_markers(body, seed)
     assert np.array_equal(object1_markers(body, seed).points, points)
 
@@ -72,7 +73,7 @@ def test_single_box_hull_is_its_corners_as_qhull_lists_them(shape, seed):
 def test_up_surfaces_of_boxes_equal_trimesh(shapes):
     body = Body("t", tuple(shapes))
     ref = _up_surfaces(body_mesh(body))
-    got = _up_surfaces(_boxes_mesh(body))
+    got = _up_surfaces(boxes_mesh(body))
     assert list(got) == list(ref)
     for h in ref:
         assert shapely.equals_exact(got[h], ref[h], tolerance=0.0)
@@ -87,7 +88,8 @@ def test_the_die_scene_needs_no_trimesh(monkeypatch):
         raise AssertionError("trimesh used for a scene of boxes")
 
     scene = load_scene(ROOT / "scenes" / "die_table.toml")
-    monkeypatch.setattr(geometry, "_trimesh", refuse)
+    for module in (meshes, markers):
+        monkeypatch.setattr(module, "load_trimesh", refuse)
     model = SceneModel.from_scene(scene)
     assert len(model.hull_points) == 8
     surface = object2_surface(scene.object2)

@@ -4,20 +4,22 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import box as sbox
 
-from qsrsim.world.geometry import (FACES, euler_to_matrix, euler_to_quat, matrix_to_euler,
-                             object1_markers, object2_surface, quat_to_matrix, xy_relations)
-from qsrsim.world.measure import BodyState, SceneModel, measure
-from qsrsim.world.scene import Body, Shape
 from qsrsim.world._pybullet import pb
+from qsrsim.world.markers import FACES, object1_markers
+from qsrsim.world.measure import BodyState, SceneModel, measure
+from qsrsim.world.model import Body, Shape
+from qsrsim.world.rotations import euler_to_matrix, euler_to_quat, matrix_to_euler, quat_to_matrix
+from qsrsim.world.surfaces import object2_surface, xy_relations
 
 CUBE = Body(name="die", shapes=(Shape("box", size=(0.04, 0.04, 0.04)),), mass=0.02)
 
 
 def model_for(body=CUBE, table=None):
-    from qsrsim.world.scene import Example, Physics, Scene
+    from qsrsim.world.model import Example, Physics, Scene
     table = table or Body(name="table", shapes=(Shape("box", size=(1.0, 0.6, 0.04),
                                                       offset=(0, 0, 0.73)),))
     sc = Scene(path=None, name="t", action="release", object1=body, object2=table,

@@ -5,13 +5,14 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from qsrsim.core import asp
 from qsrsim.describe import schema
-from qsrsim.world.measure import BodyState, SceneModel
-from qsrsim.world.scene import Body, Example, Physics, Scene, Shape
 from qsrsim.describe.vocabulary import DESCRIPTION_FILES
+from qsrsim.world.measure import BodyState, SceneModel
+from qsrsim.world.model import Body, Example, Physics, Scene, Shape
 
 DIE = Body(name="die", shapes=(Shape("box", size=(0.04, 0.04, 0.04)),), mass=0.02)
 BALL = Body(name="ball", shapes=(Shape("sphere", radius=0.03),), mass=0.05)

@@ -12,13 +12,14 @@ import numpy as np
 import pytest
 import trimesh
 from conftest import ROOT, run_cli
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from qsrsim.core.errors import SceneError
 from qsrsim.describe.example import describe
 from qsrsim.world._pybullet import pb
-from qsrsim.world.geometry import euler_to_matrix, quat_to_matrix
 from qsrsim.world.mass import GeometryWarning
+from qsrsim.world.rotations import euler_to_matrix, quat_to_matrix
 from qsrsim.world.scene import load_scene
 from qsrsim.world.sim import Simulator
 
@@ -277,7 +278,7 @@ def _revolve(profile):
 
 
 def test_bowl_mesh_rim_and_floor_are_found(tmp_path):
-    from qsrsim.world.geometry import object2_surface
+    from qsrsim.world.surfaces import object2_surface
     # a bowl (walls 5 mm thick, no flat top: the rim is a rounded edge),
     # its inner bottom a curve reaching down to 1 cm
     inner = [(r, 0.01 + 0.05 * (r / 0.1) ** 2) for r in np.linspace(0, 0.1, 12)]

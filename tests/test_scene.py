@@ -5,8 +5,8 @@ import textwrap
 import numpy as np
 import pytest
 import trimesh
-
 from conftest import MINIMAL_SCENE
+
 from qsrsim.core.errors import SceneError
 from qsrsim.world.scene import load_scene
 

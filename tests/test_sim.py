@@ -100,6 +100,7 @@ def test_terminated_pool_workers_leave_no_mesh_folders(tmp_path, monkeypatch):
     """A pool's workers end without atexit; their worlds' OBJ files are gone
     already, because a builder drops them as soon as pybullet has read them."""
     import tempfile
+
     from qsrsim.core.executor import LocalExecutor
     trimesh.creation.icosphere(radius=0.03).export(tmp_path / "ball.obj")
     sc = _scene(tmp_path, 'name = "ball"\nmass = 0.05\nshapes = [ { type = "mesh", file = "ball.obj" } ]',

@@ -23,6 +23,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from qsrsim.core.errors import SceneError
+from qsrsim.world import decompose
+from qsrsim.world.meshes import load_trimesh, shape_mesh
+from qsrsim.world.rotations import euler_to_matrix
 
 #: a watertight mesh filling less than this share of its convex hull is concave
 CONCAVE_FILL = 0.98
@@ -93,7 +96,6 @@ def scale_inertia(I: np.ndarray, scale) -> np.ndarray:
 
 def _solid(shape):
     """The shape's mesh (object frame) for mass properties, and a note."""
-    from qsrsim.world.geometry import shape_mesh
     mesh = shape_mesh(shape)
     if shape.type == "mesh" and (not mesh.is_watertight or mesh.volume <= 0):
         return mesh.convex_hull, (f"mesh {shape.file.name} is not watertight (no defined "
@@ -103,7 +105,6 @@ def _solid(shape):
 
 
 def _load(shape, where):
-    from qsrsim.world.geometry import shape_mesh
     try:
         mesh = shape_mesh(shape, placed=False)
     except Exception as exc:
@@ -139,7 +140,6 @@ def prepare_shape(shape, where, caps=None):
                        and mesh.volume < CONCAVE_FILL * mesh.convex_hull.volume)
     if not concave:
         return replace(shape, concave=False)
-    from qsrsim.world import decompose
     caps = caps or decompose.default_caps()
     asked = shape.concave is True
     try:
@@ -180,7 +180,7 @@ MAX_PIECES = 256
 def _hull_depth(points: np.ndarray) -> tuple[float, float]:
     """Deepest distance (m) of ``points`` below their convex hull's surface,
     and the hull's largest side; (inf, 0) when they span no volume."""
-    from scipy.spatial import ConvexHull
+    from scipy.spatial import ConvexHull  # deferred: start-up time
     try:
         hull = ConvexHull(points)
     except Exception:    # flat or too few points
@@ -206,8 +206,7 @@ def _piece_is_convex(piece) -> bool | None:
 
 def _file_pieces(shape) -> list:
     """A mesh file's objects/groups (scaled trimeshes), [] for one."""
-    from qsrsim.world.geometry import _trimesh
-    trimesh = _trimesh()
+    trimesh = load_trimesh()
     if shape.file.suffix.lower() != ".obj":
         return []
     try:
@@ -231,11 +230,9 @@ def convex_pieces(shape) -> tuple | None:
     is convex within PIECE_TOL (see :func:`_hull_depth`).  Pieces that
     span no volume (a stray flat triangle) are left out.
     """
-    from qsrsim.world.geometry import shape_mesh
-    from qsrsim.world.geometry import _trimesh
     candidates = [_file_pieces(shape)]
     mesh = shape_mesh(shape, placed=False)
-    labels = _trimesh().graph.connected_component_labels(mesh.face_adjacency,
+    labels = load_trimesh().graph.connected_component_labels(mesh.face_adjacency,
                                                           node_count=len(mesh.faces))
     if 2 <= int(labels.max()) + 1 <= MAX_PIECES:
         candidates.append(list(mesh.split(only_watertight=False)))
@@ -267,8 +264,7 @@ def union_mass_properties(parts) -> tuple[float, np.ndarray, np.ndarray]:
     trimesh); when that fails, a voxel grid of VOXELS cells along the
     largest side stands in (error of the order of one cell).
     """
-    from qsrsim.world.geometry import _trimesh
-    trimesh = _trimesh()
+    trimesh = load_trimesh()
     hulls = [trimesh.convex.convex_hull(p) for p in parts]
     try:
         union = trimesh.boolean.union(hulls, engine="manifold")
@@ -348,7 +344,6 @@ def _fmt(values) -> str:
 
 def _largest_side(shapes) -> float:
     """Largest side (m) of the bounding box of the shapes' collision geometry."""
-    from qsrsim.world.geometry import shape_mesh
     pts = np.vstack([np.asarray(shape_mesh(s).vertices) for s in shapes])
     return float(np.ptp(pts, axis=0).max())
 
@@ -407,7 +402,6 @@ def body_inertial(shapes, mass: float, urdfs, center=None, inertia=None,
 
 
 def _geometry(shapes, mass, notes) -> tuple[np.ndarray, np.ndarray]:
-    from qsrsim.world.geometry import euler_to_matrix
     parts = []
     for s in shapes:
         if s.parts and s.parts_from == "file":   # pieces that may overlap: their union

@@ -13,12 +13,18 @@ from functools import lru_cache
 
 import numpy as np
 
-from qsrsim.world.geometry import (FACE_NORMALS, FACES, Markers, Surface, euler_to_quat,
-                             hull_vertices, matrices_to_euler, matrix_to_euler,
-                             object1_markers, object2_surface, quat_to_matrices,
-                             quat_to_matrix, xy_relations)
 from qsrsim.core.params import AREA_SCALE, UNIT_SCALE
-from qsrsim.world.scene import Scene
+from qsrsim.world.markers import FACE_NORMALS, FACES, Markers, hull_vertices, object1_markers
+from qsrsim.world.meshes import body_mesh, box_mesh
+from qsrsim.world.model import Scene
+from qsrsim.world.rotations import (
+    euler_to_quat,
+    matrices_to_euler,
+    matrix_to_euler,
+    quat_to_matrices,
+    quat_to_matrix,
+)
+from qsrsim.world.surfaces import Surface, object2_surface, xy_relations
 
 #: the six local axes, named by their faces (the order of measured/23)
 AXIS_FACES = FACES[:6]
@@ -117,11 +123,9 @@ def _radius_range(body) -> tuple[float, float]:
     """Smallest and largest distance (m) of the vertices of object1's convex
     hull from the hull's centroid (equal for a sphere and a box)."""
     if _single_box(body):
-        from qsrsim.world.geometry import _box_mesh
-        corners = _box_mesh(body.shapes[0]).vertices
+        corners = box_mesh(body.shapes[0]).vertices
         r = np.linalg.norm(corners - corners.mean(axis=0), axis=1)
         return float(r.min()), float(r.max())
-    from qsrsim.world.geometry import body_mesh
     hull = body_mesh(body).convex_hull
     r = np.linalg.norm(hull.vertices - hull.center_mass, axis=1)
     return float(r.min()), float(r.max())

@@ -16,8 +16,8 @@ import numpy as np
 
 from qsrsim.world._pybullet import Client, pb
 from qsrsim.world.measure import BodyState
+from qsrsim.world.rotations import euler_to_quat
 from qsrsim.world.sim import ESCAPE_DISTANCE, Simulator, max_speeds2
-from qsrsim.world.geometry import euler_to_quat
 
 
 class PlanWorld(Simulator):

@@ -20,10 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from qsrsim.world._pybullet import Client, pb
-
-from qsrsim.world.geometry import euler_to_matrix, euler_to_quat, quat_to_matrix, shape_mesh
 from qsrsim.world.measure import BodyState
-from qsrsim.world.scene import FACTORS, Body, Scene, Shape
+from qsrsim.world.meshes import shape_mesh
+from qsrsim.world.model import FACTORS, Body, Scene, Shape
+from qsrsim.world.rotations import euler_to_matrix, euler_to_quat, quat_to_matrix
 
 #: an object farther than this from the origin (m) has been shot away
 ESCAPE_DISTANCE = 20.0

@@ -31,16 +31,24 @@ file and the key (exit 2, one line).
 
 from __future__ import annotations
 
-import hashlib
-from dataclasses import dataclass, field, replace
-from functools import cache
+from collections.abc import Iterable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from qsrsim.core.errors import SceneError
-from qsrsim.core.params import PARAMETERS
-from qsrsim.world.scene import (Body, Example, Physics, Placed, Scene, Uncertainty, _Reader,
-                                _body, _decomposition_caps, _uncertainty, check_steps,
-                                clutter_body, read_physics, read_toml)
+from qsrsim.world.model import Body, Example, Physics, Placed, Scene, Uncertainty
+from qsrsim.world.part_readers import (
+    check_consts,
+    check_duration,
+    clutter_body,
+    read_body,
+    read_consts,
+    read_decomposition_caps,
+    read_example,
+    read_physics,
+    read_uncertainty,
+)
+from qsrsim.world.toml_reader import TomlReader, input_digest, read_toml
 
 #: verification runs of a plan when the task does not say (``k``)
 DEFAULT_K = 50
@@ -143,15 +151,12 @@ class Task:
                      consts={**self.consts, **o.consts}, placed=tuple(placed))
 
 
-@cache
-def vocabulary_signatures() -> dict[tuple[str, int], str]:
-    """{(name, arity): aspect} of every predicate of the vocabulary."""
-    from qsrsim.describe.vocabulary import load_vocabulary
-    return {(p.name, p.arity): p.aspect for p in load_vocabulary()}
-
-
-def _goal_atom(path: Path, key: str, text, objects: dict, surfaces: set) -> GoalAtom:
-    import clingo
+def _goal_atom(path: Path, key: str, text, objects: dict, surfaces: set,
+               sig: dict[tuple[str, int], str]) -> GoalAtom:
+    """The goal atom ``text`` (key ``key``), checked against the vocabulary's
+    signatures ``sig`` ({(name, arity): aspect}), the objects to place
+    (``objects``: {name: target}) and the ``surfaces``."""
+    import clingo  # deferred: start-up time
     if not isinstance(text, str):
         raise SceneError(path, key, f"expected an atom as a string such as \"on(die,table)\", "
                                     f"got {text!r}")
@@ -166,7 +171,6 @@ def _goal_atom(path: Path, key: str, text, objects: dict, surfaces: set) -> Goal
         if a.type != clingo.SymbolType.Function or a.arguments:
             raise SceneError(path, key, f"{text!r}: argument {a} is not an object name")
         args.append(a.name)
-    sig = vocabulary_signatures()
     aspect = sig.get((term.name, len(args)))
     if aspect is None:
         known = sorted({f"{n}/{k}" for n, k in sig})
@@ -192,53 +196,39 @@ def _goal_atom(path: Path, key: str, text, objects: dict, surfaces: set) -> Goal
     return GoalAtom(str(term), aspect, term.name, tuple(args))
 
 
-def load_task(path: str | Path) -> Task:
-    """Load and validate a task file (SceneError naming file and key)."""
+def load_task(path: str | Path, vocabulary: Iterable) -> Task:
+    """Load and validate a task file (SceneError naming file and key).
+
+    Parameters
+    ----------
+    path : str or Path
+        The task file.
+    vocabulary : iterable
+        The predicates of the description vocabulary, each with ``name``,
+        ``arity`` and ``aspect`` (those of
+        :func:`qsrsim.describe.vocabulary.load_vocabulary`): the goal atoms
+        must be theirs.
+    """
     path = Path(path)
+    sig = {(p.name, p.arity): p.aspect for p in vocabulary}
     raw, data = read_toml(path, "task file")
-    top = _Reader(path, raw, "")
+    top = TomlReader(path, raw, "")
     for key in raw:
         if key not in _KEYS:
             top.fail(key, f"unknown key (misspelt?); a task has {', '.join(_KEYS)}")
     name = top.string("name", path.stem, ident=True)
     action = top.string("action", "release", ident=True)
     k = top.integer("k", DEFAULT_K, minimum=1)
-    caps = _decomposition_caps(None)
-
-    def tables(key: str, required: bool) -> list[dict]:
-        value = top.get(key, [])
-        if not isinstance(value, list) or any(not isinstance(v, dict) for v in value):
-            top.fail(key, f"expected [[{key}]] tables")
-        if required and not value:
-            top.fail(key, f"missing (at least one [[{key}]] table is required)")
-        return value
-
-    surfaces = []
-    for i, t in enumerate(tables("surface", True)):
-        surfaces.append(_body(path, _Reader(path, t, f"surface[{i}]"), False,
-                              (0.55, 0.4, 0.25, 1.0)))
-    clutter = []
-    for i, c in enumerate(tables("clutter", False)):
-        clutter.append(clutter_body(path, c, i))
+    caps = read_decomposition_caps(None)
+    surfaces = [read_body(path, TomlReader(path, t, f"surface[{i}]"), False,
+                          (0.55, 0.4, 0.25, 1.0))
+                for i, t in enumerate(_tables(top, "surface", True))]
+    clutter = [clutter_body(path, c, i) for i, c in enumerate(_tables(top, "clutter", False))]
     surface_names = [s.name for s in surfaces]
-    objects = []
     physics = read_physics(top.table_of("physics"))
-    for i, t in enumerate(tables("object", True)):
-        r = _Reader(path, t, f"object[{i}]")
-        target = r.string("target", required=True, ident=True)
-        if target not in surface_names:
-            r.fail("target", f"unknown surface {target!r} (surfaces: {', '.join(surface_names)})")
-        ex = r.table_of("example", required=True)
-        state = tuple(ex.number(p, 0.0) for p in PARAMETERS)
-        duration = ex.number("duration", 3.0, positive=True)
-        ex.finish()
-        try:
-            check_steps(duration, physics.time_step, "duration")
-        except ValueError as exc:
-            ex.fail("duration", str(exc))
-        oc = _consts(path, r.get("consts", {}), f"{r.key('consts')}")
-        body = _body(path, r, True, (0.85, 0.1, 0.1, 1.0), caps)
-        objects.append(TaskObject(body, target, Example(state, duration), oc))
+    objects = [_task_object(path, TomlReader(path, t, f"object[{i}]"), surface_names,
+                            physics, caps)
+               for i, t in enumerate(_tables(top, "object", True))]
     names = [o.body.name for o in objects] + surface_names + [c.name for c in clutter]
     for n in names:
         if names.count(n) > 1:
@@ -248,31 +238,42 @@ def load_task(path: str | Path) -> Task:
     raw_goal = top.get("goal", required=True)
     if not isinstance(raw_goal, list) or not raw_goal:
         top.fail("goal", "expected a non-empty list of atoms such as [\"on(die,table)\"]")
-    goal = tuple(_goal_atom(path, f"goal[{i}]", g, targets, set(surface_names))
+    goal = tuple(_goal_atom(path, f"goal[{i}]", g, targets, set(surface_names), sig)
                  for i, g in enumerate(raw_goal))
     ur = top.table_of("uncertainty")
-    uncertainty = _uncertainty(ur) if ur is not None else None
-    consts = _consts(path, top.get("consts", {}), "consts")
-    digest = hashlib.sha256(data).hexdigest()
-    for f in sorted({s.file for b in (*surfaces, *clutter, *(o.body for o in objects))
-                     for s in b.shapes if s.file is not None}):
-        digest = hashlib.sha256((digest + hashlib.sha256(f.read_bytes()).hexdigest())
-                                .encode()).hexdigest()
+    uncertainty = read_uncertainty(ur) if ur is not None else None
+    consts = read_consts(top, "consts", strict=False)
+    check_consts(top, "consts", consts)
+    files = sorted({s.file for b in (*surfaces, *clutter, *(o.body for o in objects))
+                    for s in b.shapes if s.file is not None})
     return Task(path=path, name=name, action=action, surfaces=tuple(surfaces),
                 clutter=tuple(clutter), objects=tuple(objects), goal=goal, k=k,
-                uncertainty=uncertainty, physics=physics, digest=digest, consts=dict(consts))
+                uncertainty=uncertainty, physics=physics, digest=input_digest(data, files),
+                consts=dict(consts))
 
 
-def _consts(path: Path, raw, key: str) -> dict:
-    """A ``consts`` table: ASP constants of ``logic/`` to integers."""
-    if not isinstance(raw, dict) or any(
-            isinstance(v, bool) or not isinstance(v, (int, str)) for v in raw.values()):
-        raise SceneError(path, key, "expected a table of ASP constant names to integers")
-    from qsrsim.core.asp import check_constants
-    check_constants(raw, (), where=lambda c: f"{path}: {key}.{c}")
-    return dict(raw)
+def _tables(top: TomlReader, key: str, required: bool) -> list[dict]:
+    """The ``[[key]]`` tables of the task file (refused when ``required``
+    and there are none)."""
+    value = top.get(key, [])
+    if not isinstance(value, list) or any(not isinstance(v, dict) for v in value):
+        top.fail(key, f"expected [[{key}]] tables")
+    if required and not value:
+        top.fail(key, f"missing (at least one [[{key}]] table is required)")
+    return value
 
 
-def with_placed(scene: Scene, placed) -> Scene:
-    """``scene`` with other placed objects (a helper for tests)."""
-    return replace(scene, placed=tuple(placed))
+def _task_object(path: Path, r: TomlReader, surface_names: list[str], physics: Physics,
+                 caps) -> TaskObject:
+    """One ``[[object]]`` table: the object, its target surface, its
+    example release and its own consts."""
+    target = r.string("target", required=True, ident=True)
+    if target not in surface_names:
+        r.fail("target", f"unknown surface {target!r} (surfaces: {', '.join(surface_names)})")
+    ex = r.table_of("example", required=True)
+    example = read_example(ex)
+    check_duration(ex, example, physics)
+    oc = read_consts(r, "consts", strict=False)
+    check_consts(r, "consts", oc)
+    body = read_body(path, r, True, (0.85, 0.1, 0.1, 1.0), caps)
+    return TaskObject(body, target, example, oc)

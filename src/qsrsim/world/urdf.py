@@ -23,6 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from qsrsim.core.errors import SceneError
+from qsrsim.world.library_logs import quiet_libraries
+from qsrsim.world.mass import combine, scale_inertia
+from qsrsim.world.rotations import euler_to_matrix, matrix_to_euler
 
 
 @dataclass(frozen=True)
@@ -44,7 +47,6 @@ class UrdfModel:
 
 
 def _rpy_of(R: np.ndarray) -> tuple[float, float, float]:
-    from qsrsim.world.geometry import matrix_to_euler
     return tuple(float(v) for v in matrix_to_euler(R))
 
 
@@ -100,14 +102,26 @@ def read_urdf(file: Path, scale, offset, rpy, where, rigid: bool) -> UrdfModel:
     where : (scene path, key) named by errors
     rigid : refuse moving joints (object1)
     """
-    from qsrsim.world.geometry import euler_to_matrix, quiet_libraries
+    robot = _load_robot(file, where)
+    links = {link.name: link for link in robot.links}
+    pose = _link_poses(file, robot, links, rigid, where)
+    placement = _Placement(np.asarray(scale, dtype=float), euler_to_matrix(rpy),
+                           np.asarray(offset, dtype=float))
+    shapes = _collision_shapes(file, links, pose, placement, where)
+    mass, center, inertia = _combined_inertial(links, pose, placement)
+    return UrdfModel(shapes=tuple(shapes), mass=mass, center=center, inertia=inertia,
+                     file=file)
+
+
+def _fail(where, problem: str):
+    """Raise the SceneError of a URDF problem at ``where`` (scene path, key)."""
+    raise SceneError(where[0], where[1], problem)
+
+
+def _load_robot(file: Path, where):
+    """The URDF's ``robot`` as yourdfpy reads it (no meshes loaded)."""
     quiet_libraries()
-    import yourdfpy
-    path, key = where
-
-    def fail(problem):
-        raise SceneError(path, key, problem)
-
+    import yourdfpy  # deferred: start-up time
     try:
         model = yourdfpy.URDF.load(str(file), build_scene_graph=False,
                                    build_collision_scene_graph=False, load_meshes=False,
@@ -115,26 +129,31 @@ def read_urdf(file: Path, scale, offset, rpy, where, rigid: bool) -> UrdfModel:
     except Exception as exc:  # lxml / yourdfpy errors of a malformed file
         text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         if "Unknown tag: plane" in text:
-            fail(f"URDF {file.name}: its collision geometry is a <plane>, infinite: far "
-                 "larger than any object2 (and not a solid qsrsim can use)")
+            _fail(where, f"URDF {file.name}: its collision geometry is a <plane>, infinite: "
+                         "far larger than any object2 (and not a solid qsrsim can use)")
         unknown = re.search(r"Unknown tag: (\w+)", text)
         if unknown:
-            fail(f"URDF {file.name} has no collision geometry qsrsim can use: <"
-                 f"{unknown.group(1)}> is none of box, cylinder, sphere, mesh")
-        fail(f"cannot read URDF {file.name}: {text}")
-    robot = model.robot
-    links = {link.name: link for link in robot.links}
+            _fail(where, f"URDF {file.name} has no collision geometry qsrsim can use: <"
+                         f"{unknown.group(1)}> is none of box, cylinder, sphere, mesh")
+        _fail(where, f"cannot read URDF {file.name}: {text}")
+    return model.robot
+
+
+def _link_poses(file: Path, robot, links: dict, rigid: bool, where) -> dict:
+    """{link name: 4x4 pose in the root link's frame}, zero configuration;
+    refuses a model without links, with several roots, with moving joints
+    when ``rigid``, or whose joints do not form a tree."""
     if not links:
-        fail(f"URDF {file.name} has no <link>")
+        _fail(where, f"URDF {file.name} has no <link>")
     children = {j.child for j in robot.joints}
     roots = [n for n in links if n not in children]
     if len(roots) != 1:
-        fail(f"URDF {file.name}: expected one root link, found {len(roots)} ({', '.join(roots)})")
+        _fail(where, f"URDF {file.name}: expected one root link, found {len(roots)} "
+                     f"({', '.join(roots)})")
     moving = [f"{j.name} ({j.type})" for j in robot.joints if j.type != "fixed"]
     if moving and rigid:
-        fail(f"URDF {file.name} has moving joints ({', '.join(moving)}): a released "
-             "object must be one rigid body (make the joints fixed)")
-    # link poses in the root frame, zero configuration
+        _fail(where, f"URDF {file.name} has moving joints ({', '.join(moving)}): a released "
+                     "object must be one rigid body (make the joints fixed)")
     pose = {roots[0]: np.eye(4)}
     pending = list(robot.joints)
     while pending:
@@ -146,56 +165,77 @@ def read_urdf(file: Path, scale, offset, rpy, where, rigid: bool) -> UrdfModel:
                 pending.remove(j)
                 progressed = True
         if not progressed:
-            fail(f"URDF {file.name}: joints do not form a tree from {roots[0]!r}")
+            _fail(where, f"URDF {file.name}: joints do not form a tree from {roots[0]!r}")
+    return pose
 
-    S = np.asarray(scale, dtype=float)
-    Ro = euler_to_matrix(rpy)
-    o = np.asarray(offset, dtype=float)
 
-    def place(T: np.ndarray):
+@dataclass(frozen=True)
+class _Placement:
+    """The model's scale ``S`` (3,) in its root frame, then its rotation
+    ``Ro`` (3, 3) and offset ``o`` (3,) in the body's frame."""
+
+    S: np.ndarray
+    Ro: np.ndarray
+    o: np.ndarray
+
+    def place(self, T: np.ndarray):
         """(offset, R) of a root-frame transform after scaling and placing."""
-        return o + Ro @ (S * T[:3, 3]), Ro @ T[:3, :3]
+        return self.o + self.Ro @ (self.S * T[:3, 3]), self.Ro @ T[:3, :3]
 
+
+def _collision_shapes(file: Path, links: dict, pose: dict, placement: _Placement,
+                      where) -> list[dict]:
+    """The Shape keyword dicts of every link's ``<collision>`` elements."""
+    S = placement.S
     shapes = []
     for name, link in links.items():
         for k, col in enumerate(link.collisions):
             T = pose[name] @ (col.origin if col.origin is not None else np.eye(4))
-            off, R = place(T)
+            off, R = placement.place(T)
             s = _part_scale(T[:3, :3], S)
-            g = col.geometry
             label = f"link {name!r} collision {k}"
             if s is None:
-                fail(f"URDF {file.name}: {label} is rotated off the model's axes, so the "
-                     f"per-axis scale {list(S)} would shear it; use a uniform scale")
+                _fail(where, f"URDF {file.name}: {label} is rotated off the model's axes, so "
+                             f"the per-axis scale {list(S)} would shear it; use a uniform "
+                             "scale")
             d = {"offset": tuple(float(v) for v in off), "rpy": _rpy_of(R)}
-            if g.box is not None:
-                d.update(type="box", size=tuple(float(v) for v in np.asarray(g.box.size) * s))
-            elif g.cylinder is not None:
-                if not np.isclose(s[0], s[1]):
-                    fail(f"URDF {file.name}: {label}: a cylinder scaled unevenly across "
-                         "its axis is not a cylinder")
-                d.update(type="cylinder", radius=float(g.cylinder.radius * s[0]),
-                         length=float(g.cylinder.length * s[2]))
-            elif g.sphere is not None:
-                if not np.allclose(s, s[0]):
-                    fail(f"URDF {file.name}: {label}: a sphere needs a uniform scale")
-                d.update(type="sphere", radius=float(g.sphere.radius * s[0]))
-            elif g.mesh is not None:
-                mesh_file = _resolve_mesh(file, g.mesh.filename)
-                if mesh_file is None:
-                    fail(f"URDF {file.name}: {label}: mesh {g.mesh.filename!r} not found "
-                         f"next to the URDF ({file.parent})")
-                ms = np.ones(3) if g.mesh.scale is None else np.broadcast_to(
-                    np.asarray(g.mesh.scale, dtype=float), (3,))
-                d.update(type="mesh", file=mesh_file,
-                         scale=tuple(float(v) for v in ms * s), concave=None)
-            else:
-                fail(f"URDF {file.name}: {label} has no geometry qsrsim can use")
+            d.update(_geometry_keys(file, label, col.geometry, s, where))
             shapes.append(d)
     if not shapes:
-        fail(f"URDF {file.name} has no <collision> geometry")
+        _fail(where, f"URDF {file.name} has no <collision> geometry")
+    return shapes
 
-    # inertial blocks, combined in the root frame
+
+def _geometry_keys(file: Path, label: str, g, s: np.ndarray, where) -> dict:
+    """The type and size keys of one collision geometry ``g``, scaled by
+    ``s`` in its own frame."""
+    if g.box is not None:
+        return dict(type="box", size=tuple(float(v) for v in np.asarray(g.box.size) * s))
+    if g.cylinder is not None:
+        if not np.isclose(s[0], s[1]):
+            _fail(where, f"URDF {file.name}: {label}: a cylinder scaled unevenly across "
+                         "its axis is not a cylinder")
+        return dict(type="cylinder", radius=float(g.cylinder.radius * s[0]),
+                    length=float(g.cylinder.length * s[2]))
+    if g.sphere is not None:
+        if not np.allclose(s, s[0]):
+            _fail(where, f"URDF {file.name}: {label}: a sphere needs a uniform scale")
+        return dict(type="sphere", radius=float(g.sphere.radius * s[0]))
+    if g.mesh is not None:
+        mesh_file = _resolve_mesh(file, g.mesh.filename)
+        if mesh_file is None:
+            _fail(where, f"URDF {file.name}: {label}: mesh {g.mesh.filename!r} not found "
+                         f"next to the URDF ({file.parent})")
+        ms = np.ones(3) if g.mesh.scale is None else np.broadcast_to(
+            np.asarray(g.mesh.scale, dtype=float), (3,))
+        return dict(type="mesh", file=mesh_file,
+                    scale=tuple(float(v) for v in ms * s), concave=None)
+    _fail(where, f"URDF {file.name}: {label} has no geometry qsrsim can use")
+
+
+def _combined_inertial(links: dict, pose: dict, placement: _Placement):
+    """The links' ``<inertial>`` blocks combined in the body's frame:
+    (mass, centre, inertia about the centre), each None without any."""
     parts = []
     for name, link in links.items():
         inert = link.inertial
@@ -206,10 +246,9 @@ def read_urdf(file: Path, scale, offset, rpy, where, rigid: bool) -> UrdfModel:
         parts.append((float(inert.mass), T[:3, 3], T[:3, :3] @ I @ T[:3, :3].T))
     mass = center = inertia = None
     if parts:
-        from qsrsim.world.mass import combine, scale_inertia
+        S, Ro, o = placement.S, placement.Ro, placement.o
         mass, c, I = combine(parts)
         c, I = S * c, scale_inertia(I, S)
         center = tuple(float(v) for v in o + Ro @ c)
         inertia = tuple(map(tuple, (Ro @ I @ Ro.T).tolist()))
-    return UrdfModel(shapes=tuple(shapes), mass=mass, center=center, inertia=inertia,
-                     file=file)
+    return mass, center, inertia
