@@ -30,8 +30,8 @@ DOCS = ROOT / "docs"
 
 
 def pages() -> list[Path]:
-    """README.md, then every page of docs/ (sorted)."""
-    return [README, *sorted(DOCS.glob("*.md"))]
+    """README.md, CHANGELOG.md, then every page of docs/ (sorted)."""
+    return [README, ROOT / "CHANGELOG.md", *sorted(DOCS.glob("*.md"))]
 
 #: options added to a README command so that the test stays short
 SMALL = {"evaluate": ["--sizes", "60,120", "--seeds", "1", "--test", "40",
