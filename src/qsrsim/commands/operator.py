@@ -29,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from qsrsim.allow.pddl import add_allowed_file   # pddl (lark): not at start-up
+    from qsrsim.allow.pddl import add_allowed_file  # deferred: start-up time (pddl, lark)
 
     params = None
     if args.params is not None:
