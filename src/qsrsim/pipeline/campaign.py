@@ -38,7 +38,7 @@ from qsrsim.pipeline.run import (
 )
 from qsrsim.sample.dataset import load_training
 from qsrsim.sample.dataset_run import LabelRun
-from qsrsim.sample.sampling import run_chunks
+from qsrsim.sample.sampling import Sampling, run_chunks
 from qsrsim.sample.worker import client_identity
 from qsrsim.world.scene import Scene
 
@@ -139,7 +139,7 @@ class _Pending:
 DATASETS = ("dataset", "fresh")
 
 
-def _open_runs(scene, folder, d, n, seed, fresh) -> dict:
+def _open_runs(scene, folder, d, limits, n, seed, fresh) -> dict:
     """The pair's round-1 and fresh datasets, opened (locked, resumed) with
     the sizes and seeds :func:`qsrsim.pipeline.run.finish_run` uses: ``n``
     releases over the limits (``seed``) and ``DEFAULT_FRESH`` fresh ones
@@ -155,7 +155,7 @@ def _open_runs(scene, folder, d, n, seed, fresh) -> dict:
             # fresh files may hold more than asked (label_fresh
             # extends them until enough are usable): kept whole, as run does
             runs[name] = LabelRun(scene, size, s, folder / f"{name}.parquet", description=d,
-                                  fresh=fresh, keep_extra=keep_extra)
+                                  fresh=fresh, keep_extra=keep_extra, limits=limits)
     except BaseException:
         for r in runs.values():
             r.close()
@@ -182,7 +182,7 @@ def _campaign_locked(catalog, out, executor, record, progress, fresh, log) -> Ca
             log(f"[{name}] {scene.path}")
             prepare_folder(folder)
             d, limits, files = start_run(scene, folder, log=lambda m: log(f"  {m}"))
-            runs = _open_runs(scene, folder, d, catalog.n, catalog.seed, fresh)
+            runs = _open_runs(scene, folder, d, limits, catalog.n, catalog.seed, fresh)
             pending.append(_Pending(scene, folder, d, limits, runs, files,
                                     time.perf_counter() - started,
                                     sum(len(r.todo) for r in runs.values())))
@@ -220,9 +220,11 @@ def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcome
         if len(test.y) < safety_mod.MIN_FRESH:      # too many unusable: label more
             test = label_fresh(scene, d, fresh_run.n, fresh_run.seed, executor.workers,
                                folder / "fresh.parquet", progress,
-                               least=safety_mod.MIN_FRESH, executor=executor)
-        settings = RunSettings(seed=catalog.seed, record=record, executor=executor,
-                               log=lambda m: log(f"  {m}"))
+                               least=safety_mod.MIN_FRESH, executor=executor,
+                               limits=p.limits)
+        settings = RunSettings(seed=catalog.seed, record=record,
+                               sampling=Sampling(2, executor=executor,
+                                                 log=lambda m: log(f"  {m}")))
         rr = finish_run(scene, d, p.limits, lab, folder, settings, files=p.files,
                         fresh_releases=test)
         seconds = p.seconds + time.perf_counter() - started + p.todo * per_instance

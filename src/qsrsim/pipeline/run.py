@@ -29,18 +29,20 @@ from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
 from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inputs
 from qsrsim.describe.example import Description, conjunction, describe
-from qsrsim.learn.results import NBinsResult, fit_training, write_result
+from qsrsim.learn.results import NBinsResult, write_result
 from qsrsim.pipeline import safety as safety_mod
-from qsrsim.pipeline.certify import certified_safe, nothing_line, plan_stages
 from qsrsim.pipeline.datasets import derived_seed
+from qsrsim.pipeline.fitting import fit_training
 from qsrsim.pipeline.robustness import pick_robust
 from qsrsim.pipeline.rollouts import record_and_render, shown_states
+from qsrsim.pipeline.stages import certified_safe, nothing_line, plan_stages
 from qsrsim.pipeline.validation import Validation, validate
 from qsrsim.present.report import write_description, write_limits, write_run_report
 from qsrsim.present.safety_section import summary_line
 from qsrsim.sample.dataset import load_training
-from qsrsim.sample.label import check_sampling, label_dataset
+from qsrsim.sample.dataset_run import check_sampling
 from qsrsim.sample.limits import Limits, compute_limits
+from qsrsim.sample.sampling import Sampling, label_dataset
 from qsrsim.world.scene import Scene
 
 FRESH_SALT = "qsrsim-run-fresh"
@@ -54,9 +56,10 @@ class RunSettings:
     set, handed down as one record.
 
     ``n``, ``budget`` and ``n_calibration`` are the stages of
-    :func:`qsrsim.pipeline.certify.plan_stages` (``None``: its defaults);
-    ``jobs``, ``executor``, ``progress``, ``fresh`` and ``log`` say how the
-    releases are sampled and what is printed."""
+    :func:`qsrsim.pipeline.stages.plan_stages` (``None``: its defaults);
+    ``sampling`` says how the releases are simulated and labelled (jobs,
+    executor, progress bar, fresh start) and where the run's lines go
+    (its ``log``)."""
 
     n: int | None = None
     seed: int = 0
@@ -66,21 +69,18 @@ class RunSettings:
     n_fresh: int = DEFAULT_FRESH
     robust_trials: int = 200
     record: int = 20
-    jobs: int = 2
-    executor: object = None
-    progress: bool | None = None
-    fresh: bool = False
-    log: object = print
+    sampling: Sampling = field(default_factory=lambda: Sampling(2))
 
 
 def label_fresh(scene, d, n: int, seed: int, jobs: int, path: Path, progress=None,
-                fresh: bool = False, least: int = 0, executor=None):
+                fresh: bool = False, least: int = 0, executor=None, limits=None):
     """Label ``n`` releases of ``seed`` into ``path`` (more while fewer than
-    ``least`` are usable, up to 3 n); their TrainingData."""
+    ``least`` are usable, up to 3 n); their TrainingData.  ``limits``: those
+    of ``d`` when the caller has them (else derived again)."""
     total = n
     while True:
         label_dataset(scene, total, seed, jobs, path, progress=progress, description=d,
-                      fresh=fresh, keep_extra=True, executor=executor)
+                      fresh=fresh, keep_extra=True, executor=executor, limits=limits)
         fresh = False
         data = load_training(path)
         if len(data.y) >= least or total >= 3 * max(n, least):
@@ -110,7 +110,7 @@ class RunResult:
     out: Path
     description: Description
     label: object
-    """The :class:`qsrsim.sample.label.LabelResult` of step 2."""
+    """The :class:`qsrsim.sample.dataset_run.LabelResult` of step 2."""
     result: object
     """The :class:`qsrsim.learn.results.NBinsResult` of step 3."""
     validation: Validation
@@ -142,7 +142,7 @@ def run_scene(scene: Scene, n: int | None = None, seed: int = 0, jobs: int = 2,
     """Steps 1-4 on ``scene``; artefacts under ``out`` (default runs/<scene>).
 
     ``budget`` simulations (default 6000, or 2 n) go to exploration and
-    certification (:func:`qsrsim.pipeline.certify.plan_stages`): ``n``
+    certification (:func:`qsrsim.pipeline.stages.plan_stages`): ``n``
     releases over the limits (``seed``; default half the budget), which
     N-Bins learns from, a second exploration round inside the boxes not
     shown unsafe, and ``n_calibration`` (default: the rest) releases drawn
@@ -162,8 +162,8 @@ def run_scene(scene: Scene, n: int | None = None, seed: int = 0, jobs: int = 2,
     settings = RunSettings(n=stages.explore1, seed=seed, budget=stages.budget,
                            n_calibration=stages.certify, precision=precision,
                            n_fresh=n_fresh, robust_trials=robust_trials, record=record,
-                           jobs=jobs, executor=executor, progress=progress, fresh=fresh,
-                           log=log)
+                           sampling=Sampling(jobs, executor=executor, progress=progress,
+                                             fresh=fresh, log=log))
     check_settings(settings)
     out = Path(out) if out is not None else Path("runs") / scene.name
     refuse_overwriting_inputs([("--out", out / f) for f in RUN_FILES], scene.input_files)
@@ -174,7 +174,7 @@ def run_scene(scene: Scene, n: int | None = None, seed: int = 0, jobs: int = 2,
 
 def check_settings(s: RunSettings) -> None:
     """Refuse settings a run cannot use (:class:`InputError`), before anything runs."""
-    check_sampling(s.n, s.seed, s.jobs)
+    check_sampling(s.n, s.seed, s.sampling.jobs)
     if s.record < 0:
         raise InputError(f"--record {s.record}: must be >= 0")
     if s.robust_trials <= 0:
@@ -196,12 +196,11 @@ RUN_FILES = ("description.lp", "limits.lp", "dataset.parquet", "dataset.parquet.
 def _run_locked(scene: Scene, out: Path, s: RunSettings) -> RunResult:
     """Steps 1 and 2 (round 1 of the stages) in the locked ``out``, then the rest."""
     t0 = time.perf_counter()
-    d, limits, files = start_run(scene, out, s.log)                          # step 1
-    lab = label_dataset(scene, s.n, s.seed, s.jobs, out / "dataset.parquet",  # step 2
-                        progress=s.progress, description=d, fresh=s.fresh,
-                        executor=s.executor)
+    d, limits, files = start_run(scene, out, s.sampling.log)                     # step 1
+    lab = label_dataset(scene, s.n, s.seed, s.sampling, out / "dataset.parquet",  # step 2
+                        description=d, limits=limits)
     share = "" if lab.start_match is None else f"; starts matching S_init {lab.start_match:.1%}"
-    s.log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
+    s.sampling.log(f"[2] {lab.n} instances: {lab.desired} desired, {lab.undesired} undesired, "
           f"{lab.unusable} unusable ({lab.seconds:.1f} s){share}"
           + (f"; {lab.redraws} penetrating starts drawn again" if lab.redraws else ""))
     return finish_run(scene, d, limits, lab, out, s, t0=t0, files=files)
@@ -232,26 +231,26 @@ def finish_run(scene: Scene, d: Description, limits: Limits, lab, out: Path,
     ``fresh_releases``: the TrainingData of ``out/fresh.parquet`` when the
     caller labelled them already (seed from FRESH_SALT; a campaign labels
     every pair's at once); else they are labelled here."""
-    s = settings
+    s, log = settings, settings.sampling.log
     t0 = time.perf_counter() if t0 is None else t0
     files = list(files or []) + ["dataset.parquet"]
     data, result, c = _fit_and_certify(scene, d, lab, out, s, files)       # step 3
     u = result.unit_scale
     sval = np.array(result.int_sval(), dtype=float) / u
     worst = np.array(result.int_worst(), dtype=float) / u
-    s.log("[3] sVal  = " + ", ".join(f"{p}={v:.4g}" for p, v in zip(PARAMETERS, sval)))
+    log("[3] sVal  = " + ", ".join(f"{p}={v:.4g}" for p, v in zip(PARAMETERS, sval)))
     answers = {"sval": _allowed(result, sval), "worst": _allowed(result, worst)}  # step 4
     operator = _edit_operator(scene, out, answers["sval"], files)
-    s.log(f"[4] sVal allowed: {answers['sval']['allowed']} (paper conditions: "
-          f"{', '.join(answers['sval']['conditions']) or 'none'}); "
-          f"worst allowed: {answers['worst']['allowed']}")
+    log(f"[4] sVal allowed: {answers['sval']['allowed']} (paper conditions: "
+        f"{', '.join(answers['sval']['conditions']) or 'none'}); "
+        f"worst allowed: {answers['worst']['allowed']}")
     validation, special = _validate(scene, d, result, s)
-    safety, problems = _measure_fresh(scene, d, result, out, s, files, validation, c,
-                                      fresh_releases)
-    robust = _robust(scene, d, result, out / "nbins.lp", s.seed, s.jobs, s.log,
+    safety, problems = _measure_fresh(scene, d, limits, result, out, s, files, validation,
+                                      c, fresh_releases)
+    robust = _robust(scene, d, result, out / "nbins.lp", s.seed, s.sampling.jobs, log,
                      s.robust_trials)
     record_and_render(scene, d, data, special, out, s.record, files,
-                      shown_states(sval, worst, robust), s.log)
+                      shown_states(sval, worst, robust), log)
     run = RunResult(out, d, lab, result, validation, files, scene=scene, seed=s.seed,
                     answers=answers, operator=operator, seconds=time.perf_counter() - t0,
                     robust=robust, safety=safety, problems=problems, limits=limits)
@@ -269,23 +268,25 @@ def _fit_and_certify(scene: Scene, d: Description, lab, out: Path, s: RunSetting
     data = load_training(out / "dataset.parquet")
     model = fit_training(data, source=out / "dataset.parquet")
     stages = plan_stages(s.budget, lab.n, s.n_calibration)
-    safe = certified_safe(scene, d, data, out, stages, s.precision, jobs=s.jobs,
-                          executor=s.executor, progress=s.progress, fresh=s.fresh, log=s.log)
+    how, log = s.sampling, s.sampling.log
+    safe = certified_safe(scene, d, data, out, stages, s.precision, jobs=how.jobs,
+                          executor=how.executor, progress=how.progress, fresh=how.fresh,
+                          log=log)
     files += [f for f in ("explore.parquet", "certify.parquet") if (out / f).exists()]
     result = NBinsResult.from_model(model, PARAMETERS, scene.action, scene.object1.name,
                                     scene.object2.name, safe=safe)
     write_result(result, out / "nbins.lp")
     files += ["nbins.lp", "nbins.json"]
     c = safe.certification
-    s.log(f"    certification: {c['draws']} releases inside the candidate region "
-          f"({int(np.count_nonzero(safe.rank))} boxes), {c['desired']} desired")
+    log(f"    certification: {c['draws']} releases inside the candidate region "
+        f"({int(np.count_nonzero(safe.rank))} boxes), {c['desired']} desired")
     if c["prefix"]:
-        s.log(f"    default allowed/3: {c['prefix']} of {len(safe.boxes)} boxes certified at "
-              f"target {s.precision:g} (exact lower bound {c['lower']:.4f} over "
-              f"{c['certified_draws']} releases, {c['certified_draws'] - c['certified_desired']}"
-              f" failures)")
+        log(f"    default allowed/3: {c['prefix']} of {len(safe.boxes)} boxes certified at "
+            f"target {s.precision:g} (exact lower bound {c['lower']:.4f} over "
+            f"{c['certified_draws']} releases, {c['certified_draws'] - c['certified_desired']}"
+            f" failures)")
     else:
-        s.log("    default allowed/3: " + nothing_line(c, s.precision))
+        log("    default allowed/3: " + nothing_line(c, s.precision))
     return data, result, c
 
 
@@ -312,21 +313,23 @@ def _edit_operator(scene: Scene, out: Path, ans_sval: dict, files: list) -> dict
 def _validate(scene: Scene, d: Description, result, s: RunSettings):
     """The validation in simulation, logged; its Validation and special rollouts."""
     validation, special = validate(scene, d, result, s.seed + 1)
-    s.log(f"    simulated: sVal label {validation.sval_label}, worst label "
-          f"{validation.worst_label}, Condition-2 states desired "
-          f"{validation.cond2_desired}/{validation.cond2_states}; sVal's start matches "
-          f"S_init: {validation.sval_start_matches(d.s_init)}")
+    s.sampling.log(f"    simulated: sVal label {validation.sval_label}, worst label "
+                   f"{validation.worst_label}, Condition-2 states desired "
+                   f"{validation.cond2_desired}/{validation.cond2_states}; sVal's start "
+                   f"matches S_init: {validation.sval_start_matches(d.s_init)}")
     return validation, special
 
 
-def _measure_fresh(scene: Scene, d: Description, result, out: Path, s: RunSettings,
-                   files: list, validation: Validation, c: dict, fresh_releases):
+def _measure_fresh(scene: Scene, d: Description, limits: Limits, result, out: Path,
+                   s: RunSettings, files: list, validation: Validation, c: dict,
+                   fresh_releases):
     """Precision and coverage of allowed on the fresh releases (labelled here
     unless given), added to the results; the figures and the check's problems."""
     fresh_seed = derived_seed(scene.name, FRESH_SALT)
+    how = s.sampling
     test = fresh_releases if fresh_releases is not None else label_fresh(
-        scene, d, s.n_fresh, fresh_seed, s.jobs, out / "fresh.parquet", s.progress, s.fresh,
-        least=safety_mod.MIN_FRESH, executor=s.executor)
+        scene, d, s.n_fresh, fresh_seed, how.jobs, out / "fresh.parquet", how.progress,
+        how.fresh, least=safety_mod.MIN_FRESH, executor=how.executor, limits=limits)
     files.append("fresh.parquet")
     safety = safety_mod.measure(result, np.rint(test.X * result.unit_scale), test.y,
                                 seed=fresh_seed)
@@ -334,20 +337,20 @@ def _measure_fresh(scene: Scene, d: Description, result, out: Path, s: RunSettin
     write_result(result, out / "nbins.lp")
     problems = safety_mod.run_check(safety, validation, s.precision,
                                     nothing=None if c["prefix"] else nothing_line(c, s.precision))
-    s.log(f"    fresh releases: {summary_line(safety)}")
+    how.log(f"    fresh releases: {summary_line(safety)}")
     return safety, problems
 
 
 def _log_outcome(run: RunResult, s: RunSettings, t0: float) -> None:
     """The closing lines: the files written and the run's own check."""
-    out = run.out
-    s.log(f"wrote {', '.join(run.files)} to {out}/ in {time.perf_counter() - t0:.1f} s")
+    out, log = run.out, s.sampling.log
+    log(f"wrote {', '.join(run.files)} to {out}/ in {time.perf_counter() - t0:.1f} s")
     if run.problems:
-        s.log(f"CHECK FAILED (exit {safety_mod.EXIT_CHECK_FAILED}): " + "; ".join(run.problems))
+        log(f"CHECK FAILED (exit {safety_mod.EXIT_CHECK_FAILED}): " + "; ".join(run.problems))
     else:
-        s.log("check passed: sVal desired, every Condition-2 state desired, precision of "
-              f"the default allowed/3 >= {s.precision:g}; open {out / 'report.md'} first: "
-              "it explains every figure and links the other files")
+        log("check passed: sVal desired, every Condition-2 state desired, precision of "
+            f"the default allowed/3 >= {s.precision:g}; open {out / 'report.md'} first: "
+            "it explains every figure and links the other files")
 
 
 def _robust(scene, d, result, results_path, seed, jobs, log, k) -> dict | None:
