@@ -36,7 +36,8 @@ ORACLE_SCENES = ("die_table", "carton_table", "ball_basket", "cube_bin", "toy_ur
 
 
 def scenes_of(names):
-    found = sorted((ROOT / "scenes").glob("*.toml")) + sorted((ROOT / "scenes/sweep").glob("*.toml"))
+    found = (sorted((ROOT / "scenes").glob("*.toml"))
+             + sorted((ROOT / "scenes/sweep").glob("*.toml")))
     if not names:
         return found
     return [p for p in found if p.stem in names]
@@ -103,7 +104,8 @@ def oracle(scene: Path, out: Path, jobs: int) -> dict:
 
     from qsrsim.core.stats import wilson_interval
     from qsrsim.learn.certify import ALPHA
-    from qsrsim.learn.safe import Z_LOWER, wilson_interval as wilson_arr
+    from qsrsim.learn.safe import Z_LOWER
+    from qsrsim.learn.safe import wilson_interval as wilson_arr
     from qsrsim.sample.dataset import load_training
     from qsrsim.sample.sampling import label_dataset
     from qsrsim.world.scene import load_scene
@@ -160,8 +162,8 @@ def main() -> None:
                 res.update(json.loads(cache.read_text()))
             rows.append(res)
             print(json.dumps(res), flush=True)
-    print("\n| scene | budget | stages (1 / 2 / certify) | precision [Wilson 95 %] | upper (one-sided) "
-          "| coverage | clingo = Python | exit | oracle precision / coverage |")
+    print("\n| scene | budget | stages (1 / 2 / certify) | precision [Wilson 95 %] "
+          "| upper (one-sided) | coverage | clingo = Python | exit | oracle precision / coverage |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         st = r.get("stages") or {}

@@ -57,16 +57,17 @@ def load(scene: str, oracle_dir: Path):
     """Pool (25000), test (5000), integer limits and touchdown of SCENE
     (with its clutter footprints, as ``qsrsim run`` gives them)."""
     from qsrsim.core.params import UNIT_SCALE
+    from qsrsim.learn.certify import usable_ints
     from qsrsim.learn.safe import int_limits
-    from qsrsim.pipeline.certify import _stack, scene_touchdown_at
+    from qsrsim.pipeline.stages import scene_touchdown_at
     from qsrsim.sample.dataset import load_training
     from qsrsim.world.scene import load_scene
 
     d = oracle_dir / scene
     parts = [load_training(d / f"oracle-{n}.parquet") for n in ("fit", "threshold", "test")]
     lim = int_limits(parts[0].limits * UNIT_SCALE)
-    Xp, yp = _stack(parts[:2])
-    Xt, yt = _stack(parts[2:])
+    Xp, yp = usable_ints(parts[:2])
+    Xt, yt = usable_ints(parts[2:])
     path = ROOT / "scenes" / f"{scene}.toml"
     if not path.exists():
         path = ROOT / "scenes" / "sweep" / f"{scene}.toml"
@@ -82,7 +83,7 @@ def one(Xp, yp, Xt, yt, lim, td, budget: int, rep: int, extend: bool = True,
         proposer: str = "auto", tail_floor: float | None = None) -> dict:
     """One replay of the stages; its figures on the test releases."""
     from qsrsim.learn import certify as cert
-    from qsrsim.pipeline.certify import plan_stages
+    from qsrsim.pipeline.stages import plan_stages
 
     rng = np.random.default_rng(rep)
     perm = rng.permutation(len(yp))

@@ -1,6 +1,7 @@
 """Certification of the candidate region (qsrsim.learn.certify): exact
 bounds worked by hand, the fixed-sequence test, draws inside a region, and
-the guarantee of the whole procedure on a known success function."""
+the guarantee of the whole procedure on a known success function (the
+procedure and the stages that ``qsrsim run`` runs)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qsrsim.learn import certify as C
+from qsrsim.learn.certify import planning
 from qsrsim.learn.safe import SafeBoxes, fit_safe_boxes, touchdown
+from qsrsim.pipeline.stages import run_seeds
 
 
 # ---------------------------------------------------------------- bounds
@@ -76,11 +79,12 @@ def test_extend_region_weighs_a_tail_box_against_the_draws_it_takes(monkeypatch)
     assert C.extend_region(order, 1, n, np.array([600, 560]), tiny_huge, 2000, 0.99)[0] == 1
     assert C.extend_region(order, 1, n, np.array([600, 599]), tiny_huge, 2000, 0.99)[0] == 2
     # a gain within the simulation's noise is not worth a larger region
-    near = (order, 1, np.array([600, 600]), np.array([600, 600]), np.array([0.3, 0.003]), 2000, 0.99)
+    near = (order, 1, np.array([600, 600]), np.array([600, 600]), np.array([0.3, 0.003]),
+            2000, 0.99)
     assert C.extend_region(*near)[0] == 1
-    monkeypatch.setattr(C, "PLAN_GAIN", 0.0)
+    monkeypatch.setattr(planning, "PLAN_GAIN", 0.0)
     assert C.extend_region(*near)[0] == 2
-    monkeypatch.setattr(C, "PLAN_GAIN", 0.02)
+    monkeypatch.setattr(planning, "PLAN_GAIN", 0.02)
     # never fewer boxes than asked, the same answer every time
     n4, k4, m4 = np.array([400, 300, 200, 100]), np.array([399, 300, 199, 100]), np.full(4, 0.2)
     runs = {C.extend_region(np.arange(4), j, n4, k4, m4, 3000, 0.99) for j in (3, 3, 3)}
@@ -319,6 +323,9 @@ def test_auto_falls_back_to_the_trees_when_boosting_predicts_no_pass():
 GUARANTEE_SEEDS = 200
 WRONG_SEEDS = 20
 TARGET = 0.99
+BUDGET = 3000
+"""Each synthetic run's budget, split as ``qsrsim run`` splits it
+(:func:`qsrsim.learn.certify.plan_stages`: 1500 / 500 / 1000)."""
 
 
 def p_success(Xi, variant):
@@ -342,7 +349,9 @@ def one_run(args):
         Xi = np.rint(X * 1000).astype(np.int64)
         return (rng.random(len(X)) < p_success(Xi, variant)).astype(float)
 
-    o = C.explore_and_certify(sample, label, LIM, 3000, seed, TARGET,
+    o = C.explore_and_certify(sample, C.in_memory(label), LIM,
+                              C.plan_stages(BUDGET, None, None),
+                              run_seeds(f"guarantee-{seed}", seed), TARGET,
                               touchdown_at=(0, 9810) if variant == "touchdown" else None,
                               leaf_sizes=(10, 50), mc_draws=3000,
                               certify_on_exploration=wrong)
@@ -414,11 +423,12 @@ def test_certifying_on_the_exploration_data_breaks_the_guarantee(guarantee_runs)
 def certified_results(tmp_path_factory):
     """Results whose default rule was certified (no physics: the die-like
     world of test_safe_allowed, its sampler uniform over its limits)."""
+    from test_allowed import LIM as DIE_LIM
+    from test_safe_allowed import LIM_INT, world
+
     from qsrsim import PARAMETERS
     from qsrsim.learn.nbins import NBinsClassifier
     from qsrsim.learn.results import UNIT_SCALE, write_results
-    from test_allowed import LIM as DIE_LIM
-    from test_safe_allowed import LIM_INT, world
 
     def die_sample(k, seed):
         rng = np.random.default_rng(seed)
@@ -430,7 +440,8 @@ def certified_results(tmp_path_factory):
             | ((Xi[:, 2] > 880) & (np.abs(Xi[:, 3]) > 120))
         return np.where(fail, 0.0, 1.0)
 
-    o = C.explore_and_certify(die_sample, die_label, LIM_INT, 3000, 0, 0.99,
+    o = C.explore_and_certify(die_sample, C.in_memory(die_label), LIM_INT,
+                              C.plan_stages(3000, None, None), run_seeds("die", 0), 0.99,
                               leaf_sizes=(10, 50), mc_draws=3000)
     assert o.certification["prefix"] >= 1
     X, y = world(3000, 1)
@@ -453,9 +464,10 @@ def test_plain_clingo_agrees_on_certified_results(certified_results, tmp_path):
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_asp_agrees_with_python_on_certified_results(certified_results, seed):
+    from test_safe_allowed import edge_states
+
     from qsrsim import PARAMETERS
     from qsrsim.allow.query import allowed_batch
-    from test_safe_allowed import edge_states
     result, _ = certified_results
     X = edge_states(result, np.random.default_rng(seed), 30)
     batch = allowed_batch(result, [dict(zip(PARAMETERS, map(int, r))) for r in X])
@@ -478,8 +490,9 @@ def test_plain_clingo_agrees_on_results_keyed_by_a_plan_world(certified_results,
     nothing for this one."""
     import dataclasses
 
-    from qsrsim.learn.results import write_result
     from test_safe_allowed import assert_plain_clingo_agrees, edge_states, plain_clingo_allowed
+
+    from qsrsim.learn.results import write_result
     result, _ = certified_results
     keyed = dataclasses.replace(result, action="release(w_0123456789ab)")
     lp = tmp_path / "world.lp"

@@ -18,8 +18,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from qsrsim.commands import (add_executor_arguments, add_progress_arguments, load_scene_arg,
-                             share_arg)
+from qsrsim.commands import (
+    add_executor_arguments,
+    add_progress_arguments,
+    load_scene_arg,
+    share_arg,
+)
 
 HELP = "certify the candidate region of results with releases drawn inside it"
 
@@ -47,9 +51,9 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from qsrsim.commands import executor_from_args
     from qsrsim.learn.results import read_results
-    from qsrsim.pipeline.certify import certify_results
+    from qsrsim.pipeline.recertify import certify_results
     from qsrsim.pipeline.safety import EXIT_CHECK_FAILED
-    from qsrsim.sample.label import check_sampling
+    from qsrsim.sample.dataset_run import check_sampling
 
     check_sampling(args.n, args.seed, args.jobs)
     result = read_results(args.results)

@@ -21,7 +21,7 @@ from qsrsim.core.util import (
     refuse_overwriting_inputs,
     write_text_atomic,
 )
-from qsrsim.pipeline.certify import plan_stages
+from qsrsim.pipeline.stages import plan_stages
 from qsrsim.pipeline.plan.artefacts import write_kb, write_outputs
 from qsrsim.pipeline.plan.digests import tuplify, world_digest, world_name
 from qsrsim.pipeline.plan.pair_in_world import PairKnowledge, learn_pair
