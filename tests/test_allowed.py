@@ -15,11 +15,16 @@ import pytest
 
 from qsrsim import PARAMETERS
 from qsrsim.core.asp import atoms, solve
-from qsrsim.sample.dataset import rows_to_table, write_table
-from qsrsim.learn.nbins import NBinsClassifier
 from qsrsim.core.paths import logic_file
-from qsrsim.learn.results import (UNIT_SCALE, NBinsResult, bin_int_bounds, read_results,
-                            write_results)
+from qsrsim.learn.nbins import NBinsClassifier
+from qsrsim.learn.results import (
+    UNIT_SCALE,
+    NBinsResult,
+    bin_int_bounds,
+    read_results,
+    write_results,
+)
+from qsrsim.sample.dataset import rows_to_table, write_table
 
 ROOT = Path(__file__).resolve().parent.parent
 KEY = "release,die,table"
@@ -184,8 +189,10 @@ def test_conditions_batch_agrees_with_single_queries(fitted):
     _, result, _ = fitted
     rng = np.random.default_rng(11)
     lims = np.array(result.int_svallim(), dtype=float)
-    states = [dict(zip(PARAMETERS, map(int, np.rint(row)))) for row in batch_states(result, rng)[:120]]
-    states += [dict(zip(PARAMETERS, map(int, np.rint(lims[:, 0] + rng.random(12) * (lims[:, 1] - lims[:, 0])))))
+    states = [dict(zip(PARAMETERS, map(int, np.rint(row))))
+              for row in batch_states(result, rng)[:120]]
+    states += [dict(zip(PARAMETERS,
+                        map(int, np.rint(lims[:, 0] + rng.random(12) * (lims[:, 1] - lims[:, 0])))))
                for _ in range(30)]                         # inside SValLim: Condition 2
     states.append(dict(zip(PARAMETERS, result.int_sval())))  # Condition 1
     batch = conditions_batch(result, states)
@@ -263,8 +270,8 @@ def test_clingo_command_line(fitted, tmp_path):
         cand = tmp_path / "candidate.lp"
         cand.write_text("\n".join(f"release_state({KEY},{p},{v})." for p, v in state.items()))
         proc = subprocess.run([sys.executable, "-m", "clingo", "logic/allowed.lp",
-                               str(lp), str(cand), "-c", "allowed_mode=paper"], cwd=ROOT, capture_output=True,
-                              text=True, timeout=60)
+                               str(lp), str(cand), "-c", "allowed_mode=paper"], cwd=ROOT,
+                              capture_output=True, text=True, timeout=60)
         assert proc.returncode in (0, 10, 30), proc.stderr
         assert "info" not in proc.stderr and "error" not in proc.stderr, proc.stderr
         return proc.stdout

@@ -14,8 +14,8 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from qsrsim import PARAMETERS, cli
 from qsrsim.commands.evaluate import parse_sizes
 from qsrsim.pipeline import evaluate as ev
-from qsrsim.pipeline.methods import Method, cv_folds, default_methods
 from qsrsim.pipeline.datasets import TEST_SALT, derived_seed
+from qsrsim.pipeline.methods import Method, cv_folds, default_methods
 
 DIE = SCENES / "die_table.toml"
 SIZES = [60, 120]

@@ -8,7 +8,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -448,7 +447,7 @@ def test_datasets_carry_page_checksums_and_a_content_hash(small_dataset):
 
 
 def test_resume_redoes_a_damaged_part(tmp_path):
-    from qsrsim.sample.dataset import write_table, rows_to_table
+    from qsrsim.sample.dataset import rows_to_table, write_table
     out = tmp_path / "d.parquet"
     assert main(["label", str(DIE), "-n", "60", "--jobs", "1", "--no-progress",
                  "-o", str(out)]) == 0

@@ -32,7 +32,8 @@ def test_installed_copy_works_outside_the_checkout(wheel, tmp_path):
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
     env = dict(os.environ, PYTHONPATH=str(site))
-    r = subprocess.run([sys.executable, "-c", "from qsrsim.core.paths import logic_dir; print(logic_dir())"],
+    r = subprocess.run([sys.executable, "-c",
+                        "from qsrsim.core.paths import logic_dir; print(logic_dir())"],
                        capture_output=True, text=True, cwd=tmp_path, env=env)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == str(site / "qsrsim" / "logic")

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from qsrsim.commands.record import label_release
+from qsrsim.core.errors import InputError
 from qsrsim.core.state import parse_state
 from qsrsim.describe.example import describe
-from qsrsim.core.errors import InputError
-from qsrsim.world.geometry import FACES
 from qsrsim.present.record import Recorder, RolloutItem, record_file
+from qsrsim.world.geometry import FACES
 from qsrsim.world.scene import load_scene
 from qsrsim.world.sim import Simulator
 

@@ -5,14 +5,19 @@ import json
 import clingo
 import numpy as np
 import pytest
+from conftest import SCENES
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qsrsim.learn.results import NBinsResult
-from qsrsim.pipeline.robustness import (Candidate, SuccessRate, box_centre, candidates,
-                                        choose, margin)
-
-from conftest import SCENES
+from qsrsim.pipeline.robustness import (
+    Candidate,
+    SuccessRate,
+    box_centre,
+    candidates,
+    choose,
+    margin,
+)
 
 
 def result_of(edges, strengths):

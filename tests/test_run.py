@@ -18,8 +18,8 @@ RUN_ARGS = ["-n", "600", "--calibration", "1200", "--fresh-test", "600", "--jobs
 @pytest.fixture(scope="module")
 def die_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "die"
-    r = subprocess.run([sys.executable, "-m", "qsrsim", "run", str(ROOT / "scenes" / "die_table.toml"),
-                        "--out", str(out), *RUN_ARGS],
+    r = subprocess.run([sys.executable, "-m", "qsrsim", "run",
+                        str(ROOT / "scenes" / "die_table.toml"), "--out", str(out), *RUN_ARGS],
                        capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert r.returncode == 0, r.stderr + r.stdout
     return out, r.stdout
@@ -115,7 +115,8 @@ def test_recording_has_the_rollouts(die_run):
     paths = set(read_rrd(out / "rollouts.rrd"))
     for name in ("example", "sval", "worst"):
         assert any(p.startswith(f"rollouts/{name}/") for p in paths), name
-    descriptions = [p for p in paths if p.startswith("rollouts/train_") and p.endswith("/description")]
+    descriptions = [p for p in paths
+                    if p.startswith("rollouts/train_") and p.endswith("/description")]
     assert len(descriptions) == 4, sorted(paths)
 
 
@@ -146,9 +147,9 @@ def test_certify_round_trip_and_refusals(die_run, tmp_path, cli):
     import shutil
 
     import numpy as np
+    from test_safe_allowed import plain_clingo_allowed
 
     from qsrsim.learn.results import read_results
-    from test_safe_allowed import plain_clingo_allowed
 
     out, _ = die_run
     scene = ROOT / "scenes" / "die_table.toml"
@@ -212,6 +213,37 @@ def test_certify_round_trip_and_refusals(die_run, tmp_path, cli):
 
 
 def read_training_ints(path):
-    from qsrsim.sample.dataset import load_training
     import numpy as np
+
+    from qsrsim.sample.dataset import load_training
     return np.rint(load_training(path).X * 1000).astype(np.int64)
+
+
+def test_run_settings_are_one_frozen_record_behind_run_scenes_keywords():
+    """run_scene keeps its keywords (the CLI, tests and README call them);
+    what it hands down is one frozen RunSettings with the sampling record."""
+    import dataclasses
+    import inspect
+
+    from qsrsim.pipeline.run import RunSettings, run_scene
+    from qsrsim.sample.sampling import Sampling
+
+    keywords = list(inspect.signature(run_scene).parameters)
+    assert keywords == ["scene", "n", "seed", "jobs", "out", "record", "progress", "log",
+                        "fresh", "precision", "n_calibration", "n_fresh", "robust_trials",
+                        "executor", "budget"]
+    settings = RunSettings(seed=3)
+    assert isinstance(settings.sampling, Sampling) and settings.sampling.jobs == 2
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        settings.seed = 4
+
+
+def test_bad_settings_are_refused_before_anything_is_written(tmp_path):
+    from qsrsim.core.errors import InputError
+    from qsrsim.pipeline.run import RunSettings, check_settings
+
+    check_settings(RunSettings(n=10))
+    for bad, what in ((dict(record=-1), "--record"), (dict(robust_trials=0), "--robust-trials"),
+                      (dict(precision=1.0), "--precision"), (dict(n_fresh=10), "fresh")):
+        with pytest.raises(InputError, match=what):
+            check_settings(RunSettings(n=10, **bad))
