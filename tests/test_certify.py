@@ -504,3 +504,52 @@ def test_plain_clingo_agrees_on_results_keyed_by_a_plan_world(certified_results,
                                tmp_path)
     assert plain_clingo_allowed(lp, X, "release(w_ffffffffffff),die,table", "safe",
                                 tmp_path) == set()
+
+
+# ------------------------------------------------ the procedure of qsrsim run
+def test_run_scene_runs_the_procedure_over_plan_stages(tmp_path, monkeypatch):
+    """A small real ``qsrsim run`` (run_scene -> certified_safe) reaches the
+    procedure that the guarantee test runs, once, over the stages of
+    plan_stages, with the run's labeller of datasets on disk and its seeds;
+    what that call certified is what the run wrote."""
+    import json
+
+    from conftest import ROOT
+
+    from qsrsim.learn.results import read_results
+    from qsrsim.pipeline import stages as S
+    from qsrsim.pipeline.run import run_scene
+    from qsrsim.world.scene import load_scene
+
+    real = C.explore_and_certify
+    assert S.cert.explore_and_certify is real          # the guarantee test's function
+    calls = []
+
+    def spy(*args, **kwargs):
+        out = real(*args, **kwargs)
+        calls.append((args, kwargs, out))
+        return out
+
+    monkeypatch.setattr(C, "explore_and_certify", spy)
+    scene = load_scene(ROOT / "scenes" / "die_table.toml")
+    out = tmp_path / "die"
+    run_scene(scene, n=300, budget=900, out=out, record=0, progress=False, jobs=2,
+              n_fresh=600, log=lambda *a: None)
+    assert len(calls) == 1
+    (_, label, _, stages, seeds, target), kwargs, outcome = calls[0]
+    assert stages == C.plan_stages(900, 300, None) == C.Stages(300, 150, 450)
+    assert isinstance(label, S.RunLabeller) and seeds == S.run_seeds(scene.name, 0)
+    assert target == 0.99 and kwargs["touchdown_at"] is not None
+    assert [len(r.data.y) for r in outcome.rounds[1:]] == [
+        len(read_training_rows(out / f)) for f in ("explore.parquet", "certify.parquet")]
+    assert outcome.rounds[-1].source == f"certify.parquet, seed {seeds.certify}"
+    safe = read_results(out / "nbins.lp").safe
+    assert safe["certification"]["region"] == outcome.certification["region"]
+    assert safe["certification"]["tests"] == json.loads(json.dumps(outcome.certification["tests"]))
+    assert safe["calibration"]["proposal"]["stages"] == stages.as_dict()
+
+
+def read_training_rows(path):
+    """The usable labels of a dataset."""
+    from qsrsim.sample.dataset import load_training
+    return load_training(path).y
