@@ -19,7 +19,7 @@ from qsrsim.core.asp import atoms, defined_constants
 from qsrsim.core.errors import InputError
 from qsrsim.core.paths import logic_file
 from qsrsim.core.state import parse_items, to_integer_units
-from qsrsim.learn.results import ASP_VALUE_BOUND, asp_term
+from qsrsim.learn.asp_numbers import ASP_VALUE_BOUND, asp_term
 
 ALLOWED_FILES = ("allowed.lp", "params.lp", "safe_boxes.lp", "touchdown.lp")
 REPAIR_FILE = "repair.lp"

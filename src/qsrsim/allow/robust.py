@@ -24,7 +24,8 @@ from pathlib import Path
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
-from qsrsim.learn.results import _write_atomic, asp_term, read_results, twin_paths
+from qsrsim.learn.asp_numbers import asp_term
+from qsrsim.learn.result_files import read_results, twin_paths, write_atomic
 
 BEGIN = "% --- robust sVal (qsrsim robustness --pick) ---"
 END = "% --- end of robust sVal ---"
@@ -86,7 +87,7 @@ def add_robust(path, robust: dict) -> None:
     lp_text = _strip(lp_text)
     if not lp_text.endswith("\n"):
         lp_text += "\n"
-    _write_atomic([(lp, lp_text + robust_facts(result, robust)),
+    write_atomic([(lp, lp_text + robust_facts(result, robust)),
                    (js, json.dumps(doc, indent=1) + "\n")])
 
 

@@ -154,7 +154,7 @@ def format_answer(ans: dict) -> str:
 
 
 def _si_unit(name: str) -> str:
-    from qsrsim.learn.results import si_unit  # deferred: start-up time
+    from qsrsim.learn.asp_numbers import si_unit  # deferred: start-up time
     return si_unit(name)
 
 
@@ -162,7 +162,7 @@ def run(args) -> int:
     # imported here: every verb module is imported to build the parser, and
     # clingo and numpy would add about a second to `qsrsim --help`
     from qsrsim.allow.query import parse_consts, parse_state, query  # deferred: start-up time
-    from qsrsim.learn.results import read_results  # deferred: start-up time
+    from qsrsim.learn.result_files import read_results  # deferred: start-up time
 
     result = read_results(args.results)
     state = parse_state(args.state, result.parameters, result.unit_scale)

@@ -65,7 +65,7 @@ def _line(name: str, d: dict) -> str:
 
 def run(args) -> int:
     from qsrsim.describe.example import describe  # deferred: start-up time
-    from qsrsim.learn.results import read_results  # deferred: start-up time
+    from qsrsim.learn.result_files import read_results  # deferred: start-up time
     from qsrsim.pipeline import robustness  # deferred: start-up time
     from qsrsim.world.scene import load_scene  # deferred: start-up time
 

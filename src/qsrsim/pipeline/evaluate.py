@@ -33,7 +33,7 @@ simulation); this module runs the protocol and returns an
   (scene name and the salt :data:`qsrsim.pipeline.datasets.TEST_SALT`); that
   seed has bit 63 set, so it is never equal to a training seed ``1 .. K``
   (nor to any seed below 2**63).  The pool is
-  simulated and labelled with :func:`qsrsim.sample.label.label_dataset` in growing
+  simulated and labelled with :func:`qsrsim.sample.sampling.label_dataset` in growing
   rounds until both halves are full; after :data:`qsrsim.pipeline.datasets.BUDGET_FACTOR` x
   ``--test`` samples (``--test-budget``) with one class still short the run
   stops with an :class:`InputError`.  The test set is the first ``test/2``
@@ -73,7 +73,7 @@ from qsrsim.core.executor import LocalExecutor
 from qsrsim.core.params import PARAMETERS, UNIT_SCALE
 from qsrsim.core.util import prepare_folder
 from qsrsim.describe.example import describe
-from qsrsim.learn.results import NBinsResult, nbins_model
+from qsrsim.learn.result_format import NBinsResult, nbins_model
 from qsrsim.pipeline.datasets import (
     BUDGET_FACTOR,
     TEST_SALT,
@@ -85,7 +85,7 @@ from qsrsim.pipeline.datasets import (
 from qsrsim.pipeline.methods import CV_FOLDS, SCORINGS, Method, default_methods, select_task
 from qsrsim.pipeline.validation import SimulatedCheck, check_in_simulation
 from qsrsim.present.report import write_evaluation, write_test_set
-from qsrsim.sample.label import MAX_INSTANCES
+from qsrsim.sample.dataset_run import MAX_INSTANCES
 from qsrsim.sample.limits import compute_limits
 
 DEFAULT_SIZES = (100, 250, 500, 1000, 2000, 3000)

@@ -29,7 +29,7 @@ from sklearn.tree import DecisionTreeClassifier
 
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import AUG_BIN, BIN_MUL, UNIT_SCALE
-from qsrsim.learn.results import nbins_model
+from qsrsim.learn.result_format import nbins_model
 
 CV_FOLDS = 5
 SCORINGS = ("balanced_accuracy", "accuracy")

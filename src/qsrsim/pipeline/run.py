@@ -29,7 +29,8 @@ from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
 from qsrsim.core.util import output_lock, prepare_folder, refuse_overwriting_inputs
 from qsrsim.describe.example import Description, conjunction, describe
-from qsrsim.learn.results import NBinsResult, write_result
+from qsrsim.learn.result_files import write_result
+from qsrsim.learn.result_format import NBinsResult
 from qsrsim.pipeline import safety as safety_mod
 from qsrsim.pipeline.datasets import derived_seed
 from qsrsim.pipeline.fitting import fit_training
