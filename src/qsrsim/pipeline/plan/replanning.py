@@ -21,12 +21,12 @@ from qsrsim.core.util import (
     refuse_overwriting_inputs,
     write_text_atomic,
 )
-from qsrsim.pipeline.stages import plan_stages
 from qsrsim.pipeline.plan.artefacts import write_kb, write_outputs
 from qsrsim.pipeline.plan.digests import tuplify, world_digest, world_name
 from qsrsim.pipeline.plan.pair_in_world import PairKnowledge, learn_pair
 from qsrsim.pipeline.plan.pddl_problem import domain_text, find_plan, write_problem
 from qsrsim.pipeline.plan.verification import verify_plan
+from qsrsim.pipeline.stages import plan_stages
 
 #: exit status when no order reaches the goal or the verification misses its target
 EXIT_FAILED = 3
