@@ -13,7 +13,8 @@ import trimesh
 from conftest import run_cli
 
 from qsrsim.world import decompose
-from qsrsim.world.mass import GeometryWarning, union_mass_properties
+from qsrsim.world.mass import GeometryWarning
+from qsrsim.world.mesh_pieces import union_mass_properties
 from qsrsim.world.scene import load_scene
 from qsrsim.world.sim import Simulator
 
@@ -198,7 +199,7 @@ def test_overlapping_boxes_count_their_common_volume_once(tmp_path):
 def test_voxel_fallback_names_its_error(tmp_path):
     # the fallback of the union (voxels, VOXELS cells along the largest
     # side) on the same two boxes: error of the order of a cell
-    from qsrsim.world.mass import _voxel_mass_properties
+    from qsrsim.world.mesh_pieces import _voxel_mass_properties
     hulls = []
     for dx in (0.0, 0.05):
         b = trimesh.creation.box(extents=(0.1, 0.05, 0.05))

@@ -37,6 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from qsrsim.core.util import atomic_output
+
 #: address-space cap of the CoACD child (MB); CoACD on the small meshes of
 #: object sets needs some 40 MB resident, the cap leaves room for large ones
 #: while keeping a command within 2 GB
@@ -180,7 +182,6 @@ def convex_parts(vertices: np.ndarray, faces: np.ndarray, caps: Caps | None = No
             pass
     parts = run_child(vertices, faces, caps)
     if use_cache:
-        from qsrsim.core.util import atomic_output
         try:
             with atomic_output(path) as tmp:
                 tmp.write_bytes(_pack({"n": np.array(len(parts)),
@@ -195,7 +196,7 @@ def _child() -> int:
     data = sys.stdin.buffer.read()
     with np.load(io.BytesIO(data)) as z:
         v, f = np.asarray(z["v"], float), np.asarray(z["f"], np.int64)
-    import coacd
+    import coacd  # deferred: heavy optional dependency (coacd)
     coacd.set_log_level("error")
     parts = coacd.run_coacd(coacd.Mesh(v, f), **SETTINGS)
     out = {"n": np.array(len(parts))}

@@ -13,6 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from qsrsim.core.errors import SceneError
 from qsrsim.core.params import AREA_SCALE, UNIT_SCALE
 from qsrsim.world.markers import FACE_NORMALS, FACES, Markers, hull_vertices, object1_markers
 from qsrsim.world.meshes import body_mesh, box_mesh
@@ -87,7 +88,6 @@ class SceneModel:
         try:
             surface = object2_surface(scene.object2)
         except ValueError as exc:
-            from qsrsim.core.errors import SceneError
             raise SceneError(scene.path, "object2.shapes", str(exc)) from None
         present = sorted({int(f) for f in markers.faces if f != 6})
         return cls(

@@ -52,7 +52,7 @@ def max_speeds2(bodies, client: int) -> tuple[float, float]:
 
 def _matrix_quat(R: np.ndarray) -> np.ndarray:
     """Quaternion (x, y, z, w) of a rotation matrix."""
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # deferred: start-up time
     return Rotation.from_matrix(R).as_quat()
 
 
@@ -180,7 +180,7 @@ class Simulator(Client):
         for s in body.shapes:
             pos, orn = list(s.offset), list(euler_to_quat(s.rpy))
             if s.type == "mesh" and s.parts:   # a concave mesh: its convex parts
-                import trimesh
+                import trimesh  # deferred: start-up time
                 for pv in s.parts:
                     hull = trimesh.convex.convex_hull(pv)
                     entries.append((pb.GEOM_MESH, 0.0, [0, 0, 0], 0.0,
