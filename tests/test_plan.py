@@ -50,8 +50,9 @@ def test_bad_task_file_is_one_line_and_exit_2(tmp_path, edit, field):
 
 
 def test_task_file_reads_as_documented():
+    from qsrsim.describe.vocabulary import load_vocabulary
     from qsrsim.world.task import DEFAULT_K, load_task
-    task = load_task(TASKS / "bin_and_table.toml")
+    task = load_task(TASKS / "bin_and_table.toml", load_vocabulary())
     assert [o.body.name for o in task.objects] == ["ball", "brick", "die"]
     assert {o.target for o in task.objects} == {"bin", "table"}
     assert [(g.aspect, g.text) for g in task.goal] == [
@@ -78,10 +79,11 @@ def test_an_earlier_object_that_loses_its_goal_makes_a_release_undesired():
     undesired when the ball starts where it cannot stay (above the table's
     edge, so it falls off), though the die itself lands as in S_goal."""
     from qsrsim.describe.example import describe
+    from qsrsim.describe.vocabulary import load_vocabulary
     from qsrsim.pipeline.plan import describe_step, placed_items
     from qsrsim.world.sim import Simulator
     from qsrsim.world.task import load_task
-    task = load_task(TASKS / "bin_and_table.toml")
+    task = load_task(TASKS / "bin_and_table.toml", load_vocabulary())
     release = [0.5, 0.0, 0.33, 0, 0, 0, 0, 0, 0, 0, 0, 0]
     labels = {}
     for where, pos in (("in the bin", (0, 0, 4.5e-2)), ("over nothing", (0.3, 0.3, 0.5))):
@@ -102,18 +104,20 @@ def test_an_earlier_object_that_loses_its_goal_makes_a_release_undesired():
 
 def test_starts_inside_an_earlier_object_are_redrawn():
     """A start that penetrates a placed object is drawn again, as for clutter."""
+    from qsrsim.describe.example import describe
+    from qsrsim.describe.vocabulary import load_vocabulary
     from qsrsim.pipeline.plan import placed_items
     from qsrsim.sample.chunks import ChunkTask, simulate_chunk
+    from qsrsim.sample.limits import compute_limits
     from qsrsim.sample.worker import scene_ref
-    from qsrsim.describe.example import describe
     from qsrsim.world.task import load_task
-    task = load_task(TASKS / "bin_and_table.toml")
+    task = load_task(TASKS / "bin_and_table.toml", load_vocabulary())
     items = placed_items(task, [("ball", (500, 0, 335), (0, 0, 0))])   # on the table
     scene = task.pair_scene("die", items)
     d = describe(scene)
     ref = scene_ref(scene, d.model, d.label_base())
     inside = np.array([[0.5, 0.0, 0.335, 0, 0, 0, 0, 0, 0, 0, 0, 0]])    # in the ball
-    out = simulate_chunk(ChunkTask(ref, 0, inside, redraw=(d.limits, 7)))
+    out = simulate_chunk(ChunkTask(ref, 0, inside, redraw=(compute_limits(d), 7)))
     assert out[0].redraws >= 1 and out[0].state is not None
     assert not out[0].reason
 

@@ -11,14 +11,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from qsrsim.commands import add_executor_arguments, share_arg
+from qsrsim.commands import add_executor_arguments, executor_from_args, share_arg
+from qsrsim.core.params import PLAN_BUDGET as DEFAULT_BUDGET
+from qsrsim.core.params import PLAN_TARGET as DEFAULT_TARGET
 
 HELP = "plan several releases (PDDL), learn each in the world the earlier ones leave, verify"
 
 
 def add_arguments(p) -> None:
-    from qsrsim.core.params import PLAN_BUDGET as DEFAULT_BUDGET
-    from qsrsim.core.params import PLAN_TARGET as DEFAULT_TARGET
     p.add_argument("task", metavar="TASK.toml", help="the task file (see the README)")
     p.add_argument("--out", required=True, type=Path, metavar="DIR",
                    help="folder of the artefacts (locked while the command runs; a rerun "
@@ -38,13 +38,13 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from qsrsim.commands import executor_from_args
-    from qsrsim.pipeline.plan import plan_task
-    from qsrsim.sample.label import check_sampling
-    from qsrsim.world.task import load_task
+    from qsrsim.describe.vocabulary import load_vocabulary  # deferred: start-up time
+    from qsrsim.pipeline.plan import plan_task  # deferred: start-up time
+    from qsrsim.sample.dataset_run import check_sampling  # deferred: start-up time
+    from qsrsim.world.task import load_task  # deferred: start-up time
 
     check_sampling(1, args.seed, args.jobs)
-    task = load_task(args.task)
+    task = load_task(args.task, load_vocabulary())
     with executor_from_args(args) as executor:
         res = plan_task(task, args.out, seed=args.seed, budget=args.budget,
                         precision=args.precision, jobs=args.jobs, executor=executor,
