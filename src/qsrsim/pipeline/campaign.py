@@ -40,7 +40,7 @@ from qsrsim.sample.dataset import load_training
 from qsrsim.sample.dataset_run import LabelRun
 from qsrsim.sample.sampling import Sampling, run_chunks
 from qsrsim.sample.worker import client_identity
-from qsrsim.world.scene import Scene
+from qsrsim.world.model import Scene
 
 
 @dataclass

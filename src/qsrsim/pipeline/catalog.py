@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from qsrsim.core.errors import InputError
-from qsrsim.world.scene import Scene, load_scene
+from qsrsim.world.model import Scene
+from qsrsim.world.scene import load_scene
 
 DEFAULT_N = 3000
 _KEYS = ("scenes", "n", "seed")

@@ -17,7 +17,7 @@ from qsrsim.pipeline.validation import simulate_states
 from qsrsim.present.record import RolloutItem, record_file
 from qsrsim.present.render import render_states
 from qsrsim.sample.batch_labels import describe_rollouts
-from qsrsim.world.scene import Scene
+from qsrsim.world.model import Scene
 
 
 def shown_states(sval, worst, robust) -> list:

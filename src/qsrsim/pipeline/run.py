@@ -44,7 +44,7 @@ from qsrsim.sample.dataset import load_training
 from qsrsim.sample.dataset_run import check_sampling
 from qsrsim.sample.limits import Limits, compute_limits
 from qsrsim.sample.sampling import Sampling, label_dataset
-from qsrsim.world.scene import Scene
+from qsrsim.world.model import Scene
 
 FRESH_SALT = "qsrsim-run-fresh"
 DEFAULT_FRESH = 1000

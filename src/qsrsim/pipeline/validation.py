@@ -19,7 +19,7 @@ from qsrsim.describe.example import Description
 from qsrsim.pipeline.datasets import derived_seed
 from qsrsim.sample.batch_labels import describe_rollouts
 from qsrsim.sample.limits import Limits
-from qsrsim.world.scene import Scene
+from qsrsim.world.model import Scene
 from qsrsim.world.sim import Simulator
 
 VALIDATION_STATES = 100

@@ -43,9 +43,10 @@ import trimesh
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import ASPECT_NAMES, ASPECTS, PARAMETERS
 from qsrsim.core.util import atomic_output
-from qsrsim.world.geometry import FACES, shape_mesh
+from qsrsim.world.markers import FACES
 from qsrsim.world.measure import SceneModel
-from qsrsim.world.scene import Body, Scene
+from qsrsim.world.meshes import shape_mesh
+from qsrsim.world.model import Body, Scene
 from qsrsim.world.sim import Rollout
 
 APPLICATION_ID = "qsrsim"

@@ -24,8 +24,10 @@ from PIL import Image, ImageDraw
 from qsrsim.core.errors import InputError
 from qsrsim.core.util import atomic_output
 from qsrsim.world._pybullet import Client, pb
-from qsrsim.world.geometry import euler_to_quat, object2_surface, shape_mesh
-from qsrsim.world.scene import Scene, Shape
+from qsrsim.world.meshes import shape_mesh
+from qsrsim.world.model import Scene, Shape
+from qsrsim.world.rotations import euler_to_quat
+from qsrsim.world.surfaces import object2_surface
 
 FLOOR_RGBA = (0.82, 0.82, 0.80, 1.0)
 AXIS_RGBA = ((0.9, 0.1, 0.1, 1.0), (0.1, 0.7, 0.1, 1.0), (0.1, 0.2, 0.9, 1.0))
