@@ -132,7 +132,7 @@ def models() -> list[Model]:
 
 def lowest_point(model: Model) -> float:
     """Lowest z (m) of the model's collision geometry in its own frame."""
-    from qsrsim.world.geometry import shape_mesh
+    from qsrsim.world.meshes import shape_mesh
     from qsrsim.world.scene import Shape
     if model.type == "mesh":
         shapes = [Shape(type="mesh", file=model.file, scale=model.scale)]

@@ -14,7 +14,6 @@ from test_geometry import model_for
 
 from qsrsim.core.errors import InputError
 from qsrsim.describe import schema
-from qsrsim.world.geometry import xy_relations
 from qsrsim.world.measure import (
     MEASURE_COLUMNS,
     BodyState,
@@ -23,6 +22,7 @@ from qsrsim.world.measure import (
     row_measurement,
 )
 from qsrsim.world.sim import Simulator, close_spare, keep_spare, take_spare
+from qsrsim.world.surfaces import xy_relations
 
 
 def random_states(rng, n, far=False):

@@ -14,7 +14,7 @@ from qsrsim.core.errors import InputError
 from qsrsim.core.state import parse_state
 from qsrsim.describe.example import describe
 from qsrsim.present.record import Recorder, RolloutItem, record_file
-from qsrsim.world.geometry import FACES
+from qsrsim.world.markers import FACES
 from qsrsim.world.scene import load_scene
 from qsrsim.world.sim import Simulator
 

@@ -14,10 +14,10 @@ from qsrsim.core.errors import InputError, SceneError
 from qsrsim.core.params import ASPECTS
 from qsrsim.describe import schema
 from qsrsim.describe.vocabulary import DESCRIPTION_FILES
-from qsrsim.world.geometry import GeometryError
 from qsrsim.world.measure import SceneModel, measure
 from qsrsim.world.scene import Scene
 from qsrsim.world.sim import Rollout, Simulator, keep_spare
+from qsrsim.world.surfaces import GeometryError
 
 
 @dataclass

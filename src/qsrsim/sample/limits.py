@@ -18,7 +18,7 @@ from qsrsim.core import asp
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS, UNIT_SCALE
 from qsrsim.describe.vocabulary import BOUND_FILES
-from qsrsim.world.geometry import shape_mesh
+from qsrsim.world.meshes import shape_mesh
 from qsrsim.world.touchdown import outline_edges
 
 

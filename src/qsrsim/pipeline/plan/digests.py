@@ -13,8 +13,8 @@ import hashlib
 
 from qsrsim.core.params import UNIT_SCALE
 from qsrsim.describe import schema
-from qsrsim.world.geometry import euler_to_quat, matrix_to_euler, quat_to_matrix
 from qsrsim.world.measure import SceneModel
+from qsrsim.world.rotations import euler_to_quat, matrix_to_euler, quat_to_matrix
 from qsrsim.world.scene import Placed
 
 
