@@ -14,8 +14,9 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from qsrsim import PARAMETERS, cli
 from qsrsim.commands.evaluate import parse_sizes
 from qsrsim.pipeline import evaluate as ev
-from qsrsim.pipeline.datasets import TEST_SALT, derived_seed
+from qsrsim.pipeline.evaluation_data import TEST_SALT
 from qsrsim.pipeline.methods import Method, cv_folds, default_methods
+from qsrsim.pipeline.seeds import derived_seed
 
 DIE = SCENES / "die_table.toml"
 SIZES = [60, 120]

@@ -26,7 +26,6 @@ from qsrsim.core.util import output_lock, prepare_folder, write_text_atomic
 from qsrsim.describe.example import conjunction
 from qsrsim.pipeline import safety as safety_mod
 from qsrsim.pipeline.catalog import Catalog, pair_name
-from qsrsim.pipeline.datasets import derived_seed
 from qsrsim.pipeline.knowledge import write_knowledge
 from qsrsim.pipeline.run import (
     DEFAULT_FRESH,
@@ -36,6 +35,7 @@ from qsrsim.pipeline.run import (
     label_fresh,
     start_run,
 )
+from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.sample.dataset import load_training
 from qsrsim.sample.dataset_run import LabelRun
 from qsrsim.sample.sampling import Sampling, run_chunks

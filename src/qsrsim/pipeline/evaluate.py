@@ -22,19 +22,19 @@ simulation.  Everything lands in one folder (default
 Protocol (decisions recorded in ``docs/decisions.md``):
 
 The module is split by concern: :mod:`qsrsim.pipeline.methods` (the
-method registry and model selection), :mod:`qsrsim.pipeline.datasets` (the
+method registry and model selection), :mod:`qsrsim.pipeline.evaluation_data` (the
 test and training data), :mod:`qsrsim.pipeline.validation` (the checks in
 simulation); this module runs the protocol and returns an
 :class:`Evaluation`.
 
 * **Test set.**  ``--test`` instances, half desired and half undesired,
   sampled uniformly inside the same step-2 limits as the training data.
-  Its random stream is seeded with :func:`qsrsim.pipeline.datasets.derived_seed`
-  (scene name and the salt :data:`qsrsim.pipeline.datasets.TEST_SALT`); that
+  Its random stream is seeded with :func:`qsrsim.pipeline.seeds.derived_seed`
+  (scene name and the salt :data:`qsrsim.pipeline.evaluation_data.TEST_SALT`); that
   seed has bit 63 set, so it is never equal to a training seed ``1 .. K``
   (nor to any seed below 2**63).  The pool is
   simulated and labelled with :func:`qsrsim.sample.sampling.label_dataset` in growing
-  rounds until both halves are full; after :data:`qsrsim.pipeline.datasets.BUDGET_FACTOR` x
+  rounds until both halves are full; after :data:`qsrsim.pipeline.evaluation_data.BUDGET_FACTOR` x
   ``--test`` samples (``--test-budget``) with one class still short the run
   stops with an :class:`InputError`.  The test set is the first ``test/2``
   desired and the first ``test/2`` undesired pool rows in instance order,
@@ -74,7 +74,7 @@ from qsrsim.core.params import PARAMETERS, UNIT_SCALE
 from qsrsim.core.util import prepare_folder
 from qsrsim.describe.example import describe
 from qsrsim.learn.result_format import NBinsResult, nbins_model
-from qsrsim.pipeline.datasets import (
+from qsrsim.pipeline.evaluation_data import (
     BUDGET_FACTOR,
     TEST_SALT,
     TestSet,

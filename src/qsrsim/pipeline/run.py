@@ -32,10 +32,10 @@ from qsrsim.describe.example import Description, conjunction, describe
 from qsrsim.learn.result_files import write_result
 from qsrsim.learn.result_format import NBinsResult
 from qsrsim.pipeline import safety as safety_mod
-from qsrsim.pipeline.datasets import derived_seed
 from qsrsim.pipeline.fitting import fit_training
 from qsrsim.pipeline.robustness import pick_robust
 from qsrsim.pipeline.rollouts import record_and_render, shown_states
+from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.pipeline.stages import certified_safe, nothing_line, plan_stages
 from qsrsim.pipeline.validation import Validation, validate
 from qsrsim.present.report import write_description, write_limits, write_run_report

@@ -30,8 +30,8 @@ from qsrsim.core.params import UNIT_SCALE
 from qsrsim.learn import certify as cert
 from qsrsim.learn.certify import Stages, plan_stages
 from qsrsim.learn.safe import SafeBoxes, int_limits
-from qsrsim.pipeline.datasets import derived_seed
 from qsrsim.pipeline.fitting import touchdown_at_of
+from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.sample.dataset import TrainingData, load_training, read_meta
 from qsrsim.sample.dataset_run import _parts_dir
 from qsrsim.sample.limits import compute_limits

@@ -16,7 +16,7 @@ import numpy as np
 from qsrsim.allow.query import conditions_batch
 from qsrsim.core.params import ASPECTS
 from qsrsim.describe.example import Description
-from qsrsim.pipeline.datasets import derived_seed
+from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.sample.batch_labels import describe_rollouts
 from qsrsim.sample.limits import Limits
 from qsrsim.world.model import Scene

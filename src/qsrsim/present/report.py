@@ -325,7 +325,7 @@ def validation_page(ev) -> str:
 
 
 def write_test_set(path: Path, test_set) -> None:
-    """``test_set.csv`` of a :class:`qsrsim.pipeline.datasets.TestSet`."""
+    """``test_set.csv`` of a :class:`qsrsim.pipeline.evaluation_data.TestSet`."""
     write_text_atomic(path, test_set_csv(test_set))
 
 

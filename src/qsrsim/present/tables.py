@@ -26,7 +26,7 @@ def _json_params(params: dict) -> str:
 
 
 def test_set_csv(t) -> str:
-    """The balanced test set (a :class:`qsrsim.pipeline.datasets.TestSet`):
+    """The balanced test set (a :class:`qsrsim.pipeline.evaluation_data.TestSet`):
     pool instance, the twelve parameters (SI), label."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")

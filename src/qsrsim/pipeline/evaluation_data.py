@@ -2,15 +2,13 @@
 training datasets, each simulated and labelled with
 :func:`qsrsim.sample.sampling.label_dataset` (so a rerun resumes them).
 
-Seeds: training seeds are the small integers ``1 .. K``; every other
-stream (the test pool, the states of the simulation checks) is seeded by
-:func:`derived_seed`, which is at least 2**63, so no two streams share a
-seed.
+Seeds: training seeds are the small integers ``1 .. K``; the test pool's
+stream is seeded by :func:`qsrsim.pipeline.seeds.derived_seed` with
+:data:`TEST_SALT`, at least 2**63, so it never shares a seed with one.
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,22 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from qsrsim.core.errors import InputError
+from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.sample.dataset import TrainingData, load_training
 from qsrsim.sample.sampling import label_dataset
 
 BUDGET_FACTOR = 50
 """Default budget of the test pool: this many times ``--test`` samples."""
 TEST_SALT = "qsrsim-evaluate-test"
-
-
-def derived_seed(scene_name: str, salt: str) -> int:
-    """A 64-bit seed from the scene name and a salt, with bit 63 set.
-
-    Training seeds are the small integers ``1 .. K``; a derived seed is at
-    least 2**63, so the streams never share a seed.
-    """
-    digest = hashlib.sha256(f"{salt}\0{scene_name}".encode()).digest()
-    return int.from_bytes(digest[:8], "big") | (1 << 63)
 
 
 @dataclass
