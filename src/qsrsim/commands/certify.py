@@ -21,6 +21,7 @@ from pathlib import Path
 from qsrsim.commands import (
     add_executor_arguments,
     add_progress_arguments,
+    executor_from_args,
     load_scene_arg,
     share_arg,
 )
@@ -49,11 +50,10 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from qsrsim.commands import executor_from_args
-    from qsrsim.learn.results import read_results
-    from qsrsim.pipeline.recertify import certify_results
-    from qsrsim.pipeline.safety import EXIT_CHECK_FAILED
-    from qsrsim.sample.dataset_run import check_sampling
+    from qsrsim.learn.results import read_results  # deferred: start-up time
+    from qsrsim.pipeline.recertify import certify_results  # deferred: start-up time
+    from qsrsim.pipeline.safety import EXIT_CHECK_FAILED  # deferred: start-up time
+    from qsrsim.sample.dataset_run import check_sampling  # deferred: start-up time
 
     check_sampling(args.n, args.seed, args.jobs)
     result = read_results(args.results)

@@ -20,9 +20,11 @@ class Stages:
 
     @property
     def budget(self) -> int:
+        """The simulations of all three stages."""
         return self.explore1 + self.explore2 + self.certify
 
     def as_dict(self) -> dict:
+        """The sizes and the budget, as the proposal records them."""
         return {"explore1": self.explore1, "explore2": self.explore2,
                 "certify": self.certify, "budget": self.budget}
 
