@@ -79,7 +79,7 @@ def parse_sizes(text: str) -> list[int]:
 def run(args) -> int:
     from qsrsim.pipeline.evaluate import check_arguments, evaluate_scene  # deferred: start-up time
     from qsrsim.pipeline.methods import default_methods, pick_methods  # deferred: start-up time
-    from qsrsim.present.report import summary_text  # deferred: start-up time
+    from qsrsim.present.evaluation_report import summary_text  # deferred: start-up time
 
     sizes = parse_sizes(args.sizes)
     check_arguments(sizes, args.seeds, args.test, args.jobs, args.test_budget,

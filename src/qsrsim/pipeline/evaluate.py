@@ -4,7 +4,7 @@
 predict the label of *unseen* release states after seeing a growing number
 of labelled training instances, and checks the suggestion of step 3 in
 simulation.  Everything lands in one folder (default
-``runs/<scene>/evaluation/``), written by :mod:`qsrsim.present.report`:
+``runs/<scene>/evaluation/``), written by :mod:`qsrsim.present.evaluation_report`:
 
 ``test.parquet``
     The pool the balanced test set is drawn from (a labelled dataset).
@@ -84,7 +84,7 @@ from qsrsim.pipeline.evaluation_data import (
 )
 from qsrsim.pipeline.methods import CV_FOLDS, SCORINGS, Method, default_methods, select_task
 from qsrsim.pipeline.validation import SimulatedCheck, check_in_simulation
-from qsrsim.present.report import write_evaluation, write_test_set
+from qsrsim.present.evaluation_report import write_evaluation, write_test_set
 from qsrsim.sample.dataset_run import MAX_INSTANCES
 from qsrsim.sample.limits import compute_limits
 

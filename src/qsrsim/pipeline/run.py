@@ -38,7 +38,7 @@ from qsrsim.pipeline.rollouts import record_and_render, shown_states
 from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.pipeline.stages import certified_safe, nothing_line, plan_stages
 from qsrsim.pipeline.validation import Validation, validate
-from qsrsim.present.report import write_description, write_limits, write_run_report
+from qsrsim.present.run_report import write_description, write_limits, write_run_report
 from qsrsim.present.safety_section import summary_line
 from qsrsim.sample.dataset import load_training
 from qsrsim.sample.dataset_run import check_sampling

@@ -34,7 +34,7 @@ from qsrsim.learn.results import NBinsResult, write_result
 from qsrsim.pipeline.fitting import fit_training
 from qsrsim.pipeline.plan.digests import listify, placed_items, round_pose, world_digest, world_name
 from qsrsim.pipeline.stages import certified_safe, nothing_line, plan_stages
-from qsrsim.present.report import write_description
+from qsrsim.present.run_report import write_description
 from qsrsim.sample.batch_labels import Simulated, label_facts
 from qsrsim.sample.dataset import load_training
 from qsrsim.sample.kept import kept_facts
