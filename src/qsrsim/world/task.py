@@ -35,6 +35,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import clingo
+
 from qsrsim.core.errors import SceneError
 from qsrsim.world.model import Body, Example, Physics, Placed, Scene, Uncertainty
 from qsrsim.world.part_readers import (
@@ -156,7 +158,6 @@ def _goal_atom(path: Path, key: str, text, objects: dict, surfaces: set,
     """The goal atom ``text`` (key ``key``), checked against the vocabulary's
     signatures ``sig`` ({(name, arity): aspect}), the objects to place
     (``objects``: {name: target}) and the ``surfaces``."""
-    import clingo  # deferred: start-up time
     if not isinstance(text, str):
         raise SceneError(path, key, f"expected an atom as a string such as \"on(die,table)\", "
                                     f"got {text!r}")
