@@ -248,8 +248,7 @@ def finish_run(scene: Scene, d: Description, limits: Limits, lab, out: Path,
     validation, special = _validate(scene, d, result, s)
     safety, problems = _measure_fresh(scene, d, limits, result, out, s, files, validation,
                                       c, fresh_releases)
-    robust = _robust(scene, d, result, out / "nbins.lp", s.seed, s.sampling.jobs, log,
-                     s.robust_trials)
+    robust = _robust(scene, d, result, out / "nbins.lp", s)
     record_and_render(scene, d, data, special, out, s.record, files,
                       shown_states(sval, worst, robust), log)
     run = RunResult(out, d, lab, result, validation, files, scene=scene, seed=s.seed,
@@ -354,19 +353,22 @@ def _log_outcome(run: RunResult, s: RunSettings, t0: float) -> None:
             "it explains every figure and links the other files")
 
 
-def _robust(scene, d, result, results_path, seed, jobs, log, k) -> dict | None:
-    """With ``[uncertainty]``: pick the robust sVal and add it to the results."""
-    unc = scene.uncertainty
+def _robust(scene: Scene, d: Description, result, results_path: Path,
+            s: RunSettings) -> dict | None:
+    """With ``[uncertainty]``: pick the robust sVal (``s.robust_trials``
+    noisy releases per candidate, seed ``s.seed``) and add it to the results."""
+    unc, log = scene.uncertainty, s.sampling.log
     if unc is None or not (unc.factors or any(unc.noise.values())):
         return None
     try:
-        robust = robust_json(pick_robust(scene, d, result, k=k, seed=seed, jobs=jobs))
+        robust = robust_json(pick_robust(scene, d, result, k=s.robust_trials, seed=s.seed,
+                                         jobs=s.sampling.jobs))
     except InputError as exc:     # no candidate qualifies: the run still finishes
         log(f"    no robust sVal: {exc}")
         return None
     add_robust(results_path, robust)
     for name, which in (("sVal", "sval"), ("robust sVal", "robust_sval")):
-        s = robust["success"][which]
-        log(f"    {name} under uncertainty: {s['successes']}/{s['trials']} desired, Wilson "
-            f"95 % [{s['lower']:.3f}, {s['upper']:.3f}]")
+        rate = robust["success"][which]
+        log(f"    {name} under uncertainty: {rate['successes']}/{rate['trials']} desired, "
+            f"Wilson 95 % [{rate['lower']:.3f}, {rate['upper']:.3f}]")
     return robust
