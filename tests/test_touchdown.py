@@ -662,7 +662,7 @@ def test_fit_takes_the_touchdown_inputs_run_takes_from_a_clutter_dataset():
     # what qsrsim fit tries is what qsrsim run tries: the same feature sets,
     # the td_clear variant first
     run_at = scene_touchdown_at(carton, meta)
-    assert run_at[:4] == fit_at
+    assert run_at == fit_at                         # the clutter once, from the dataset
     assert feature_variants(fit_at) == feature_variants(run_at)
     assert feature_variants(fit_at)[0] == fit_at
     # a scene without clutter stores none, and an old dataset without the

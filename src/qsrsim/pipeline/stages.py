@@ -34,7 +34,7 @@ from qsrsim.pipeline.fitting import touchdown_at_of
 from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.sample.dataset import TrainingData, load_training, read_meta
 from qsrsim.sample.dataset_run import _parts_dir
-from qsrsim.sample.limits import compute_limits
+from qsrsim.sample.limits import clutter_edges, compute_limits
 from qsrsim.sample.sampling import label_dataset
 
 __all__ = ["Stages", "plan_stages", "run_seeds", "label_region", "scene_touchdown_at",
@@ -97,14 +97,15 @@ def _drawn_for_other(path: Path, digest: str) -> bool:
 
 def scene_touchdown_at(scene, meta) -> tuple | None:
     """The derived features' inputs of a dataset's metadata
-    (:func:`~qsrsim.learn.results.touchdown_at_of`), with the footprints of
-    the scene's clutter as a fourth element when the metadata hold the
-    outline and the scene has clutter (the ``td_clear`` variant); otherwise
-    exactly what the metadata give."""
+    (:func:`~qsrsim.pipeline.fitting.touchdown_at_of`).  A dataset labelled
+    before the metadata carried the clutter's half-planes gets the scene's
+    (the ``td_clear`` variant) as a fourth element, when the metadata hold
+    the outline and the scene has clutter; otherwise exactly what the
+    metadata give."""
     td_at = touchdown_at_of(meta)
-    if td_at is None or td_at[2] is None or not getattr(scene, "clutter", ()):
+    if (td_at is None or len(td_at) > 3 or td_at[2] is None
+            or not getattr(scene, "clutter", ())):
         return td_at
-    from qsrsim.sample.limits import clutter_edges
     clutter = clutter_edges(scene)
     return (*td_at, clutter) if clutter else td_at
 
