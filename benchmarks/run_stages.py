@@ -23,8 +23,8 @@ import shutil
 import sys
 import time
 
-STAGES = [("qsrsim.sample.label", "label_dataset"), ("qsrsim.pipeline.safety", "measure"),
-          ("qsrsim.learn.results", "fit_training"), ("qsrsim.learn.results", "fit_safe"),
+STAGES = [("qsrsim.sample.sampling", "label_dataset"), ("qsrsim.pipeline.safety", "measure"),
+          ("qsrsim.pipeline.fitting", "fit_training"), ("qsrsim.pipeline.fitting", "fit_safe"),
           ("qsrsim.learn.certify", "straddle_region"), ("qsrsim.learn.certify", "propose"),
           ("qsrsim.pipeline.validation", "validate"), ("qsrsim.allow.pddl", "add_allowed_file"),
           ("qsrsim.present.render", "render_states"), ("qsrsim.pipeline.run", "label_fresh")]

@@ -30,9 +30,10 @@ def main(argv=None) -> int:
     from sklearn.tree import DecisionTreeClassifier
 
     from qsrsim import PARAMETERS
-    from qsrsim.learn.results import UNIT_SCALE, NBinsResult, fit_safe, fit_training
+    from qsrsim.learn.results import UNIT_SCALE, NBinsResult
     from qsrsim.learn.safe import (calibrate_threshold, calibration_aim, fit_safe_boxes,
                                    int_limits, wilson_interval)
+    from qsrsim.pipeline.fitting import fit_safe, fit_training
     from qsrsim.sample.dataset import load_training
 
     tr, ca, te = (load_training(args.run / f) for f in
@@ -95,7 +96,7 @@ def main(argv=None) -> int:
         n = np.bincount(leaf_ca, minlength=L)
         k = np.bincount(leaf_ca, weights=ca.y, minlength=L)
         rules[f"tree boxes {msl}, each box's own lower bound >= aim"] = \
-            (wilson_interval(k, n, 1.6448536269514722)[0][leaf_te] >= calibration_aim(target)) \
+            (wilson_interval(k, n, z=1.6448536269514722)[0][leaf_te] >= calibration_aim(target)) \
             & inside(Xte)
     best = fit_safe(tr, ca, target)
     rules[f"default: the best of {len(best.calibration['candidates'])} trees (chose "

@@ -116,7 +116,7 @@ def test_urdf_world_link_and_fixed_joint_is_a_support(tmp_path):
 
 
 def test_urdf_top_of_several_boxes_is_one_outline(tmp_path):
-    from qsrsim.world.geometry import object2_surface
+    from qsrsim.world.surfaces import object2_surface
     scene = load_scene(urdf_scene(tmp_path, "table_boxes.urdf", "support", 0.8))
     s = object2_surface(scene.object2)
     # three boards edge to edge: one 90 x 60 cm top at 0.75 m (not the
@@ -144,9 +144,9 @@ def test_svals_start_inside_the_tray_matches_s_init(tray, tmp_path):
     # label 400 releases (physics), fit N-Bins, and describe sVal's start
     # (no physics) with the vocabulary
     from qsrsim.core.params import UNIT_SCALE
-    from qsrsim.learn.results import fit_training
+    from qsrsim.pipeline.fitting import fit_training
     from qsrsim.sample.dataset import load_training
-    from qsrsim.sample.label import label_dataset
+    from qsrsim.sample.sampling import label_dataset
     scene, d, _ = tray
     out = tmp_path / "d.parquet"
     result = label_dataset(scene, n=400, seed=0, jobs=1, out=out, progress=False)
@@ -164,7 +164,7 @@ def test_walls_leaning_in_narrow_the_interior_to_the_opening(tmp_path):
     # a 20 x 20 cm box bin (floor 1 cm, walls 1 cm thick, 10 cm high) with a
     # 3 cm lip inwards at the top: the opening, and so the free floor, is
     # 12 x 12 cm (the walls take 1 cm on each side, the lip 3 cm more)
-    from qsrsim.world.geometry import object2_surface
+    from qsrsim.world.surfaces import object2_surface
     walls = []
     for sx, sy, size in ((1, 0, "[0.01, 0.2, 0.1]"), (0, 1, "[0.2, 0.01, 0.1]")):
         for s in (1, -1):
