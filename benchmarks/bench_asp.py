@@ -42,8 +42,8 @@ import numpy as np
 
 from qsrsim import PARAMETERS
 from qsrsim.core import asp
-from qsrsim.sample import batch_labels
 from qsrsim.describe import schema
+from qsrsim.sample import batch_labels
 
 STEPS = ("setup", "add", "ground", "solve")
 
@@ -161,9 +161,9 @@ def bench_labels(args):
 # -------------------------------------------------------------- allowed
 
 def bench_allowed(args):
-    from qsrsim.learn.nbins import NBinsClassifier
     from qsrsim.core.paths import logic_file
-    from qsrsim.learn.results import NBinsResult
+    from qsrsim.learn.nbins import NBinsClassifier
+    from qsrsim.learn.result_format import NBinsResult
     rng = np.random.default_rng(0)
     lo = np.array([-450, -250, 770, -196, -196, -785, -50, -50, -50, -100, -100, -100.0])
     hi = -lo

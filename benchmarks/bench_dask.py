@@ -43,7 +43,7 @@ import tempfile
 import time
 from pathlib import Path
 
-import psutil          # a dependency of distributed
+import psutil  # a dependency of distributed
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENE = ROOT / "scenes" / "die_table.toml"

@@ -134,6 +134,7 @@ def main() -> None:
     args = ap.parse_args()
 
     import pyarrow.parquet as pq
+
     from qsrsim import PARAMETERS
     from qsrsim.describe.example import describe
     from qsrsim.sample import batch_labels, chunks, sampling

@@ -66,7 +66,7 @@ def main() -> None:
     if args.asp:
         from qsrsim.core.asp import solve
         from qsrsim.core.paths import logic_file
-        from qsrsim.learn.results import NBinsResult
+        from qsrsim.learn.result_format import NBinsResult
         res = NBinsResult.from_model(clf, PARAMETERS, "release", "die", "table")
         Ti = np.rint(T).astype(int)
         facts = res.to_asp() + "".join(

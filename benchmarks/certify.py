@@ -67,7 +67,7 @@ def plain_clingo_figures(out: Path) -> dict:
     asked through plain clingo, and the run's stages."""
     from qsrsim.core.stats import wilson_interval
     from qsrsim.learn.certify import cp_upper
-    from qsrsim.learn.results import read_results
+    from qsrsim.learn.result_files import read_results
     from qsrsim.sample.dataset import load_training
 
     result = read_results(out / "nbins.lp")
@@ -102,10 +102,9 @@ def oracle(scene: Path, out: Path, jobs: int) -> dict:
     """HistGradientBoosting on 20000, threshold on 5000, measured on 5000."""
     from sklearn.ensemble import HistGradientBoostingClassifier
 
-    from qsrsim.core.stats import wilson_interval
+    from qsrsim.core.stats import Z_LOWER, wilson_interval
+    from qsrsim.core.stats import wilson_interval as wilson_arr
     from qsrsim.learn.certify import ALPHA
-    from qsrsim.learn.safe import Z_LOWER
-    from qsrsim.learn.safe import wilson_interval as wilson_arr
     from qsrsim.sample.dataset import load_training
     from qsrsim.sample.sampling import label_dataset
     from qsrsim.world.scene import load_scene

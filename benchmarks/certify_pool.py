@@ -57,8 +57,8 @@ def load(scene: str, oracle_dir: Path):
     """Pool (25000), test (5000), integer limits and touchdown of SCENE
     (with its clutter footprints, as ``qsrsim run`` gives them)."""
     from qsrsim.core.params import UNIT_SCALE
+    from qsrsim.learn.box_fit import int_limits
     from qsrsim.learn.certify import usable_ints
-    from qsrsim.learn.safe import int_limits
     from qsrsim.pipeline.stages import scene_touchdown_at
     from qsrsim.sample.dataset import load_training
     from qsrsim.world.scene import load_scene

@@ -30,9 +30,15 @@ def main(argv=None) -> int:
     from sklearn.tree import DecisionTreeClassifier
 
     from qsrsim import PARAMETERS
-    from qsrsim.learn.results import UNIT_SCALE, NBinsResult
-    from qsrsim.learn.safe import (calibrate_threshold, calibration_aim, fit_safe_boxes,
-                                   int_limits, wilson_interval)
+    from qsrsim.core.params import UNIT_SCALE
+    from qsrsim.core.stats import wilson_interval
+    from qsrsim.learn.box_fit import (
+        calibrate_threshold,
+        calibration_aim,
+        fit_safe_boxes,
+        int_limits,
+    )
+    from qsrsim.learn.result_format import NBinsResult
     from qsrsim.pipeline.fitting import fit_safe, fit_training
     from qsrsim.sample.dataset import load_training
 

@@ -32,12 +32,12 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from qsrsim.allow.query import query
+    from qsrsim.core.stats import wilson_interval
     from qsrsim.describe.example import describe
-    from qsrsim.learn.results import read_results
-    from qsrsim.learn.safe import wilson_interval
+    from qsrsim.learn.result_files import read_results
     from qsrsim.pipeline.validation import simulate_states
-    from qsrsim.sample.dataset import load_training
     from qsrsim.sample.batch_labels import describe_rollouts
+    from qsrsim.sample.dataset import load_training
     from qsrsim.world.scene import load_scene
 
     scene = load_scene(args.scene)

@@ -15,15 +15,12 @@ import pytest
 
 from qsrsim import PARAMETERS
 from qsrsim.core.asp import atoms, solve
+from qsrsim.core.params import UNIT_SCALE
 from qsrsim.core.paths import logic_file
+from qsrsim.learn.asp_numbers import bin_int_bounds
 from qsrsim.learn.nbins import NBinsClassifier
-from qsrsim.learn.results import (
-    UNIT_SCALE,
-    NBinsResult,
-    bin_int_bounds,
-    read_results,
-    write_results,
-)
+from qsrsim.learn.result_files import read_results, write_fitted_model
+from qsrsim.learn.result_format import NBinsResult
 from qsrsim.sample.dataset import rows_to_table, write_table
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -69,7 +66,7 @@ def fitted(tmp_path_factory):
     model = NBinsClassifier(limits=LIM * UNIT_SCALE).fit(X * UNIT_SCALE, y)
     folder = tmp_path_factory.mktemp("results")
     lp = folder / "nbins.lp"
-    result = write_results(model, PARAMETERS, "release", "die", "table", lp)
+    result = write_fitted_model(model, PARAMETERS, "release", "die", "table", lp)
     return model, result, lp
 
 

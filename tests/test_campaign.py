@@ -15,8 +15,8 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import ROOT, SCENES, run_cli, wait_until
 
-from qsrsim.learn.results import read_results
-from qsrsim.learn.safe import wilson_interval
+from qsrsim.core.stats import wilson_interval
+from qsrsim.learn.result_files import read_results
 from qsrsim.pipeline import safety
 from qsrsim.pipeline.run import DEFAULT_FRESH
 from qsrsim.sample.dataset import load_training

@@ -14,9 +14,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qsrsim.learn import certify as C
+from qsrsim.learn.box_fit import fit_safe_boxes
+from qsrsim.learn.boxes import SafeBoxes
 from qsrsim.learn.certify import planning
-from qsrsim.learn.safe import SafeBoxes, fit_safe_boxes, touchdown
 from qsrsim.pipeline.stages import run_seeds
+from qsrsim.world.touchdown import touchdown
 
 
 # ---------------------------------------------------------------- bounds
@@ -427,8 +429,9 @@ def certified_results(tmp_path_factory):
     from test_safe_allowed import LIM_INT, world
 
     from qsrsim import PARAMETERS
+    from qsrsim.core.params import UNIT_SCALE
     from qsrsim.learn.nbins import NBinsClassifier
-    from qsrsim.learn.results import UNIT_SCALE, write_results
+    from qsrsim.learn.result_files import write_fitted_model
 
     def die_sample(k, seed):
         rng = np.random.default_rng(seed)
@@ -447,7 +450,7 @@ def certified_results(tmp_path_factory):
     X, y = world(3000, 1)
     model = NBinsClassifier(limits=DIE_LIM * UNIT_SCALE, moment_scale=1e-3).fit(X, y)
     lp = tmp_path_factory.mktemp("cert") / "nbins.lp"
-    result = write_results(model, PARAMETERS, "release", "die", "table", lp, safe=o.model)
+    result = write_fitted_model(model, PARAMETERS, "release", "die", "table", lp, safe=o.model)
     return result, lp
 
 
@@ -475,7 +478,7 @@ def test_asp_agrees_with_python_on_certified_results(certified_results, seed):
 
 
 def test_read_back_certified_results_keep_their_region(certified_results):
-    from qsrsim.learn.results import read_results
+    from qsrsim.learn.result_files import read_results
     result, lp = certified_results
     back = read_results(lp).safe_model()
     sb = result.safe_model()
@@ -492,7 +495,7 @@ def test_plain_clingo_agrees_on_results_keyed_by_a_plan_world(certified_results,
 
     from test_safe_allowed import assert_plain_clingo_agrees, edge_states, plain_clingo_allowed
 
-    from qsrsim.learn.results import write_result
+    from qsrsim.learn.result_files import write_result
     result, _ = certified_results
     keyed = dataclasses.replace(result, action="release(w_0123456789ab)")
     lp = tmp_path / "world.lp"
@@ -516,7 +519,7 @@ def test_run_scene_runs_the_procedure_over_plan_stages(tmp_path, monkeypatch):
 
     from conftest import ROOT
 
-    from qsrsim.learn.results import read_results
+    from qsrsim.learn.result_files import read_results
     from qsrsim.pipeline import stages as S
     from qsrsim.pipeline.run import run_scene
     from qsrsim.world.scene import load_scene

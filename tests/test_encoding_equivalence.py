@@ -338,12 +338,13 @@ def test_allowed_decides_as_the_reference():
     from test_allowed import KEY, LIM, synthetic
 
     from qsrsim import PARAMETERS
+    from qsrsim.core.params import UNIT_SCALE
     from qsrsim.learn.nbins import NBinsClassifier
-    from qsrsim.learn.results import UNIT_SCALE, write_results
+    from qsrsim.learn.result_files import write_fitted_model
 
     X, y = synthetic(n=600, seed=5)
     model = NBinsClassifier(limits=LIM * UNIT_SCALE).fit(X * UNIT_SCALE, y)
-    result = write_results(model, PARAMETERS, "release", "die", "table",
+    result = write_fitted_model(model, PARAMETERS, "release", "die", "table",
                            Path(__import__("tempfile").mkdtemp()) / "nbins.lp")
     rng = random.Random(9)
     lo, hi = LIM[:, 0] * 1000, LIM[:, 1] * 1000

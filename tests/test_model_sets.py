@@ -19,9 +19,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import model_sweep as ms
 import pytest
 
-import model_sweep as ms
 from qsrsim.world.decompose import default_caps
 
 ROOT = Path(__file__).resolve().parent.parent

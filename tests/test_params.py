@@ -83,6 +83,6 @@ def test_paper_defaults_reach_the_classifier_and_the_cli():
     fit.add_arguments(p)
     defaults = p.parse_args(["data.parquet", "-o", "r.lp"])
     assert (defaults.bin_mul, defaults.aug_bin) == (params.BIN_MUL, params.AUG_BIN)
-    from qsrsim.learn.results import nbins_model
+    from qsrsim.learn.result_format import nbins_model
     src = inspect.signature(nbins_model).parameters
     assert (src["bin_mul"].default, src["aug_bin"].default) == (1.8, 4)

@@ -9,7 +9,7 @@ from conftest import SCENES
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from qsrsim.learn.results import NBinsResult
+from qsrsim.learn.result_format import NBinsResult
 from qsrsim.pipeline.robustness import (
     Candidate,
     SuccessRate,

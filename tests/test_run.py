@@ -149,7 +149,7 @@ def test_certify_round_trip_and_refusals(die_run, tmp_path, cli):
     import numpy as np
     from test_safe_allowed import plain_clingo_allowed
 
-    from qsrsim.learn.results import read_results
+    from qsrsim.learn.result_files import read_results
 
     out, _ = die_run
     scene = ROOT / "scenes" / "die_table.toml"

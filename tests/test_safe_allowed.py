@@ -534,5 +534,4 @@ def test_the_old_import_paths_keep_working():
     assert all(hasattr(safe, name) for name in safe.__all__)
     assert results.read_results is result_files.read_results
     assert results.nbins_model is result_format.nbins_model
-    assert results.write_results is result_files.write_fitted_model
     assert all(hasattr(results, name) for name in results.__all__)

@@ -39,7 +39,9 @@ from test_safe_allowed import assert_plain_clingo_agrees, uniform_mm
 from qsrsim import PARAMETERS
 from qsrsim.allow.query import allowed_batch, query
 from qsrsim.core.asp import atoms, solve
+from qsrsim.core.params import UNIT_SCALE
 from qsrsim.core.paths import logic_file
+from qsrsim.learn.asp_numbers import ASP_VALUE_BOUND
 from qsrsim.learn.box_fit import (
     LEAF_SIZES,
     feature_variants,
@@ -50,7 +52,6 @@ from qsrsim.learn.box_fit import (
 from qsrsim.learn.boxes import SafeBoxes
 from qsrsim.learn.nbins import NBinsClassifier
 from qsrsim.learn.result_files import write_fitted_model
-from qsrsim.learn.results import ASP_VALUE_BOUND, UNIT_SCALE
 from qsrsim.world.touchdown import (
     clearance_fits,
     margin_fits,

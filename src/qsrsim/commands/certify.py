@@ -50,7 +50,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from qsrsim.learn.results import read_results  # deferred: start-up time
+    from qsrsim.learn.result_files import read_results  # deferred: start-up time
     from qsrsim.pipeline.recertify import certify_results  # deferred: start-up time
     from qsrsim.pipeline.safety import EXIT_CHECK_FAILED  # deferred: start-up time
     from qsrsim.sample.dataset_run import check_sampling  # deferred: start-up time

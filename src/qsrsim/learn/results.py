@@ -31,13 +31,7 @@ from qsrsim.learn.result_files import (
 )
 from qsrsim.learn.result_format import FORMAT_VERSION, NBinsResult, nbins_model
 
-_write_atomic = write_atomic
-"""The old private name, still imported by :mod:`qsrsim.allow.robust`."""
-
-write_results = write_fitted_model
-"""The old name of :func:`write_fitted_model`, still used by some tests."""
-
 __all__ = ["NBinsResult", "nbins_model", "read_results", "write_result", "write_fitted_model",
-           "write_results", "twin_paths", "write_atomic", "asp_term", "asp_unit", "si_unit",
+           "twin_paths", "write_atomic", "asp_term", "asp_unit", "si_unit",
            "bin_int_bounds", "ASP_VALUE_BOUND", "WEIGHT_SCALE", "STRENGTH_BUDGET",
            "FORMAT_VERSION", "UNIT_SCALE"]

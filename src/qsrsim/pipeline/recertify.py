@@ -12,8 +12,9 @@ from qsrsim.core.params import UNIT_SCALE
 from qsrsim.core.util import output_lock, refuse_overwriting_inputs
 from qsrsim.describe.example import describe
 from qsrsim.learn import certify as cert
-from qsrsim.learn.results import twin_paths, write_result
-from qsrsim.learn.safe import SafeBoxes, int_limits
+from qsrsim.learn.box_fit import int_limits
+from qsrsim.learn.boxes import SafeBoxes
+from qsrsim.learn.result_files import twin_paths, write_result
 from qsrsim.pipeline.stages import check_drawn_for, label_region, nothing_line, record_certification
 from qsrsim.sample.dataset import TrainingData
 from qsrsim.sample.limits import compute_limits

@@ -28,8 +28,9 @@ import numpy as np
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import UNIT_SCALE
 from qsrsim.learn import certify as cert
+from qsrsim.learn.box_fit import int_limits
+from qsrsim.learn.boxes import SafeBoxes
 from qsrsim.learn.certify import Stages, plan_stages
-from qsrsim.learn.safe import SafeBoxes, int_limits
 from qsrsim.pipeline.fitting import touchdown_at_of
 from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.sample.dataset import TrainingData, load_training, read_meta

@@ -45,7 +45,7 @@ class BodyState:
     angular: np.ndarray
 
     @classmethod
-    def from_params(cls, params) -> "BodyState":
+    def from_params(cls, params) -> BodyState:
         """State of a release vector (x y z roll pitch yaw vx vy vz wx wy wz)."""
         v = np.asarray(params, dtype=float)
         if v.shape != (12,):
@@ -83,7 +83,7 @@ class SceneModel:
         return _face_axes(self.faces)
 
     @classmethod
-    def from_scene(cls, scene: Scene) -> "SceneModel":
+    def from_scene(cls, scene: Scene) -> SceneModel:
         markers = object1_markers(scene.object1, scene.marker_seed)
         try:
             surface = object2_surface(scene.object2)

@@ -7,18 +7,12 @@ from __future__ import annotations
 import numpy as np
 
 from qsrsim.core.stats import ALPHA
+from qsrsim.learn.box_fit import empty_model, feature_variants, set_tree, variant_fits
+from qsrsim.learn.boxes import SafeBoxes, score_permille
 from qsrsim.learn.certify.bounds import max_failures
 from qsrsim.learn.certify.exploration import honest_rows
 from qsrsim.learn.certify.planning import start_prefix
 from qsrsim.learn.certify.region import box_mass
-from qsrsim.learn.safe import (
-    SafeBoxes,
-    empty_model,
-    feature_variants,
-    score_permille,
-    set_tree,
-    variant_fits,
-)
 
 BOOST_ROUNDS = 50
 """Boosting iterations of :func:`propose_boosted`'s classifier."""

@@ -7,8 +7,9 @@ from __future__ import annotations
 import numpy as np
 
 from qsrsim.core.stats import Z_LOWER, wilson_interval
+from qsrsim.learn.box_fit import LEAF_SIZES, feature_variants, fit_safe_boxes, variant_fits
+from qsrsim.learn.boxes import SafeBoxes
 from qsrsim.learn.certify.region import Region
-from qsrsim.learn.safe import LEAF_SIZES, SafeBoxes, feature_variants, fit_safe_boxes, variant_fits
 
 
 def honest_split(n: int) -> np.ndarray:

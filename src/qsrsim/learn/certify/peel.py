@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from qsrsim.core.stats import Z_LOWER, wilson_interval
-from qsrsim.learn.safe import SafeBoxes
+from qsrsim.learn.boxes import SafeBoxes
 
 PEEL = 0.1
 """Share of a candidate box's width peeled off each of its inner faces

@@ -18,11 +18,12 @@ import numpy as np
 
 from qsrsim.core.params import UNIT_SCALE
 from qsrsim.core.stats import ALPHA
+from qsrsim.learn.box_fit import LEAF_SIZES
+from qsrsim.learn.boxes import SafeBoxes, box_mask
 from qsrsim.learn.certify.exploration import straddle_region
 from qsrsim.learn.certify.proposal import propose
 from qsrsim.learn.certify.region import MC_DRAWS, Region, block_seed, draw_in_region
 from qsrsim.learn.certify.verdict import certify_boxes
-from qsrsim.learn.safe import LEAF_SIZES, SafeBoxes, box_mask
 
 STREAM_EXPLORE, STREAM_CERTIFY, STREAM_MASS = 2, 3, 4
 """Stream ids of the draws: round 2 and the certification inside their

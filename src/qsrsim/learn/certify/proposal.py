@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 
 from qsrsim.core.stats import ALPHA
+from qsrsim.learn.box_fit import LEAF_SIZES
+from qsrsim.learn.boxes import SafeBoxes
 from qsrsim.learn.certify.boosted import propose_boosted
 from qsrsim.learn.certify.trees import propose_trees
-from qsrsim.learn.safe import LEAF_SIZES, SafeBoxes
 
 PROPOSERS = ("auto", "boosted", "trees")
 """What may propose the candidate region (:func:`propose`)."""

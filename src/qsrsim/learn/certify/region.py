@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qsrsim.core.util import stream_seed
-from qsrsim.learn.safe import SafeBoxes, box_mask
+from qsrsim.learn.boxes import SafeBoxes, box_mask
 
 MC_DRAWS = 20000
 """Sampler draws (no physics) that estimate each box's mass."""

@@ -6,12 +6,13 @@ from __future__ import annotations
 import numpy as np
 
 from qsrsim.core.stats import ALPHA
+from qsrsim.learn.box_fit import LEAF_SIZES
+from qsrsim.learn.boxes import SafeBoxes, score_permille
 from qsrsim.learn.certify.exploration import FeatureCache, honest_rows, tree_family
 from qsrsim.learn.certify.peel import PEEL, order_pieces, peel_region
 from qsrsim.learn.certify.planning import extend_region, plan_prefix, predicted_pass, start_prefix
 from qsrsim.learn.certify.prior import box_prior, grown_pure
 from qsrsim.learn.certify.region import Region, box_mass
-from qsrsim.learn.safe import LEAF_SIZES, SafeBoxes, score_permille
 
 
 def propose_trees(X, y, limits_int, mc_X, n_cert: int, target: float,

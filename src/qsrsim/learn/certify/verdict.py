@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 from qsrsim.core.stats import ALPHA, cp_lower
+from qsrsim.learn.boxes import SafeBoxes
 from qsrsim.learn.certify.region import Region, region_digest
-from qsrsim.learn.safe import SafeBoxes
 
 
 def fixed_sequence(draws, desired, start: int, target: float, alpha: float = ALPHA):

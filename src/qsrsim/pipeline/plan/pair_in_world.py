@@ -30,7 +30,8 @@ from qsrsim.describe import schema
 from qsrsim.describe.example import describe, holds_by_state
 from qsrsim.describe.vocabulary import LABEL_FILES, vocabulary_hash
 from qsrsim.learn.certify import Region
-from qsrsim.learn.results import NBinsResult, write_result
+from qsrsim.learn.result_files import write_result
+from qsrsim.learn.result_format import NBinsResult
 from qsrsim.pipeline.fitting import fit_training
 from qsrsim.pipeline.plan.digests import listify, placed_items, round_pose, world_digest, world_name
 from qsrsim.pipeline.stages import certified_safe, nothing_line, plan_stages
