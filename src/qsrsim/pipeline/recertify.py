@@ -18,6 +18,7 @@ from qsrsim.learn.result_files import twin_paths, write_result
 from qsrsim.pipeline.stages import check_drawn_for, label_region, nothing_line, record_certification
 from qsrsim.sample.dataset import TrainingData
 from qsrsim.sample.limits import compute_limits
+from qsrsim.sample.sampling import Sampling
 
 
 def region_dataset_path(out_lp: Path) -> Path:
@@ -76,7 +77,7 @@ def certify_results(result, results_path: Path, scene, n: int, out_lp: Path, see
     draw = cert.region_sampler(limits.sample, region, cert.STREAM_CERTIFY, UNIT_SCALE)
     with output_lock(lp, "-o"):
         cal = label_region(scene, d, limits, region, draw, n, seed, data_path, "certify",
-                           jobs, executor, progress, fresh)
+                           Sampling(jobs, executor=executor, progress=progress, fresh=fresh))
         sb = finish_certification(sb, rank, proposal, cal, target, attempts=attempts,
                                   source=f"{data_path.name}, seed {seed}")
         sb.certification["history"] = history

@@ -235,7 +235,7 @@ def finish_run(scene: Scene, d: Description, limits: Limits, lab, out: Path,
     s, log = settings, settings.sampling.log
     t0 = time.perf_counter() if t0 is None else t0
     files = list(files or []) + ["dataset.parquet"]
-    data, result, c = _fit_and_certify(scene, d, lab, out, s, files)       # step 3
+    data, result, c = _fit_and_certify(scene, d, limits, lab, out, s, files)  # step 3
     u = result.unit_scale
     sval = np.array(result.int_sval(), dtype=float) / u
     worst = np.array(result.int_worst(), dtype=float) / u
@@ -260,18 +260,16 @@ def finish_run(scene: Scene, d: Description, limits: Limits, lab, out: Path,
     return run
 
 
-def _fit_and_certify(scene: Scene, d: Description, lab, out: Path, s: RunSettings,
-                     files: list):
+def _fit_and_certify(scene: Scene, d: Description, limits: Limits, lab, out: Path,
+                     s: RunSettings, files: list):
     """Step 3: N-Bins on round 1 and the certified safe boxes of the later
     rounds, written to nbins.lp / nbins.json; the training data, the result
     and the certification's figures."""
     data = load_training(out / "dataset.parquet")
     model = fit_training(data, source=out / "dataset.parquet")
     stages = plan_stages(s.budget, lab.n, s.n_calibration)
-    how, log = s.sampling, s.sampling.log
-    safe = certified_safe(scene, d, data, out, stages, s.precision, jobs=how.jobs,
-                          executor=how.executor, progress=how.progress, fresh=how.fresh,
-                          log=log)
+    log = s.sampling.log
+    safe = certified_safe(scene, d, limits, data, out, stages, s.precision, s.sampling)
     files += [f for f in ("explore.parquet", "certify.parquet") if (out / f).exists()]
     result = NBinsResult.from_model(model, PARAMETERS, scene.action, scene.object1.name,
                                     scene.object2.name, safe=safe)

@@ -21,6 +21,7 @@ holds the usable rows asked for.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -35,8 +36,8 @@ from qsrsim.pipeline.fitting import touchdown_at_of
 from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.sample.dataset import TrainingData, load_training, read_meta
 from qsrsim.sample.dataset_run import _parts_dir
-from qsrsim.sample.limits import clutter_edges, compute_limits
-from qsrsim.sample.sampling import label_dataset
+from qsrsim.sample.limits import clutter_edges
+from qsrsim.sample.sampling import Sampling, label_dataset
 
 __all__ = ["Stages", "plan_stages", "run_seeds", "label_region", "scene_touchdown_at",
            "certified_safe", "check_drawn_for", "record_certification", "nothing_line"]
@@ -60,23 +61,24 @@ def run_seeds(scene_name: str, seed: int) -> cert.StageSeeds:
 
 
 def label_region(scene, d, limits, region: cert.Region, draw, n: int, seed: int, path: Path,
-                 kind: str, jobs: int = 2, executor=None, progress=None,
-                 fresh: bool = False, replace_other: bool = False) -> TrainingData:
+                 kind: str, sampling: Sampling, replace_other: bool = False) -> TrainingData:
     """``n`` usable releases of ``draw`` (the sampler of ``limits``
     conditioned on ``region``) into ``path`` (topped up past penetrating
-    starts, up to 3 n rows).  ``replace_other``: a file (or an interrupted
+    starts, up to 3 n rows; ``sampling``: how, as :func:`label_dataset`
+    takes it).  ``replace_other``: a file (or an interrupted
     run) drawn for another region is started over (``qsrsim run``'s own
     files, whose region follows its exploration); otherwise it is
     refused."""
     digest = cert.region_digest(region.model, region.rank)
     meta = {"region": digest, "drawn_for": kind}
+    fresh = sampling.fresh
     if replace_other and not fresh and _drawn_for_other(path, digest):
         fresh = True            # the run's own file, of an earlier region: drawn anew
     total = n
     while True:
-        label_dataset(scene, total, seed, jobs, path, progress=progress, description=d,
-                      fresh=fresh, keep_extra=True, executor=executor,
-                      draw=draw, extra_meta=meta, limits=limits)
+        label_dataset(scene, total, seed, replace(sampling, fresh=fresh), path,
+                      description=d, keep_extra=True, draw=draw, extra_meta=meta,
+                      limits=limits)
         fresh = False
         data = load_training(path)
         if len(data.y) >= n or total >= 3 * n or data.meta.get("n", total) < total:
@@ -116,11 +118,9 @@ class RunLabeller:
     (``round1``, labelled already); the later stages are labelled into
     the run folder ``out`` (:data:`STAGE_FILES`, :func:`label_region`)."""
 
-    def __init__(self, scene, d, limits, round1: TrainingData, out: Path, *, jobs: int = 2,
-                 executor=None, progress=None, fresh: bool = False, log=print):
+    def __init__(self, scene, d, limits, round1: TrainingData, out: Path, sampling: Sampling):
         self.scene, self.d, self.limits, self.round1, self.out = scene, d, limits, round1, out
-        self.jobs, self.executor, self.progress, self.fresh = jobs, executor, progress, fresh
-        self.log = log
+        self.sampling, self.log = sampling, sampling.log
 
     def __call__(self, batch: cert.Batch) -> cert.Releases:
         if batch.kind == "explore1":
@@ -128,8 +128,8 @@ class RunLabeller:
                                  self.round1)
         name, kind = STAGE_FILES[batch.kind]
         data = label_region(self.scene, self.d, self.limits, batch.region, batch.draw,
-                            batch.n, batch.seed, self.out / name, kind, self.jobs,
-                            self.executor, self.progress, self.fresh, replace_other=True)
+                            batch.n, batch.seed, self.out / name, kind, self.sampling,
+                            replace_other=True)
         if batch.kind == "certify":
             return cert.Releases(data.X, data.y, f"{name}, seed {batch.seed}", data)
         self.log(f"    exploration round 2: {len(data.y)} releases inside the "
@@ -144,21 +144,19 @@ def _dataset_name(data: TrainingData) -> str:
     return str(Path(data.meta.get("path", "")).name) or "dataset"
 
 
-def certified_safe(scene, d, round1: TrainingData, out: Path, stages: Stages,
-                   target: float, *, jobs: int = 2, executor=None, progress=None,
-                   fresh: bool = False, log=print) -> SafeBoxes:
+def certified_safe(scene, d, limits, round1: TrainingData, out: Path, stages: Stages,
+                   target: float, sampling: Sampling) -> SafeBoxes:
     """Rounds 2 and 3 after round 1 (``round1``, the run's dataset): the
     certified box model.  Writes ``explore.parquet`` and ``certify.parquet``
-    in ``out``.
+    in ``out``; ``limits`` are the step-2 limits of the description ``d``,
+    ``sampling`` says how the rounds are simulated.
 
     The stages are those of :func:`plan_stages`; the procedure is
     :func:`qsrsim.learn.certify.explore_and_certify`, with the sampler of
     the scene's limits, :class:`RunLabeller` and :func:`run_seeds`.
     """
     lim = int_limits(round1.limits * UNIT_SCALE)
-    limits = compute_limits(d)
-    label = RunLabeller(scene, d, limits, round1, out, jobs=jobs, executor=executor,
-                        progress=progress, fresh=fresh, log=log)
+    label = RunLabeller(scene, d, limits, round1, out, sampling)
     try:
         o = cert.explore_and_certify(limits.sample, label, lim, stages,
                                      run_seeds(scene.name, round1.meta.get("seed", 0)),

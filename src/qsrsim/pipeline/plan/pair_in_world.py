@@ -39,7 +39,8 @@ from qsrsim.present.run_report import write_description
 from qsrsim.sample.batch_labels import Simulated, label_facts
 from qsrsim.sample.dataset import load_training
 from qsrsim.sample.kept import kept_facts
-from qsrsim.sample.sampling import label_dataset
+from qsrsim.sample.limits import compute_limits
+from qsrsim.sample.sampling import Sampling, label_dataset
 from qsrsim.world.sim import Simulator
 
 _PAIR_FORMAT = 1
@@ -159,9 +160,11 @@ def learn_pair(task, name: str, placed: list, out: Path, *, budget: int, precisi
         (task.digest + digest).encode()).hexdigest())
     d = describe(scene)
     write_description(folder / "description.lp", d)
+    limits = compute_limits(d)
     stages = plan_stages(budget, None, None)
+    quiet = Sampling(jobs, executor=executor, progress=False, log=lambda *a, **k: None)
     kn = PairKnowledge(world=digest, object1=name, object2=target, allowed=False, key=key)
-    data = _explore(kn, scene, d, stages, folder, seed, jobs, executor)
+    data = _explore(kn, scene, d, limits, stages, folder, seed, quiet)
     if kn.desired == 0 or kn.desired == kn.explored:
         kn.reason = (f"none of {kn.explored} releases over the limits was desired"
                      if kn.desired == 0 else
@@ -169,7 +172,7 @@ def learn_pair(task, name: str, placed: list, out: Path, *, budget: int, precisi
                      "model needs both outcomes (raise --budget)")
     else:
         action = f"{task.action}({world_name(digest)})"
-        _certify(kn, scene, d, data, folder, stages, precision, jobs, executor, action)
+        _certify(kn, scene, d, limits, data, folder, stages, precision, quiet, action)
     if kn.allowed:
         _simulate_chosen(kn, scene, d, placed)
     kn.seconds = time.perf_counter() - t0
@@ -191,23 +194,22 @@ def _learnt_before(cached: Path, key: dict) -> PairKnowledge | None:
     return None
 
 
-def _explore(kn: PairKnowledge, scene, d, stages, folder: Path, seed: int, jobs: int,
-             executor):
+def _explore(kn: PairKnowledge, scene, d, limits, stages, folder: Path, seed: int,
+             sampling: Sampling):
     """Label the exploration round 1 (``dataset.parquet``); count it into ``kn``."""
-    lab = label_dataset(scene, stages.explore1, seed, jobs, folder / "dataset.parquet",
-                        progress=False, description=d, executor=executor)
+    lab = label_dataset(scene, stages.explore1, seed, sampling, folder / "dataset.parquet",
+                        description=d, limits=limits)
     data = load_training(folder / "dataset.parquet")
     kn.explored, kn.desired = int(len(data.y)), int(np.sum(data.y == 1))
     kn.releases = lab.n
     return data
 
 
-def _certify(kn: PairKnowledge, scene, d, data, folder: Path, stages, precision: float,
-             jobs: int, executor, action: str) -> None:
+def _certify(kn: PairKnowledge, scene, d, limits, data, folder: Path, stages,
+             precision: float, sampling: Sampling, action: str) -> None:
     """Fit, certify (``nbins.lp``) and choose a release state; the figures into ``kn``."""
     model = fit_training(data, source=folder / "dataset.parquet")
-    safe = certified_safe(scene, d, data, folder, stages, precision, jobs=jobs,
-                          executor=executor, progress=False, log=lambda *a, **k: None)
+    safe = certified_safe(scene, d, limits, data, folder, stages, precision, sampling)
     result = NBinsResult.from_model(model, PARAMETERS, action, kn.object1, kn.object2,
                                     safe=safe)
     write_result(result, folder / "nbins.lp")
