@@ -276,8 +276,10 @@ def _fit_and_certify(scene: Scene, d: Description, limits: Limits, lab, out: Pat
     write_result(result, out / "nbins.lp")
     files += ["nbins.lp", "nbins.json"]
     c = safe.certification
+    proposer = (safe.calibration or {}).get("proposal", {}).get("proposer", "?")
     log(f"    certification: {c['draws']} releases inside the candidate region "
-        f"({int(np.count_nonzero(safe.rank))} boxes), {c['desired']} desired")
+        f"({int(np.count_nonzero(safe.rank))} boxes, proposed by the {proposer} proposer), "
+        f"{c['desired']} desired")
     if c["prefix"]:
         log(f"    default allowed/3: {c['prefix']} of {len(safe.boxes)} boxes certified at "
             f"target {s.precision:g} (exact lower bound {c['lower']:.4f} over "
