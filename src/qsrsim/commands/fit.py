@@ -10,6 +10,7 @@ an existing result is never half overwritten).
 
 from __future__ import annotations
 
+import argparse
 import math
 from pathlib import Path
 
@@ -22,7 +23,6 @@ HELP = "step 3: fit N-Bins on a labelled dataset; write sVal, SValLim, worst as 
 
 
 def _positive_float(text: str) -> float:
-    import argparse
     try:
         value = float(text)
     except ValueError:
@@ -33,7 +33,6 @@ def _positive_float(text: str) -> float:
 
 
 def _positive_int(text: str) -> int:
-    import argparse
     try:
         value = int(text)
     except ValueError:

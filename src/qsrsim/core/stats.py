@@ -68,7 +68,7 @@ def wilson_interval(successes, trials, confidence: float = CONFIDENCE, *, z: flo
             raise ValueError(f"confidence must lie between 0 and 1, got {confidence}")
         z = _Z_OF.get(confidence)
         if z is None:
-            from scipy.stats import norm
+            from scipy.stats import norm  # deferred: only for an unusual level
             z = float(norm.ppf(0.5 + confidence / 2))
     safe_n = np.where(n > 0, n, 1.0)
     p = k / safe_n

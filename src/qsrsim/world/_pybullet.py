@@ -49,7 +49,7 @@ class Client:
         pool's workers are, without running ``atexit``) leaves nothing
         behind in the temporary directory."""
         if self._tmp is None:
-            import tempfile
+            import tempfile  # deferred: start-up time
             self._tmp = tempfile.TemporaryDirectory(prefix=self._prefix)
         self._meshes += 1
         path = os.path.join(self._tmp.name, f"m{self._meshes}.obj")

@@ -82,7 +82,7 @@ def default_caps() -> Caps:
 
 def coacd_version() -> str:
     """CoACD's installed version, without importing it; ImportError when absent."""
-    from importlib.metadata import PackageNotFoundError, version
+    from importlib.metadata import PackageNotFoundError, version  # deferred: start-up time
     try:
         return version("coacd")
     except PackageNotFoundError:
@@ -118,7 +118,7 @@ def _unpack_parts(data: bytes) -> tuple:
 def _limit_child(memory_mb: float, time_s: float):
     """preexec_fn: the child's address space and CPU time capped before exec."""
     def apply():
-        import resource
+        import resource  # deferred: runs in the child, before exec
         cap = int(memory_mb * 1024 * 1024)
         resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
         cpu = int(time_s) + 1
