@@ -51,7 +51,7 @@ class PlanWorld(Simulator):
     def start(self) -> None:
         """Every object parked again (the world before the plan's first release)."""
         c = self.client
-        for k, (name, (bid, *_)) in enumerate(self.frames.items()):
+        for k, (bid, *_) in enumerate(self.frames.values()):
             pb.setCollisionFilterGroupMask(bid, -1, 0, 0, physicsClientId=c)
             pb.resetBasePositionAndOrientation(bid, [50.0 + 2 * k, 50.0, 1.0], [0, 0, 0, 1],
                                                physicsClientId=c)
@@ -109,7 +109,9 @@ class PlanWorld(Simulator):
                 self._com, self._com_R, self._offset = com, com_R, off
                 pos, orn = self._frame_pose(*pb.getBasePositionAndOrientation(
                     b, physicsClientId=c))
-                traj[n][0].append(t); traj[n][1].append(pos); traj[n][2].append(orn)
+                traj[n][0].append(t)
+                traj[n][1].append(pos)
+                traj[n][2].append(orn)
 
         if record:
             snap(0.0)

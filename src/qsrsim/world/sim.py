@@ -1,12 +1,14 @@
 """The pybullet world of a scene and releases of object1 in it.
 
 One :class:`Simulator` owns one pybullet client (DIRECT mode, no GUI) and
-builds the world once: the ground plane, object2 (static), the clutter of
-the model update when asked for, and object1.  :meth:`Simulator.release`
-resets object1 to a 12-parameter state, steps at a fixed time step until
-object1 has settled or the time budget is spent, and returns the initial
-and final states.  The same state gives the same result whatever was
-simulated before (checked by the tests).
+builds the world once (with :class:`qsrsim.world.bullet_bodies.BodyBuilder`):
+the ground plane, object2 (static), the clutter of the model update when
+asked for, and object1.  :meth:`Simulator.release` resets object1 to a
+12-parameter state, steps at a fixed time step until object1 has settled
+or the time budget is spent, and returns the initial and final states as a
+:class:`qsrsim.world.rollout.Rollout`.  The same state gives the same
+result whatever was simulated before (checked by the tests).  A built
+world can be handed on to the next job of the same scene (the spare world).
 """
 
 from __future__ import annotations
@@ -15,15 +17,18 @@ import hashlib
 import math
 import pickle
 import threading
-from dataclasses import dataclass
 
 import numpy as np
 
-from qsrsim.world._pybullet import Client, pb
+from qsrsim.world._pybullet import pb
+from qsrsim.world.bullet_bodies import BodyBuilder, matrix_to_quat
 from qsrsim.world.measure import BodyState
-from qsrsim.world.meshes import shape_mesh
-from qsrsim.world.model import FACTORS, Body, Scene, Shape
+from qsrsim.world.model import FACTORS, Scene
+from qsrsim.world.rollout import Rollout
 from qsrsim.world.rotations import euler_to_matrix, euler_to_quat, quat_to_matrix
+
+__all__ = ["ESCAPE_DISTANCE", "PENETRATION", "Rollout", "Simulator", "close_spare",
+           "keep_spare", "max_speeds2", "take_spare"]
 
 #: an object farther than this from the origin (m) has been shot away
 ESCAPE_DISTANCE = 20.0
@@ -50,38 +55,7 @@ def max_speeds2(bodies, client: int) -> tuple[float, float]:
     return l2, a2
 
 
-def _matrix_quat(R: np.ndarray) -> np.ndarray:
-    """Quaternion (x, y, z, w) of a rotation matrix."""
-    from scipy.spatial.transform import Rotation  # deferred: start-up time
-    return Rotation.from_matrix(R).as_quat()
-
-
-@dataclass
-class Rollout:
-    """The outcome of one release.
-
-    reason : "" when the simulation is usable, else one of "nan",
-        "escaped", "penetrating"
-    trajectory : when recorded, (times (k,), positions (k, 3),
-        orientations (k, 4) x y z w)
-    """
-
-    initial: BodyState
-    final: BodyState
-    steps: int
-    settled: bool
-    reason: str = ""
-    trajectory: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-    end_penetration: float = 0.0
-    #: the final states of the scene's ``placed`` objects (issue 23), in order
-    others: tuple = ()
-
-    @property
-    def ok(self) -> bool:
-        return not self.reason
-
-
-class Simulator(Client):
+class Simulator(BodyBuilder):
     """A pybullet DIRECT client holding one scene's world.
 
     Parameters
@@ -92,22 +66,6 @@ class Simulator(Client):
         simulation uses the scene as it was (False); sampling uses the
         updated model (True).
     """
-
-    def _empty_world(self, physics) -> None:
-        """Reset the client to an empty world: gravity, the engine's fixed
-        step and solver settings of ``physics``, and the ground plane
-        (``self.ground``)."""
-        c = self.client
-        pb.resetSimulation(physicsClientId=c)
-        pb.setGravity(0, 0, physics.gravity, physicsClientId=c)
-        pb.setPhysicsEngineParameter(fixedTimeStep=physics.time_step,
-                                     numSolverIterations=physics.solver_iterations,
-                                     numSubSteps=0, deterministicOverlappingPairs=1,
-                                     physicsClientId=c)
-        plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
-        self.ground = pb.createMultiBody(0, plane, physicsClientId=c)
-        pb.changeDynamics(self.ground, -1, lateralFriction=1.0, restitution=1.0,
-                          physicsClientId=c)
 
     def __init__(self, scene: Scene, updated: bool = True):
         self.scene = scene
@@ -135,94 +93,6 @@ class Simulator(Client):
                               "restitution": scene.object1.restitution,
                               "support_friction": scene.object2.friction}
         self.drop_mesh_files()
-
-    # -- building ------------------------------------------------------
-    def _mesh_file(self, shape: Shape) -> str:
-        return self.mesh_file(shape_mesh(shape, placed=False))
-
-    def _collision(self, shape: Shape, static: bool) -> int:
-        c = self.client
-        pos, orn = list(shape.offset), list(euler_to_quat(shape.rpy))
-        if shape.type == "box":
-            return pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[s / 2 for s in shape.size],
-                                           collisionFramePosition=pos,
-                                           collisionFrameOrientation=orn, physicsClientId=c)
-        if shape.type == "sphere":
-            return pb.createCollisionShape(pb.GEOM_SPHERE, radius=shape.radius,
-                                           collisionFramePosition=pos,
-                                           collisionFrameOrientation=orn, physicsClientId=c)
-        if shape.type == "cylinder":
-            return pb.createCollisionShape(pb.GEOM_CYLINDER, radius=shape.radius,
-                                           height=shape.length, collisionFramePosition=pos,
-                                           collisionFrameOrientation=orn, physicsClientId=c)
-        flags = pb.GEOM_FORCE_CONCAVE_TRIMESH if (static and shape.concave) else 0
-        return pb.createCollisionShape(pb.GEOM_MESH, fileName=self._mesh_file(shape),
-                                       flags=flags, collisionFramePosition=pos,
-                                       collisionFrameOrientation=orn, physicsClientId=c)
-
-    def _static_body(self, body: Body) -> list[int]:
-        """Each shape of a static body becomes a static pybullet body."""
-        ids = []
-        for shape in body.shapes:
-            col = self._collision(shape, static=True)
-            bid = pb.createMultiBody(0, col, physicsClientId=self.client)
-            pb.changeDynamics(bid, -1, lateralFriction=body.friction,
-                              restitution=body.restitution,
-                              rollingFriction=body.rolling_friction,
-                              spinningFriction=body.spinning_friction,
-                              physicsClientId=self.client)
-            ids.append(bid)
-        return ids
-
-    def _dynamic_body(self, body: Body) -> int:
-        c = self.client
-        entries = []        # (type, radius, half extents, length, file, pos, orn)
-        for s in body.shapes:
-            pos, orn = list(s.offset), list(euler_to_quat(s.rpy))
-            if s.type == "mesh" and s.parts:   # a concave mesh: its convex parts
-                import trimesh  # deferred: start-up time
-                for pv in s.parts:
-                    hull = trimesh.convex.convex_hull(pv)
-                    entries.append((pb.GEOM_MESH, 0.0, [0, 0, 0], 0.0,
-                                    self.mesh_file(hull), pos, orn))
-            elif s.type in ("box", "sphere", "cylinder"):
-                entries.append(({"box": pb.GEOM_BOX, "sphere": pb.GEOM_SPHERE,
-                                 "cylinder": pb.GEOM_CYLINDER}[s.type], s.radius or 0.0,
-                                [v / 2 for v in s.size] if s.size else [0.0, 0.0, 0.0],
-                                s.length or 0.0, "", pos, orn))
-            else:
-                entries.append((pb.GEOM_MESH, 0.0, [0, 0, 0], 0.0, self._mesh_file(s), pos, orn))
-        if len(body.shapes) == 1 and len(entries) == 1:
-            col = self._collision(body.shapes[0], static=False)
-        else:
-            types, radii, halves, lengths, files, poss, orns = map(list, zip(*entries))
-            col = pb.createCollisionShapeArray(
-                shapeTypes=types, radii=radii, halfExtents=halves, lengths=lengths,
-                fileNames=files, meshScales=[[1, 1, 1]] * len(types),
-                collisionFramePositions=poss, collisionFrameOrientations=orns,
-                physicsClientId=c)
-        if col < 0:
-            raise RuntimeError(f"pybullet could not build object1 {body.name!r}")
-        inertial = body.inertial
-        kw = {}
-        self._com = np.zeros(3)          # centre of mass in object1's frame
-        self._com_R = np.eye(3)          # principal axes in object1's frame
-        diag = None
-        if inertial is not None and not inertial.default:
-            diag, self._com_R = inertial.principal()
-            self._com = np.asarray(inertial.center, dtype=float)
-            kw = dict(baseInertialFramePosition=self._com.tolist(),
-                      baseInertialFrameOrientation=_matrix_quat(self._com_R).tolist())
-        self._offset = bool(np.any(self._com) or not np.allclose(self._com_R, np.eye(3)))
-        bid = pb.createMultiBody(body.mass, col, basePosition=[0, 0, 10], physicsClientId=c,
-                                 **kw)
-        pb.changeDynamics(bid, -1, lateralFriction=body.friction, restitution=body.restitution,
-                          rollingFriction=body.rolling_friction,
-                          spinningFriction=body.spinning_friction,
-                          linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
-        if diag is not None:
-            pb.changeDynamics(bid, -1, localInertiaDiagonal=diag.tolist(), physicsClientId=c)
-        return bid
 
     # -- uncertain physics ---------------------------------------------
     def set_physics(self, factors: dict | None = None) -> None:
@@ -262,27 +132,6 @@ class Simulator(Client):
                                   * f["support_friction"])
         self._physics_now = want
 
-    # -- frames: pybullet's base pose is the inertial frame (the centre of
-    # mass on the principal axes); the release parameters place object1's
-    # own frame.  Velocities are those of object1's frame origin.
-    def _to_frame(self, pos, orn, lin, ang) -> BodyState:
-        pos, orn = np.asarray(pos, float), np.asarray(orn, float)
-        lin, ang = np.asarray(lin, float), np.asarray(ang, float)
-        if not self._offset:
-            return BodyState(pos, orn, lin, ang)
-        Rc = quat_to_matrix(orn)
-        R = Rc @ self._com_R.T
-        origin = pos - R @ self._com
-        return BodyState(origin, _matrix_quat(R), lin + np.cross(ang, origin - pos), ang)
-
-    def _frame_pose(self, pos, orn):
-        """Object1's frame pose from pybullet's base pose (for recordings)."""
-        if not self._offset:
-            return pos, orn
-        Rc = quat_to_matrix(orn)
-        R = Rc @ self._com_R.T
-        return tuple((np.asarray(pos) - R @ self._com).tolist()), tuple(_matrix_quat(R).tolist())
-
     # -- running -------------------------------------------------------
     def state(self) -> BodyState:
         """Object1's current state."""
@@ -304,7 +153,7 @@ class Simulator(Client):
             R = euler_to_matrix(v[3:6])
             com = pos + R @ self._com
             lin = lin + np.cross(v[9:12], com - pos)
-            pos, orn = com, _matrix_quat(R @ self._com_R)
+            pos, orn = com, matrix_to_quat(R @ self._com_R)
         pb.resetBasePositionAndOrientation(self.object1, pos.tolist(), orn.tolist(),
                                            physicsClientId=c)
         pb.resetBaseVelocity(self.object1, lin.tolist(), v[9:12].tolist(),
@@ -356,7 +205,9 @@ class Simulator(Client):
         frame = self._frame_pose
         if record:
             pos, orn = frame(*pb.getBasePositionAndOrientation(obj, physicsClientId=c))
-            times.append(0.0); poses.append(pos); orns.append(orn)
+            times.append(0.0)
+            poses.append(pos)
+            orns.append(orn)
         steps, settled, reason = 0, False, ""
         bodies = [obj] + [other[0] for other in self.placed]
         step = pb.stepSimulation
@@ -365,7 +216,9 @@ class Simulator(Client):
             steps += 1
             if record:
                 pos, orn = frame(*pb.getBasePositionAndOrientation(obj, physicsClientId=c))
-                times.append(steps * ph.time_step); poses.append(pos); orns.append(orn)
+                times.append(steps * ph.time_step)
+                poses.append(pos)
+                orns.append(orn)
             if steps % check_rest == 0:
                 # the world is at rest when object1 and every placed object are
                 l2, a2 = max_speeds2(bodies, c)
@@ -403,7 +256,7 @@ class Simulator(Client):
             orn = np.asarray(item.orientation, dtype=float)
             if offset:
                 R = quat_to_matrix(orn)
-                pos, orn = pos + R @ com, _matrix_quat(R @ com_R)
+                pos, orn = pos + R @ com, matrix_to_quat(R @ com_R)
             pb.resetBasePositionAndOrientation(bid, pos.tolist(), orn.tolist(),
                                                physicsClientId=c)
             pb.resetBaseVelocity(bid, [0, 0, 0], [0, 0, 0], physicsClientId=c)
