@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import KEY, LIM, LIMITS, ROOT, cli, synthetic
 
 from qsrsim import PARAMETERS
 from qsrsim.core.asp import atoms, solve
@@ -22,31 +21,6 @@ from qsrsim.learn.nbins import NBinsClassifier
 from qsrsim.learn.result_files import read_results, write_fitted_model
 from qsrsim.learn.result_format import NBinsResult
 from qsrsim.sample.dataset import rows_to_table, write_table
-
-ROOT = Path(__file__).resolve().parent.parent
-KEY = "release,die,table"
-
-# Step-2-like limits of a 4 cm die over a 1.0 x 0.6 m table top at 0.75 m (SI).
-LIMITS = {
-    "x": (-0.45, 0.45), "y": (-0.25, 0.25), "z": (0.77, 0.95),
-    "roll": (-math.pi / 16, math.pi / 16), "pitch": (-math.pi / 16, math.pi / 16),
-    "yaw": (-math.pi / 4, math.pi / 4),
-    "vx": (-0.05, 0.05), "vy": (-0.05, 0.05), "vz": (-0.05, 0.05),
-    "wx": (-0.1, 0.1), "wy": (-0.1, 0.1), "wz": (-0.1, 0.1),
-}
-LIM = np.array([LIMITS[p] for p in PARAMETERS])
-
-
-def synthetic(n=1500, seed=7):
-    """Releases that fail near the table edge, or high up and tilted."""
-    rng = np.random.default_rng(seed)
-    X = rng.uniform(LIM[:, 0], LIM[:, 1], size=(n, 12))
-    tilt = np.hypot(X[:, 3], X[:, 4])
-    fail = (np.abs(X[:, 0]) > 0.40) | (np.abs(X[:, 1]) > 0.21) \
-        | ((X[:, 2] > 0.88) & (tilt > 0.12))
-    flip = rng.random(n) < 0.03                      # simulation noise
-    y = np.where(fail ^ flip, 0, 1)
-    return X, y
 
 
 def write_dataset(path, X, y):
@@ -283,12 +257,6 @@ def test_clingo_command_line(fitted, tmp_path):
 
 
 # --------------------------------------------------------------- the CLI
-def cli(*args):
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    return subprocess.run([sys.executable, "-m", "qsrsim", *map(str, args)],
-                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=120)
-
-
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     path = tmp_path_factory.mktemp("data") / "die_table.parquet"

@@ -14,6 +14,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
+from helpers import DATA
 
 from qsrsim.core import asp
 from qsrsim.core.paths import logic_file
@@ -21,7 +22,7 @@ from qsrsim.describe import schema
 from qsrsim.describe.vocabulary import LABEL_FILES, LIMIT_FILES
 from qsrsim.sample import batch_labels as label
 
-OLD = Path(__file__).parent / "data" / "old_logic"
+OLD = DATA / "old_logic"
 FACES = ("top", "bottom", "front", "back", "left", "right")
 ALL_FILES = list(dict.fromkeys(LABEL_FILES + LIMIT_FILES))
 
@@ -335,7 +336,7 @@ def test_allowed_decides_as_the_reference():
     """allowed.lp (bins joined by range) == the reference (atoms per bin
     edge), on random, edge, omitted, conflicting and unknown values."""
     import numpy as np
-    from test_allowed import KEY, LIM, synthetic
+    from helpers import KEY, LIM, synthetic
 
     from qsrsim import PARAMETERS
     from qsrsim.core.params import UNIT_SCALE

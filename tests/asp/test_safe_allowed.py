@@ -3,16 +3,26 @@
 from __future__ import annotations
 
 import json
-import math
 import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from helpers import (
+    KEY,
+    LIM,
+    LIM_INT,
+    ROOT,
+    assert_plain_clingo_agrees,
+    cli,
+    edge_states,
+    python_allowed,
+    uniform_mm,
+    world,
+)
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_allowed import KEY, LIM, ROOT, cli
 
 from qsrsim import PARAMETERS
 from qsrsim.allow.query import allowed_batch, query
@@ -21,29 +31,11 @@ from qsrsim.core.params import UNIT_SCALE
 from qsrsim.core.paths import logic_file
 from qsrsim.core.stats import wilson_interval
 from qsrsim.learn.asp_numbers import ASP_VALUE_BOUND
-from qsrsim.learn.box_fit import calibrate_threshold, fit_safe_boxes, int_limits
+from qsrsim.learn.box_fit import calibrate_threshold, fit_safe_boxes
 from qsrsim.learn.boxes import SafeBoxes
 from qsrsim.learn.nbins import NBinsClassifier
 from qsrsim.learn.result_files import read_results, write_fitted_model
 from qsrsim.learn.result_format import NBinsResult
-
-LIM_INT = int_limits(LIM * UNIT_SCALE)
-
-
-def uniform_mm(lim, n, seed):
-    """(n, 12) int64: states drawn uniformly inside ``lim`` ((12, 2) SI),
-    in the integer units of the safe boxes (mm, mrad, mm/s, mrad/s)."""
-    rng = np.random.default_rng(seed)
-    return np.rint(rng.uniform(lim[:, 0], lim[:, 1], size=(n, 12)) * UNIT_SCALE).astype(np.int64)
-
-
-def world(n, seed):
-    """Releases of a die-like scene: failures near the edges, or high and tilted
-    (deterministic outcomes, so boxes of pure success exist)."""
-    X = uniform_mm(LIM, n, seed)
-    fail = (np.abs(X[:, 0]) > 380) | (np.abs(X[:, 1]) > 200) \
-        | ((X[:, 2] > 880) & (np.abs(X[:, 3]) > 120))
-    return X, np.where(fail, 0, 1)
 
 
 @pytest.fixture(scope="module")
@@ -103,50 +95,6 @@ def test_precision_on_fresh_releases_meets_the_target(results):
 
 
 # ------------------------------------------- ASP == Python, both modes
-def edge_states(result, rng, n):
-    """Integer states at bin edges, box edges, the limits and far outside."""
-    sb = result.safe_model()
-    edges = [sorted({v for e in result.edges[f] for v in (math.floor(e), math.ceil(e),
-                                                          math.ceil(e) - 1)}
-                    | {int(b[f][0]) - 1 for b in sb.boxes} | {int(b[f][0]) for b in sb.boxes}
-                    | {int(b[f][1]) for b in sb.boxes} | {int(b[f][1]) + 1 for b in sb.boxes})
-             for f in range(12)]
-    out = np.rint(rng.uniform(LIM_INT[:, 0], LIM_INT[:, 1], size=(n, 12)))
-    for row in out:
-        for f in rng.choice(12, size=rng.integers(1, 13), replace=False):
-            row[f] = rng.choice(edges[f])
-        if rng.random() < 0.15:                       # far out of range
-            f = rng.integers(12)
-            row[f] = rng.choice([-1, 1]) * rng.integers(1, ASP_VALUE_BOUND)
-    return out.astype(np.int64)
-
-
-def python_allowed(result, X, mode):
-    return (result.predict_safe(X) if mode == "safe" else result.predict_paper(X)).astype(bool)
-
-
-def plain_clingo_allowed(lp, X, key, mode, folder) -> set[int]:
-    """Rows of ``X`` that ``python -m clingo logic/allowed.lp RESULTS.lp
-    candidates.lp -c allowed_mode=MODE`` allows (candidate_state/6 facts)."""
-    cand = folder / "candidates.lp"
-    cand.write_text("".join(f"candidate_state({k},{key},{p},{int(v)}).\n"
-                            for k, row in enumerate(X) for p, v in zip(PARAMETERS, row)))
-    proc = subprocess.run([sys.executable, "-m", "clingo", "logic/allowed.lp", str(lp),
-                           str(cand), "-c", f"allowed_mode={mode}", "--outf=0", "-V0"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert proc.returncode in (0, 10, 30) and "SATISFIABLE" in proc.stdout, proc.stderr
-    return {int(m) for m in re.findall(r"candidate_allowed\((\d+),", proc.stdout)}
-
-
-def assert_plain_clingo_agrees(result, lp, X, key, mode, folder) -> None:
-    """Plain clingo on ``lp`` allows exactly the rows of ``X`` that the
-    Python model allows in ``mode``, and both answers occur."""
-    got = plain_clingo_allowed(lp, X, key, mode, folder)
-    expected = python_allowed(result, X, mode)
-    assert 50 < expected.sum() < len(X) - 50          # both answers occur
-    assert got == set(np.flatnonzero(expected).tolist())
-
-
 @pytest.mark.parametrize("mode", ["safe", "paper"])
 def test_plain_clingo_agrees_with_python_on_1200_states(results, tmp_path, mode):
     _, result, lp = results

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SCENES
+from helpers import SCENES
 
 from qsrsim.core import asp
 from qsrsim.describe import schema

@@ -3,7 +3,7 @@
 import textwrap
 
 import pyarrow.parquet as pq
-from conftest import ROOT
+from helpers import ROOT
 
 DIE = (ROOT / "scenes" / "die_table.toml").read_text()
 BASE = "\n".join(l for l in DIE.splitlines() if not l.startswith(("operator", "problem")))

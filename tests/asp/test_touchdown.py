@@ -31,10 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers import ROOT, assert_plain_clingo_agrees, uniform_mm
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_safe_allowed import assert_plain_clingo_agrees, uniform_mm
 
 from qsrsim import PARAMETERS
 from qsrsim.allow.query import allowed_batch, query

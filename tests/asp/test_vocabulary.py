@@ -17,6 +17,7 @@ from pathlib import Path
 import clingo
 import pytest
 from clingo import ast
+from helpers import GOLDEN
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -31,7 +32,6 @@ from qsrsim.describe.vocabulary import (
     vocabulary_hash,
 )
 
-GOLDEN = Path(__file__).parent / "golden"
 FACES = ("top", "bottom", "front", "back", "left", "right")
 
 # ------------------------------------------------------------------ scenes

@@ -13,7 +13,7 @@ import numpy as np
 import pddl
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, SCENES, run_cli, wait_until
+from helpers import ROOT, SCENES, run_cli, wait_until
 
 from qsrsim.core.stats import wilson_interval
 from qsrsim.learn.result_files import read_results

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, SCENES, run_cli
+from helpers import ROOT, SCENES, run_cli
 from sklearn.base import BaseEstimator, ClassifierMixin
 
 from qsrsim import PARAMETERS, cli

@@ -14,7 +14,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, frozen, popen_cli, run_cli, wait_until
+from helpers import ROOT, frozen, popen_cli, run_cli, wait_until
 
 from qsrsim.cli import main
 from qsrsim.core import asp

@@ -4,7 +4,7 @@ import json
 import subprocess
 import sys
 
-from conftest import ROOT
+from helpers import ROOT
 
 NEVER_FOR_BOXES = ("trimesh", "scipy", "sklearn", "rerun", "pandas", "dask", "matplotlib",
                    "networkx", "tqdm", "pyarrow.compute")

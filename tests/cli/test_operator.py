@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import ROOT, TESTS
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pddl.logic.base import And
@@ -24,10 +25,9 @@ from pddl.parser.problem import ProblemParser
 from qsrsim.allow.pddl import add_allowed, add_allowed_file, add_init_facts, edit_domain
 from qsrsim.core.errors import InputError
 
-ROOT = Path(__file__).resolve().parents[1]
 DOMAIN = ROOT / "scenes" / "release.pddl"
 PROBLEM = ROOT / "scenes" / "release_problem.pddl"
-DATA = ROOT / "tests" / "data" / "pddl"
+DATA = TESTS / "data" / "pddl"
 VARIANTS = DATA / "variants.pddl"
 TWO_SURFACES = DATA / "two_surfaces_problem.pddl"
 PYTHON = sys.executable

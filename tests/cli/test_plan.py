@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, run_cli
+from helpers import ROOT, run_cli
 
 TASKS = ROOT / "scenes" / "tasks"
 TWO = TASKS / "two_in_bin.toml"
@@ -200,7 +200,7 @@ def test_recording_holds_the_whole_plan_on_one_timeline(two_run):
     """plan.rrd, read back with rerun's reader: the task's world as entity
     paths world/<object>/..., every object's poses on the one sim_time
     timeline, the second release after the first."""
-    from test_record import column, read_rrd
+    from helpers import column, read_rrd
     out, _ = two_run
     plan = json.loads((out / "plan.json").read_text())
     chunks = read_rrd(out / "plan.rrd")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 
-from conftest import ROOT, run_cli
+from helpers import ROOT, run_cli
 
 TWO = ROOT / "scenes" / "tasks" / "two_in_bin.toml"
 

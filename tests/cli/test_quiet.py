@@ -5,7 +5,7 @@ once per command, also when worker processes simulate the same model."""
 from __future__ import annotations
 
 import pytest
-from conftest import run_cli
+from helpers import run_cli
 
 URDF = """<?xml version="0.0" ?>
 <robot name="brick">

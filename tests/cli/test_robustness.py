@@ -5,7 +5,7 @@ import json
 import clingo
 import numpy as np
 import pytest
-from conftest import SCENES
+from helpers import SCENES
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -105,7 +105,7 @@ def test_choose_takes_the_best_lower_bound_then_the_margin():
 
 @pytest.fixture(scope="module")
 def fitted_uncertain(tmp_path_factory):
-    from conftest import run_cli
+    from helpers import run_cli
     d = tmp_path_factory.mktemp("robust")
     scene = SCENES / "die_table_uncertain.toml"
     r = run_cli("label", scene, "-n", "300", "--seed", "3", "--jobs", "2", "-o",

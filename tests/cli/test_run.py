@@ -6,7 +6,7 @@ import sys
 
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT
+from helpers import ROOT
 
 ARTEFACTS = ["description.lp", "limits.lp", "dataset.parquet", "nbins.lp", "nbins.json",
              "domain.pddl", "problem.pddl", "rollouts.rrd", "states.png", "report.md",
@@ -109,7 +109,7 @@ def test_plan_contains_release(die_run):
 
 def test_recording_has_the_rollouts(die_run):
     out, _ = die_run
-    from test_record import read_rrd, rrd_verify
+    from helpers import read_rrd, rrd_verify
     r = rrd_verify(out / "rollouts.rrd")
     assert r.returncode == 0, r.stderr
     paths = set(read_rrd(out / "rollouts.rrd"))
@@ -147,7 +147,7 @@ def test_certify_round_trip_and_refusals(die_run, tmp_path, cli):
     import shutil
 
     import numpy as np
-    from test_safe_allowed import plain_clingo_allowed
+    from helpers import plain_clingo_allowed
 
     from qsrsim.learn.result_files import read_results
 

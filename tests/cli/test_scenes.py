@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, SCENES
+from helpers import ROOT, SCENES
 
 ARTEFACTS = ["description.lp", "limits.lp", "dataset.parquet", "nbins.lp", "nbins.json",
              "domain.pddl", "problem.pddl", "rollouts.rrd", "states.png", "report.md"]

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import TESTS
 
 from qsrsim.core import asp
 from qsrsim.core.params import ASPECTS
@@ -20,7 +21,7 @@ from qsrsim.world.measure import BodyState
 from qsrsim.world.scene import load_scene
 from qsrsim.world.sim import PENETRATION, Simulator
 
-DATA = Path(__file__).parent / "data" / "urdf"
+DATA = TESTS / "data" / "urdf"
 
 
 def start_holds(d, states: np.ndarray) -> list[dict]:

@@ -9,7 +9,7 @@ import time
 
 import pyarrow.parquet as pq
 import pytest
-from conftest import SCENES, frozen, popen_cli, run_cli, wait_until
+from helpers import SCENES, frozen, popen_cli, run_cli, wait_until
 
 import qsrsim
 from qsrsim.core.errors import InputError

@@ -10,7 +10,7 @@ import warnings
 import numpy as np
 import pytest
 import trimesh
-from conftest import run_cli
+from helpers import run_cli
 
 from qsrsim.world import decompose
 from qsrsim.world.mass import GeometryWarning

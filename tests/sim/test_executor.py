@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import (
+from helpers import (
     SCENES,
     frozen,
     group_members,

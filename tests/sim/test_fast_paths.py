@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 import shapely
+from helpers import model_for
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_geometry import model_for
 
 from qsrsim.core.errors import InputError
 from qsrsim.describe import schema

@@ -9,7 +9,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from helpers import run_cli
 
 from qsrsim.world.mass import GeometryWarning, impossible_inertia
 from qsrsim.world.scene import load_scene

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import ROOT, frozen, part_rows, popen_cli, wait_until
+from helpers import ROOT, frozen, part_rows, popen_cli, wait_until
 
 from qsrsim.describe.example import describe
 from qsrsim.sample.batch_labels import label_batch

@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 import pytest
 import trimesh
-from conftest import ROOT, run_cli
+from helpers import ROOT, run_cli
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

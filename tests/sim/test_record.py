@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from helpers import SCENES, column, read_rrd, rrd_verify
 
 from qsrsim.commands.record import label_release
 from qsrsim.core.errors import InputError
@@ -18,48 +15,12 @@ from qsrsim.world.markers import FACES
 from qsrsim.world.scene import load_scene
 from qsrsim.world.sim import Simulator
 
-SCENES = Path(__file__).resolve().parent.parent / "scenes"
-
-RERUN = Path(sys.executable).with_name("rerun")
-
 CLUTTERED = SCENES.joinpath("die_table.toml").read_text().replace(
     'operator = "release.pddl"\nproblem = "release_problem.pddl"\n', "") + """
 [[clutter]]
 name = "crate"
 shapes = [ { type = "box", size = [0.1, 0.1, 0.1], offset = [0.3, 0.15, 0.8] } ]
 """
-
-
-def rrd_verify(path) -> subprocess.CompletedProcess:
-    cmd = [str(RERUN)] if RERUN.exists() else [sys.executable, "-m", "rerun"]
-    return subprocess.run([*cmd, "rrd", "verify", str(path)], capture_output=True,
-                          text=True, timeout=120)
-
-
-def read_rrd(path) -> dict[str, list]:
-    """Chunks of the recording store of ``path`` by entity path (rerun's reader)."""
-    from rerun.chunk import RrdReader
-    reader = RrdReader(path)
-    stores = reader.recordings()
-    assert len(stores) == 1 and stores[0].application_id == "qsrsim"
-    out: dict[str, list] = {}
-    for chunk in reader.stream(store=stores[0]):
-        out.setdefault(chunk.entity_path.lstrip("/"), []).append(chunk)
-    return out
-
-
-def column(chunks, name, static=None) -> list:
-    values = []
-    for ch in chunks:
-        if static is not None and ch.is_static != static:
-            continue
-        batch = ch.to_record_batch()
-        if name in batch.schema.names:
-            col = batch.column(name)
-            if name == "sim_time":
-                col = col.cast("int64")  # ns
-            values += col.to_pylist()
-    return values
 
 
 @pytest.fixture(scope="module")

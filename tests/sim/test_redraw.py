@@ -2,7 +2,7 @@
 drawn again from a stream of its own row, so n rows are n usable starts."""
 
 import pyarrow.parquet as pq
-from conftest import MINIMAL_SCENE, run_cli
+from helpers import MINIMAL_SCENE, run_cli
 
 #: a block of clutter in the middle of the table: the lowest starts over
 #: it lie inside it

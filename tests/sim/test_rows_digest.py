@@ -9,7 +9,7 @@ import subprocess
 import sys
 
 import pyarrow.parquet as pq
-from conftest import ROOT
+from helpers import ROOT
 
 COLUMNS = ("x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz",
            "label", "reason", "steps", "settled", "p1", "p2", "p3", "p4", "p5",

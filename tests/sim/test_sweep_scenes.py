@@ -3,7 +3,7 @@ around still load, run their example and give limits (steps 1-2, no labelling;
 the README's sweep table comes from `qsrsim run` on them)."""
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers import ROOT
 
 from qsrsim.describe.example import describe
 from qsrsim.sample.limits import compute_limits

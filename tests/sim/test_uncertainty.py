@@ -7,7 +7,7 @@ import textwrap
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from conftest import MINIMAL_SCENE, SCENES
+from helpers import MINIMAL_SCENE, SCENES
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -13,15 +13,13 @@ integrated code gives exactly those rows.
 
 import hashlib
 import json
-from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from helpers import SCENES
 
 from qsrsim.sample.sampling import label_dataset
 from qsrsim.world.scene import load_scene
-
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
 
 DIE_ROWS_N40_SEED7 = "a2590887849e6a7668726fb6a2ab47f2cf29c5ff287f13f9b89fcba8305e6511"
 COLUMNS = ['instance', 'x', 'y', 'z', 'roll', 'pitch', 'yaw', 'vx', 'vy', 'vz', 'wx', 'wy',

@@ -80,7 +80,7 @@ def test_up_surfaces_of_boxes_equal_trimesh(shapes):
 
 
 def test_the_die_scene_needs_no_trimesh(monkeypatch):
-    from conftest import ROOT
+    from helpers import ROOT
 
     from qsrsim.world.scene import load_scene
 

@@ -425,8 +425,8 @@ def test_certifying_on_the_exploration_data_breaks_the_guarantee(guarantee_runs)
 def certified_results(tmp_path_factory):
     """Results whose default rule was certified (no physics: the die-like
     world of test_safe_allowed, its sampler uniform over its limits)."""
-    from test_allowed import LIM as DIE_LIM
-    from test_safe_allowed import LIM_INT, world
+    from helpers import LIM as DIE_LIM
+    from helpers import LIM_INT, world
 
     from qsrsim import PARAMETERS
     from qsrsim.core.params import UNIT_SCALE
@@ -455,8 +455,7 @@ def certified_results(tmp_path_factory):
 
 
 def test_plain_clingo_agrees_on_certified_results(certified_results, tmp_path):
-    from test_allowed import KEY
-    from test_safe_allowed import assert_plain_clingo_agrees, edge_states
+    from helpers import KEY, assert_plain_clingo_agrees, edge_states
     result, lp = certified_results
     assert "safe_certified(release,die,table," in lp.read_text()
     assert "safe_threshold_permille" not in lp.read_text()
@@ -467,7 +466,7 @@ def test_plain_clingo_agrees_on_certified_results(certified_results, tmp_path):
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_asp_agrees_with_python_on_certified_results(certified_results, seed):
-    from test_safe_allowed import edge_states
+    from helpers import edge_states
 
     from qsrsim import PARAMETERS
     from qsrsim.allow.query import allowed_batch
@@ -493,7 +492,7 @@ def test_plain_clingo_agrees_on_results_keyed_by_a_plan_world(certified_results,
     nothing for this one."""
     import dataclasses
 
-    from test_safe_allowed import assert_plain_clingo_agrees, edge_states, plain_clingo_allowed
+    from helpers import assert_plain_clingo_agrees, edge_states, plain_clingo_allowed
 
     from qsrsim.learn.result_files import write_result
     result, _ = certified_results
@@ -517,7 +516,7 @@ def test_run_scene_runs_the_procedure_over_plan_stages(tmp_path, monkeypatch):
     what that call certified is what the run wrote."""
     import json
 
-    from conftest import ROOT
+    from helpers import ROOT
 
     from qsrsim.learn.result_files import read_results
     from qsrsim.pipeline import stages as S

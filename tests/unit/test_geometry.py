@@ -4,27 +4,17 @@ import math
 
 import numpy as np
 import pytest
+from helpers import CUBE, model_for
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import box as sbox
 
 from qsrsim.world._pybullet import pb
 from qsrsim.world.markers import FACES, object1_markers
-from qsrsim.world.measure import BodyState, SceneModel, measure
+from qsrsim.world.measure import BodyState, measure
 from qsrsim.world.model import Body, Shape
 from qsrsim.world.rotations import euler_to_matrix, euler_to_quat, matrix_to_euler, quat_to_matrix
 from qsrsim.world.surfaces import object2_surface, xy_relations
-
-CUBE = Body(name="die", shapes=(Shape("box", size=(0.04, 0.04, 0.04)),), mass=0.02)
-
-
-def model_for(body=CUBE, table=None):
-    from qsrsim.world.model import Example, Physics, Scene
-    table = table or Body(name="table", shapes=(Shape("box", size=(1.0, 0.6, 0.04),
-                                                      offset=(0, 0, 0.73)),))
-    sc = Scene(path=None, name="t", action="release", object1=body, object2=table,
-               clutter=(), example=Example((0.0,) * 12), physics=Physics())
-    return SceneModel.from_scene(sc)
 
 
 @given(st.tuples(*[st.floats(-3.1, 3.1)] * 3))
@@ -172,8 +162,10 @@ def test_batch_measurement_equals_one_by_one():
     from qsrsim.world.measure import measure_batch
     model = model_for()
     rng = np.random.default_rng(4)
-    states = [BodyState.from_params(np.concatenate([rng.uniform(-0.7, 0.7, 2), rng.uniform(0, 1, 1),
-                                                    rng.uniform(-3.2, 3.2, 3), rng.uniform(-2, 2, 6)]))
+    states = [BodyState.from_params(np.concatenate([rng.uniform(-0.7, 0.7, 2),
+                                                    rng.uniform(0, 1, 1),
+                                                    rng.uniform(-3.2, 3.2, 3),
+                                                    rng.uniform(-2, 2, 6)]))
               for _ in range(300)]
     states.append(BodyState.from_params([0, 0, 0.77, math.pi, 0, 0] + [0] * 6))
     batch = measure_batch(model, states)
@@ -182,4 +174,5 @@ def test_batch_measurement_equals_one_by_one():
         R = quat_to_matrix(s.orientation)
         rel = xy_relation(model.hull_points @ R.T + s.position, model.surface.hull)
         assert m["xy"] == tuple(round(v * f) for v, f in zip(rel, (1e6, 1e6, 1e6, 1e3, 1e3)))
-        assert m["lowest"] == round(1000 * float((model.markers.points @ R.T + s.position)[:, 2].min()))
+        lowest = (model.markers.points @ R.T + s.position)[:, 2].min()
+        assert m["lowest"] == round(1000 * float(lowest))

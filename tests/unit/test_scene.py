@@ -5,7 +5,7 @@ import textwrap
 import numpy as np
 import pytest
 import trimesh
-from conftest import MINIMAL_SCENE
+from helpers import MINIMAL_SCENE
 
 from qsrsim.core.errors import SceneError
 from qsrsim.world.scene import load_scene
@@ -71,7 +71,8 @@ BAD = [
     (GOOD.replace('[example]\nz = 0.8', ''), "example", "missing"),
     (GOOD.replace('z = 0.8', 'z = "high"'), "example.z", "expected a number"),
     (GOOD.replace('z = 0.8', 'zz = 0.8'), "example.zz", "unknown key"),
-    (GOOD.replace('name = "table"', 'name = "table"\nkind = "bowl"'), "object2.kind", "expected one of"),
+    (GOOD.replace('name = "table"', 'name = "table"\nkind = "bowl"'), "object2.kind",
+     "expected one of"),
     (GOOD.replace('name = "die"', 'name = "Die X"'), "object1.name", "lower-case"),
     (GOOD.replace('shapes = [ { type = "box", size = [0.04, 0.04, 0.04] } ]', 'shapes = []'),
      "object1.shapes", "non-empty"),

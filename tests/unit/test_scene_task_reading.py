@@ -6,7 +6,7 @@ import hashlib
 from pathlib import Path
 
 import pytest
-from conftest import ROOT
+from helpers import ROOT
 
 from qsrsim.core.errors import SceneError
 from qsrsim.describe.vocabulary import load_vocabulary

@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "src" / "qsrsim"
 MODULE_LINES = 400
 MODULE_LINES_WITH_REASON = 500
@@ -66,7 +66,7 @@ def _lint_imports(*args, cwd=ROOT):
 
 
 def test_import_contracts_are_kept():
-    proc = _lint_imports()
+    proc = _lint_imports("--no-cache")     # no cache folder in the checkout
     assert proc.returncode == 0, proc.stdout[-4000:]
     assert "BROKEN" not in proc.stdout
 
@@ -93,8 +93,8 @@ def test_ruff_is_clean():
     exe = Path(sys.executable).with_name("ruff")
     if not exe.exists():
         pytest.skip("ruff is not installed (pip install -e '.[test]')")
-    proc = subprocess.run([str(exe), "check", "--quiet", "."], cwd=ROOT, capture_output=True,
-                          text=True)
+    proc = subprocess.run([str(exe), "check", "--quiet", "--no-cache", "."], cwd=ROOT,
+                          capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-4000:]
 
 
