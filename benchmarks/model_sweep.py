@@ -1,6 +1,8 @@
 """The models of pybullet_data as qsrsim scenes, and ``qsrsim describe``
-run on each in a child whose time and peak memory are measured (issue 22,
-item 8).  Used by tests/test_model_sets.py.
+run on each in a child whose time and peak memory are measured, and the
+sweep's rules for each outcome.  Used by benchmarks/model_sets.py (the
+full sweep, which writes docs/model-sets.md) and tests/sim/test_model_sets.py
+(its CI subset).
 
 The model list is built from the files, not by hand:
 - URDFs at pybullet_data's top level and one folder down (its object
@@ -29,6 +31,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from qsrsim.world.decompose import default_caps
 
 #: the table: a box top TABLE_SIZE m square, its top at TABLE_TOP m
 TABLE_SIZE = 1.2
@@ -161,6 +165,8 @@ def scene_text(model: Model, z: float) -> str:
                  f'[{model.scale[0]!r}, {model.scale[1]!r}, {model.scale[2]!r}] }}')
     mass = "" if urdf_mass(model) > 0 else f"mass = {MASS}\n"
     name = re.sub(r"[^a-z0-9_]", "_", model.name.lower())
+    top = (f'{{ type = "box", size = [{TABLE_SIZE}, {TABLE_SIZE}, 0.04], '
+           f'offset = [0, 0, {TABLE_TOP - 0.02}] }}')
     return f'''name = "m_{name}"
 [object1]
 name = "model"
@@ -169,7 +175,7 @@ name = "model"
 name = "table"
 rolling_friction = {ROLLING}
 spinning_friction = {ROLLING}
-shapes = [ {{ type = "box", size = [{TABLE_SIZE}, {TABLE_SIZE}, 0.04], offset = [0, 0, {TABLE_TOP - 0.02}] }} ]
+shapes = [ {top} ]
 [example]
 z = {z!r}
 duration = {DURATION}
@@ -239,3 +245,40 @@ def prepare(model: Model, folder: Path) -> Path:
     path = folder / f"{name}.toml"
     path.write_text(scene_text(model, z))
     return path
+
+
+def check(outcome: Outcome, limit_s: float) -> str:
+    """'' when the outcome meets the sweep's rules, else what is wrong."""
+    problems = []
+    if outcome.seconds > limit_s:
+        problems.append(f"took {outcome.seconds:.1f} s > {limit_s:g} s")
+    if outcome.peak > PEAK_LIMIT:
+        problems.append(f"peak {outcome.peak / 2 ** 20:.0f} MB > 2 GB")
+    if outcome.code == 2:
+        lines = outcome.stderr.strip().splitlines()
+        errors = [x for x in lines if x.startswith("qsrsim describe: error:")]
+        if len(errors) != 1 or not outcome.reason:
+            problems.append(f"exit 2 for no listed reason: {outcome.stderr.strip()[:300]}")
+    elif outcome.code != 0:
+        problems.append(f"exit {outcome.code}: {outcome.stderr.strip()[-300:]}")
+    # every line on the terminal is qsrsim's own
+    foreign = [x for x in outcome.stderr.splitlines() if x and not x.startswith("qsrsim")]
+    if foreign:
+        problems.append(f"third-party output: {foreign[0][:200]}")
+    return "; ".join(problems)
+
+
+def sweep(selected, folder: Path):
+    """Describe each model of ``selected`` (scenes written into ``folder``)
+    under the time limit of the decomposition cap plus 30 s; returns the
+    outcomes and one line per outcome that breaks the rules."""
+    limit_s = default_caps().time_s + 30
+    outcomes, bad = [], []
+    for model in selected:
+        o = run_describe(prepare(model, folder), limit_s)
+        o.model = model.name
+        outcomes.append(o)
+        why = check(o, limit_s)
+        if why:
+            bad.append(f"{model.name}: {why}")
+    return outcomes, bad
