@@ -51,7 +51,8 @@ def test_one_predicate_per_aspect_for_measured_poses(which, poses):
         schema.state_facts(f"s({i})", m, BodyState.from_params(np.array(p)))
         for i, p in enumerate(poses))
     symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES), facts)
-    count = Counter((str(s.arguments[0]), str(s.arguments[1])) for s in asp.atoms(symbols, "holds", 3))
+    count = Counter((str(s.arguments[0]), str(s.arguments[1]))
+                    for s in asp.atoms(symbols, "holds", 3))
     for i in range(len(poses)):
         for a in ("p1", "p2", "p3", "p4", "p5"):
             assert count[(f"s({i})", a)] == 1, (which, poses[i], a)
@@ -66,7 +67,8 @@ def test_one_predicate_per_aspect_for_measured_poses(which, poses):
 ])
 def test_degenerate_poses(params, expect):
     m = MODELS["die_table"]
-    facts = schema.scene_facts(m) + schema.state_facts("s", m, BodyState.from_params(np.array(params)))
+    facts = schema.scene_facts(m) + schema.state_facts(
+        "s", m, BodyState.from_params(np.array(params)))
     symbols = asp.solve(asp.encoding_paths(DESCRIPTION_FILES), facts)
     got = {str(s.arguments[1]): str(s.arguments[2]) for s in asp.atoms(symbols, "holds", 3)}
     for a, p in expect.items():

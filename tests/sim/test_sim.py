@@ -67,13 +67,15 @@ def _scene(tmp_path, body1, body2, extra=""):
     return load_scene(tmp_path / "s.toml")
 
 
-TABLE = 'name = "table"\nshapes = [ { type = "box", size = [1.0, 0.6, 0.04], offset = [0, 0, 0.73] } ]'
+TABLE = ('name = "table"\n'
+         'shapes = [ { type = "box", size = [1.0, 0.6, 0.04], offset = [0, 0, 0.73] } ]')
 
 
 def test_compound_bottle_lands_upright(tmp_path):
     sc = _scene(tmp_path, 'name = "bottle"\nmass = 0.4\nshapes = ['
                 '{ type = "cylinder", radius = 0.04, length = 0.2 },'
-                '{ type = "cylinder", radius = 0.015, length = 0.08, offset = [0, 0, 0.14] } ]', TABLE)
+                '{ type = "cylinder", radius = 0.015, length = 0.08, offset = [0, 0, 0.14] } ]',
+                TABLE)
     with Simulator(sc) as sim:
         r = sim.release(np.array([0, 0, 0.86] + [0] * 9))
     assert r.settled and r.final.position[2] == pytest.approx(0.75 + 0.1, abs=2e-3)
@@ -82,13 +84,17 @@ def test_compound_bottle_lands_upright(tmp_path):
 def test_mesh_object_and_concave_container(tmp_path):
     trimesh.creation.box(extents=[0.05, 0.05, 0.05]).export(tmp_path / "cube.stl")
     # an open box as one concave mesh: floor and walls (5 cm high, 30 cm wide)
-    parts = [trimesh.creation.box(extents=[0.3, 0.3, 0.01], transform=trimesh.transformations.translation_matrix([0, 0, 0.005]))]
-    for dx, dy, ex, ey in ((0.145, 0, 0.01, 0.3), (-0.145, 0, 0.01, 0.3), (0, 0.145, 0.3, 0.01), (0, -0.145, 0.3, 0.01)):
+    move = trimesh.transformations.translation_matrix
+    parts = [trimesh.creation.box(extents=[0.3, 0.3, 0.01], transform=move([0, 0, 0.005]))]
+    for dx, dy, ex, ey in ((0.145, 0, 0.01, 0.3), (-0.145, 0, 0.01, 0.3),
+                           (0, 0.145, 0.3, 0.01), (0, -0.145, 0.3, 0.01)):
         parts.append(trimesh.creation.box(extents=[ex, ey, 0.05],
-                                          transform=trimesh.transformations.translation_matrix([dx, dy, 0.025])))
+                                          transform=move([dx, dy, 0.025])))
     trimesh.util.concatenate(parts).export(tmp_path / "tray.obj")
-    sc = _scene(tmp_path, 'name = "cube"\nmass = 0.05\nshapes = [ { type = "mesh", file = "cube.stl" } ]',
-                'name = "tray"\nkind = "container"\nshapes = [ { type = "mesh", file = "tray.obj", concave = true } ]')
+    sc = _scene(tmp_path,
+                'name = "cube"\nmass = 0.05\nshapes = [ { type = "mesh", file = "cube.stl" } ]',
+                'name = "tray"\nkind = "container"\n'
+                'shapes = [ { type = "mesh", file = "tray.obj", concave = true } ]')
     with Simulator(sc) as sim:
         assert sim._meshes > 0 and sim._tmp is None   # the OBJ files went with the build
         r = sim.release(np.array([0, 0, 0.2] + [0] * 9))
@@ -103,7 +109,8 @@ def test_terminated_pool_workers_leave_no_mesh_folders(tmp_path, monkeypatch):
 
     from qsrsim.core.executor import LocalExecutor
     trimesh.creation.icosphere(radius=0.03).export(tmp_path / "ball.obj")
-    sc = _scene(tmp_path, 'name = "ball"\nmass = 0.05\nshapes = [ { type = "mesh", file = "ball.obj" } ]',
+    sc = _scene(tmp_path,
+                'name = "ball"\nmass = 0.05\nshapes = [ { type = "mesh", file = "ball.obj" } ]',
                 TABLE)
     temp = tmp_path / "temp"
     temp.mkdir()

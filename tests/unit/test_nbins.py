@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -100,7 +101,7 @@ def test_hand_suggestion(hand):
     # feature 1: bins 0 and 2 tie at the minimum; the lowest index wins.
     assert sug.worst == pytest.approx([7.5, 1.0])
     assert sug.worst_limits == pytest.approx(np.array([[5, 10], [0, 2]]))
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         sug.sval = None  # frozen
 
 
