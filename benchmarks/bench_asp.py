@@ -155,7 +155,8 @@ def bench_labels(args):
         desired = sum(1 for v in out.values() if v.get("label") == 1)
         report(f"label_batch, {n} instances ({len(text) / 1e6:.2f} MB of facts, "
                f"{desired} desired of {len(out)})",
-               split_timed(lambda: batch_labels.label_batch(scene, base, batch), args.repeats))
+               split_timed(lambda batch=batch: batch_labels.label_batch(scene, base, batch),
+                           args.repeats))
 
 
 # -------------------------------------------------------------- allowed
@@ -221,7 +222,7 @@ def bench_compare(args):
             for name, folder in ((("dir", other), ("ours", ours)) if r % 2 == 0
                                  else (("ours", ours), ("dir", other))):
                 paths.logic_dir = lambda folder=folder: folder
-                got = split_timed(lambda: outputs.__setitem__(
+                got = split_timed(lambda name=name: outputs.__setitem__(
                     name, batch_labels.label_batch(scene, base, batch)), 1)
                 for k, v in got.items():
                     runs.setdefault(name, {}).setdefault(k, []).extend(v)

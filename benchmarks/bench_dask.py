@@ -138,8 +138,8 @@ def main():
     head = "".join(f"  {k:>17}" for k in names)
     print(f"{'n':>6}{head}  {'dask overhead':>13}  {'2-worker eff.':>13}")
     for n in sizes:
-        cells = "".join(f"  {_med(runs[(k, n)], 'seconds'):7.2f} s {n / _med(runs[(k, n)], 'seconds'):5.0f}/s"
-                        for k in names)
+        cells = "".join(f"  {_med(runs[(k, n)], 'seconds'):7.2f} s "
+                        f"{n / _med(runs[(k, n)], 'seconds'):5.0f}/s" for k in names)
         overhead = _med(runs[("dask2", n)], "seconds") / _med(runs[("local2", n)], "seconds") - 1
         eff = _med(runs[("dask1", n)], "seconds") / (2 * _med(runs[("dask2", n)], "seconds"))
         print(f"{n:>6}{cells}  {overhead:>+12.1%}  {eff:>13.2f}")

@@ -52,7 +52,7 @@ def main() -> None:
     try:
         for _ in range(args.repeats):
             replay = iter(rollouts)
-            w.sim.release = lambda params: next(replay)
+            w.sim.release = lambda params, replay=replay: next(replay)
             t = time.process_time()
             results = chunks.simulate_chunk(task)
             measured = time.process_time() - t
@@ -74,7 +74,8 @@ def main() -> None:
     for k, v in best.items():
         print(f"  {k:<30} {v / n * 1e6:6.0f} µs per release ({v / physics:.3f} of the physics)")
     total = sum(best.values())
-    print(f"  {'all':<30} {total / n * 1e6:6.0f} µs per release ({total / physics:.3f} of the physics)")
+    print(f"  {'all':<30} {total / n * 1e6:6.0f} µs per release "
+          f"({total / physics:.3f} of the physics)")
 
 
 if __name__ == "__main__":

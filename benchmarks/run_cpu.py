@@ -75,7 +75,8 @@ def main() -> None:
             print(f"pair {i} {side:6s} cpu {c:7.2f} s  wall {w:7.2f} s  exit {rc}", flush=True)
         ratios.append(cpu["after"] / cpu["before"])
         print(f"pair {i} ratio {ratios[-1]:.3f}", flush=True)
-    print(f"ratios {', '.join(f'{r:.3f}' for r in ratios)}; median {statistics.median(ratios):.3f}; "
+    print(f"ratios {', '.join(f'{r:.3f}' for r in ratios)}; "
+          f"median {statistics.median(ratios):.3f}; "
           f"ratio of totals {totals['after'] / totals['before']:.3f}")
 
 
