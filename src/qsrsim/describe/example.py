@@ -15,7 +15,7 @@ from qsrsim.core.params import ASPECTS
 from qsrsim.describe import schema
 from qsrsim.describe.vocabulary import DESCRIPTION_FILES
 from qsrsim.world.measure import SceneModel, measure
-from qsrsim.world.rollout import Rollout
+from qsrsim.world.release_record import Rollout
 from qsrsim.world.scene import Scene
 from qsrsim.world.sim import Simulator, keep_spare
 from qsrsim.world.surfaces import GeometryError

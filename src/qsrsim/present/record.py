@@ -47,7 +47,7 @@ from qsrsim.world.markers import FACES
 from qsrsim.world.measure import SceneModel
 from qsrsim.world.meshes import shape_mesh
 from qsrsim.world.model import Body, Scene
-from qsrsim.world.rollout import Rollout
+from qsrsim.world.release_record import Rollout
 
 APPLICATION_ID = "qsrsim"
 #: timelines of the pose frames

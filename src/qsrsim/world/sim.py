@@ -6,7 +6,7 @@ the ground plane, object2 (static), the clutter of the model update when
 asked for, and object1.  :meth:`Simulator.release` resets object1 to a
 12-parameter state, steps at a fixed time step until object1 has settled
 or the time budget is spent, and returns the initial and final states as a
-:class:`qsrsim.world.rollout.Rollout`.  The same state gives the same
+:class:`qsrsim.world.release_record.Rollout`.  The same state gives the same
 result whatever was simulated before (checked by the tests).  A built
 world can be handed on to the next job of the same scene (the spare world).
 """
@@ -24,7 +24,7 @@ from qsrsim.world._pybullet import pb
 from qsrsim.world.bullet_bodies import BodyBuilder, matrix_to_quat
 from qsrsim.world.measure import BodyState
 from qsrsim.world.model import FACTORS, Scene
-from qsrsim.world.rollout import Rollout
+from qsrsim.world.release_record import Rollout
 from qsrsim.world.rotations import euler_to_matrix, euler_to_quat, quat_to_matrix
 
 __all__ = ["ESCAPE_DISTANCE", "PENETRATION", "Rollout", "Simulator", "close_spare",
