@@ -172,6 +172,7 @@ def test_bad_numbers_exit_2(args, expect, capsys):
     assert expect in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_test_set_larger_than_the_budget_allows(tmp_path):
     r = run_cli("evaluate", DIE, "--test", 2000, "--test-budget", 2000, "--sizes", 50,
                 "--seeds", 1, "--jobs", 2, "--out", tmp_path / "e", "--no-progress")

@@ -131,6 +131,7 @@ def two_run(tmp_path_factory):
     return out, proc
 
 
+@pytest.mark.slow
 def test_two_objects_end_to_end(two_run):
     """Learning per world, replanning, verification and the exit status: the
     order tried first (ball, brick) stops at the brick in the world the ball
@@ -162,6 +163,7 @@ def test_two_objects_end_to_end(two_run):
     assert "## Orders tried" in (out / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_a_second_run_reuses_every_pair_and_plans_the_same(two_run):
     out, proc = two_run
     again = run_cli("plan", TWO, "--out", out, *SMALL, timeout=600)
@@ -172,6 +174,7 @@ def test_a_second_run_reuses_every_pair_and_plans_the_same(two_run):
     assert orders(again.stdout) == orders(proc.stdout)
 
 
+@pytest.mark.slow
 def test_plain_clingo_allows_in_the_empty_world_and_refuses_later(two_run, tmp_path):
     """kb.lp with logic/allowed.lp, nothing else: the brick's chosen release is
     allowed in the world it was learnt in (the empty bin) and refused, the
@@ -196,6 +199,7 @@ def test_plain_clingo_allows_in_the_empty_world_and_refuses_later(two_run, tmp_p
     assert allowed == {f"w_{brick['world']}"}
 
 
+@pytest.mark.slow
 def test_recording_holds_the_whole_plan_on_one_timeline(two_run):
     """plan.rrd, read back with rerun's reader: the task's world as entity
     paths world/<object>/..., every object's poses on the one sim_time

@@ -44,6 +44,7 @@ def test_fresh_releases_measured_and_reported(die_run):
     assert stdout.strip().splitlines()[-1].startswith("check passed")
 
 
+@pytest.mark.slow
 def test_failed_check_exits_3_and_says_so(die_run, tmp_path):
     import shutil
     out, _ = die_run
@@ -139,6 +140,7 @@ def test_run_points_to_the_report_and_the_report_defines_its_terms(die_run):
 
 
 # ------------------------------------------------------------ qsrsim certify
+@pytest.mark.slow
 def test_certify_round_trip_and_refusals(die_run, tmp_path, cli):
     """qsrsim certify on the run's region: plain clingo, qsrsim allowed and
     the Python model agree on the new results; a dataset drawn for other

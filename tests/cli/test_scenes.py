@@ -80,6 +80,7 @@ def read_description(path):
     return states["init"], states["goal"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(EXPECTED))
 def test_run_describes_labels_and_writes_everything(runs, name):
     out, stdout = runs[name]

@@ -103,6 +103,7 @@ def test_past_the_caps_the_hull_is_used_with_one_warning(tmp_path):
     assert not sc.object1.shapes[0].concave and not sc.object1.shapes[0].parts
 
 
+@pytest.mark.slow
 def test_concave_true_past_the_caps_is_exit_2_naming_mesh_and_cap(tmp_path):
     torus().export(tmp_path / "torus.obj")
     path = tmp_path / "s.toml"

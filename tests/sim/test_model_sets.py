@@ -9,7 +9,8 @@ and 2 GB, exit 0, or exit 2 with one line for a listed reason; no line of
 a third-party parser reaches the output.
 
 The CI subset is every SUBSET_STEP-th model of the list (20 models, 58 s
-measured).  The full sweep (139 models, about 6 minutes; at most 10 % exit
+measured); it is marked slow, so CI's whole suite runs it and the fast
+subset does not.  The full sweep (139 models, about 6 minutes; at most 10 % exit
 2) is a benchmark: ``python benchmarks/model_sets.py`` writes
 docs/model-sets.md.
 """
@@ -37,6 +38,7 @@ def all_models():
     return found
 
 
+@pytest.mark.slow
 def test_ci_subset_of_pybullet_data(all_models, tmp_path):
     subset = all_models[::SUBSET_STEP][:SUBSET_MAX]
     outcomes, bad = ms.sweep(subset, tmp_path)
