@@ -57,6 +57,84 @@ def _rows(files):
     return sum(pq.read_table(f).num_rows for f in files)
 
 
+def _assert_the_datasets(out, n):
+    """Each pair's datasets: numbered from 0, of their sizes (the fresh
+    and certification ones may be topped up), and a report."""
+    for pair in PAIRS:
+        # round 2 and the certification releases (n = 600: budget 1200, a
+        # sixth for round 2, the rest certifies), drawn pair by pair
+        for name, size in (("dataset", n), ("explore", 200), ("certify", 400),
+                           ("fresh", DEFAULT_FRESH)):
+            if name == "explore" and not (out / pair / "explore.parquet").exists():
+                continue                      # no box could be safe: no round 2
+            ids = pq.read_table(out / pair / f"{name}.parquet").column("instance").to_pylist()
+            assert ids == list(range(len(ids))) and len(ids) >= size
+            assert (len(ids) == size) or name in ("fresh", "certify")   # topped up
+        assert (out / pair / "report.md").exists()
+
+
+def _assert_the_precision_columns(out, md, failed):
+    """The precision columns of ``md`` (campaign.md) are each pair's fresh
+    figures, recomputed from fresh.parquet."""
+    for pair in PAIRS:
+        row = next(line for line in md.splitlines() if line.startswith(f"| [{pair}]"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        res = read_results(out / pair / "nbins.json")
+        test = load_training(out / pair / "fresh.parquet")
+        got = safety.measure(res, np.rint(test.X * res.unit_scale), test.y)["rules"]
+        for cell, rule in ((cells[5], "safe_box"), (cells[7], "paper")):
+            f = got[rule]
+            if f["allowed"] == 0:
+                assert cell == "none allowed"
+                continue
+            lo, hi = wilson_interval(f["allowed_desired"], f["allowed"])
+            assert cell == (f"{f['allowed_desired'] / f['allowed']:.3f} "
+                            f"({f['allowed_desired']}/{f['allowed']}) [{lo:.3f}, {hi:.3f}]")
+        f = got["safe_box"]
+        assert cells[6] == f"{f['allowed_desired'] / f['desired']:.3f} " \
+                           f"({f['allowed_desired']}/{f['desired']})"
+        assert cells[8] == f"{len(test.y)} ({int((test.y == 1).sum())} desired)"
+        assert cells[9] == ("passed" if pair not in failed else "FAILED: " + "; ".join(
+            json.loads((out / pair / "pair.json").read_text())["problems"]))
+        assert res.safety["rules"]["paper"] == got["paper"]
+
+
+def _assert_kb_answers_every_pair(out, tmp_path, md):
+    """kb.lp answers allowed/3 for the sVal of every pair in one plain
+    clingo call, and the PDDL problem lists what the default allows."""
+    cands = []
+    for pair in PAIRS:
+        res = read_results(out / pair / "nbins.json")
+        cands += [f"release_state({res.action},{res.object1},{res.object2},{p},{v})."
+                  for p, v in zip(res.parameters, res.int_sval())]
+    (tmp_path / "cand.lp").write_text("\n".join(cands) + "\n")
+    # the paper's mode: with 600 releases the safe default may allow nothing
+    # for a pair (issue 12), while sVal always satisfies Conditions 1 and 2
+    q = subprocess.run([sys.executable, "-m", "clingo", str(ROOT / "logic" / "allowed.lp"),
+                        str(out / "kb.lp"), str(tmp_path / "cand.lp"),
+                        "-c", "allowed_mode=paper"],
+                       capture_output=True, text=True)
+    allowed = set(re.findall(r"\ballowed\((\w+),(\w+),(\w+)\)", q.stdout))
+    assert allowed == {("release", "die", "table"), ("release", "carton", "table"),
+                       ("release", "ball", "basket")}, q.stdout
+    domain = pddl.parse_domain(out / "domain.pddl")
+    release = next(a for a in domain.actions if a.name == "release")
+    assert "allowed" in str(release.precondition)
+    problem = pddl.parse_problem(out / "problem.pddl")
+    facts = {str(f) for f in problem.init}
+    # the problem lists (allowed o1 o2) exactly for the pairs whose sVal the
+    # default allowed/3 allows, as plain clingo answers it from kb.lp (with
+    # 600 releases the default may allow no pair's sVal)
+    d = subprocess.run([sys.executable, "-m", "clingo", str(ROOT / "logic" / "allowed.lp"),
+                        str(out / "kb.lp"), str(tmp_path / "cand.lp")],
+                       capture_output=True, text=True)
+    assert "SATISFIABLE" in d.stdout, d.stderr
+    by_default = {f"(allowed {o1} {o2})"
+                  for _, o1, o2 in re.findall(r"\ballowed\((\w+),(\w+),(\w+)\)", d.stdout)}
+    assert {f for f in facts if f.startswith("(allowed ")} == by_default
+    assert all(f"[{pair}]" in md for pair in PAIRS)
+
+
 @pytest.mark.slow
 def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
     n = 600
@@ -94,75 +172,14 @@ def test_campaign_resumes_and_kb_answers_every_pair(tmp_path):
             and f"({left['dataset']} round-1 exploration, {left['fresh']} fresh; "
                 "the later rounds follow pair by pair)" in r.stdout), r.stdout
     assert "3 pair(s), 3 run now" in r.stdout
-    for pair in PAIRS:
-        # round 2 and the certification releases (n = 600: budget 1200, a
-        # sixth for round 2, the rest certifies), drawn pair by pair
-        for name, size in (("dataset", n), ("explore", 200), ("certify", 400),
-                           ("fresh", DEFAULT_FRESH)):
-            if name == "explore" and not (out / pair / "explore.parquet").exists():
-                continue                      # no box could be safe: no round 2
-            ids = pq.read_table(out / pair / f"{name}.parquet").column("instance").to_pylist()
-            assert ids == list(range(len(ids))) and len(ids) >= size
-            assert (len(ids) == size) or name in ("fresh", "certify")   # topped up
-        assert (out / pair / "report.md").exists()
+    _assert_the_datasets(out, n)
 
     # the precision columns are each pair's fresh figures: recomputed here from
     # fresh.parquet through allowed.lp (ASP), they match campaign.md
     md = (out / "campaign.md").read_text()
-    for pair in PAIRS:
-        row = next(line for line in md.splitlines() if line.startswith(f"| [{pair}]"))
-        cells = [c.strip() for c in row.strip("|").split("|")]
-        res = read_results(out / pair / "nbins.json")
-        test = load_training(out / pair / "fresh.parquet")
-        got = safety.measure(res, np.rint(test.X * res.unit_scale), test.y)["rules"]
-        for cell, rule in ((cells[5], "safe_box"), (cells[7], "paper")):
-            f = got[rule]
-            if f["allowed"] == 0:
-                assert cell == "none allowed"
-                continue
-            lo, hi = wilson_interval(f["allowed_desired"], f["allowed"])
-            assert cell == (f"{f['allowed_desired'] / f['allowed']:.3f} "
-                            f"({f['allowed_desired']}/{f['allowed']}) [{lo:.3f}, {hi:.3f}]")
-        f = got["safe_box"]
-        assert cells[6] == f"{f['allowed_desired'] / f['desired']:.3f} " \
-                           f"({f['allowed_desired']}/{f['desired']})"
-        assert cells[8] == f"{len(test.y)} ({int((test.y == 1).sum())} desired)"
-        assert cells[9] == ("passed" if pair not in failed else "FAILED: " + "; ".join(
-            json.loads((out / pair / "pair.json").read_text())["problems"]))
-        assert res.safety["rules"]["paper"] == got["paper"]
+    _assert_the_precision_columns(out, md, failed)
 
-    # kb.lp: one plain clingo call answers allowed/3 for the sVal of every pair
-    cands = []
-    for pair in PAIRS:
-        res = read_results(out / pair / "nbins.json")
-        cands += [f"release_state({res.action},{res.object1},{res.object2},{p},{v})."
-                  for p, v in zip(res.parameters, res.int_sval())]
-    (tmp_path / "cand.lp").write_text("\n".join(cands) + "\n")
-    # the paper's mode: with 600 releases the safe default may allow nothing
-    # for a pair (issue 12), while sVal always satisfies Conditions 1 and 2
-    q = subprocess.run([sys.executable, "-m", "clingo", str(ROOT / "logic" / "allowed.lp"),
-                        str(out / "kb.lp"), str(tmp_path / "cand.lp"),
-                        "-c", "allowed_mode=paper"],
-                       capture_output=True, text=True)
-    allowed = set(re.findall(r"\ballowed\((\w+),(\w+),(\w+)\)", q.stdout))
-    assert allowed == {("release", "die", "table"), ("release", "carton", "table"),
-                       ("release", "ball", "basket")}, q.stdout
-    domain = pddl.parse_domain(out / "domain.pddl")
-    release = next(a for a in domain.actions if a.name == "release")
-    assert "allowed" in str(release.precondition)
-    problem = pddl.parse_problem(out / "problem.pddl")
-    facts = {str(f) for f in problem.init}
-    # the problem lists (allowed o1 o2) exactly for the pairs whose sVal the
-    # default allowed/3 allows, as plain clingo answers it from kb.lp (with
-    # 600 releases the default may allow no pair's sVal)
-    d = subprocess.run([sys.executable, "-m", "clingo", str(ROOT / "logic" / "allowed.lp"),
-                        str(out / "kb.lp"), str(tmp_path / "cand.lp")],
-                       capture_output=True, text=True)
-    assert "SATISFIABLE" in d.stdout, d.stderr
-    by_default = {f"(allowed {o1} {o2})"
-                  for _, o1, o2 in re.findall(r"\ballowed\((\w+),(\w+),(\w+)\)", d.stdout)}
-    assert {f for f in facts if f.startswith("(allowed ")} == by_default
-    assert all(f"[{pair}]" in md for pair in PAIRS)
+    _assert_kb_answers_every_pair(out, tmp_path, md)
 
     # a third run: every pair is finished, nothing is touched
     stamps = {f: f.stat().st_mtime_ns for pair in PAIRS
