@@ -267,8 +267,8 @@ class LocalExecutor(Executor):
             # while the workers are forked, a Ctrl-C is held, not raised: a
             # child forked before its initializer ran only notes it (no
             # traceback from a half-started worker), and the parent acts on
-            # it once its own handler is back (ignoring it instead, as
-            # before issue 24, lost a Ctrl-C that landed in this window)
+            # it once its own handler is back (ignoring it instead would
+            # lose a Ctrl-C that landed in this window)
             held = _HeldInterrupt()
             previous = signal.signal(signal.SIGINT, held)
             try:

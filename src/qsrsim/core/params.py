@@ -48,7 +48,7 @@ BIN_MUL = 1.8
 AUG_BIN = 4
 """The paper's default augBin of N-Bins."""
 
-#: ``qsrsim plan`` (issue 23): simulations per pair and world (explore and
+#: ``qsrsim plan``: simulations per pair and world (explore and
 #: certify, as ``qsrsim run --budget``) and the least share of the noisy
 #: executions of a plan that must reach the goal (49 of 50 meet it)
 PLAN_BUDGET = 6000

@@ -122,7 +122,7 @@ def check_in_simulation(scene, d, result, limits: Limits,
     s3 = derived_seed(scene.name, CONDITION3_SALT)
     v, _ = validate(scene, d, result, s2)
     u = result.unit_scale
-    # drawn as the training starts are (issue 11: inside the support's
+    # drawn as the training starts are (inside the support's
     # outline, the height at the lowest point of each orientation)
     states_int = np.rint(limits.sample(n_random, s3) * u).astype(int)
     conditions = conditions_batch(result, [dict(zip(result.parameters, map(int, row)))

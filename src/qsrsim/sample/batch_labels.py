@@ -29,7 +29,7 @@ class Simulated:
     """One release simulated in a worker.
 
     facts : measurement facts of the final state (and the start) as ASP
-        text, or None; for a plan step (issue 23) the ``kept_holds/4``
+        text, or None; for a plan step the ``kept_holds/4``
         facts of the objects earlier releases left
     compact : the compact measurements (``schema.measured_values``) of the
         final state and of the start, ``(final, initial)``, or None; the

@@ -124,7 +124,7 @@ def simulate_chunk(task: ChunkTask) -> list[Simulated]:
         measure_table(w.model, [r.initial for r in rollouts if r.ok]),
         lambda j: schema.term_initial(ok[j])))
     # the objects earlier releases of a plan left: described in ASP, their
-    # holds handed to the labelling grounding (issue 23)
+    # holds handed to the labelling grounding
     kept = kept_facts(w.scene, rollouts, task.start) if w.scene.placed else {}
     return [Simulated(task.start + k, r.reason, r.steps, r.settled,
                       facts=kept.get(task.start + k) or None,

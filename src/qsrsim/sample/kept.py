@@ -1,4 +1,4 @@
-"""What became of the objects earlier releases left (plans, issue 23).
+"""What became of the objects earlier releases left (plans).
 
 A scene of a plan step holds ``placed`` objects (:class:`qsrsim.world.
 scene.Placed`): dynamic bodies at rest where the earlier releases of the

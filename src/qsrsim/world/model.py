@@ -152,7 +152,7 @@ class Uncertainty:
 
 @dataclass(frozen=True)
 class Placed:
-    """An object an earlier release of a plan left in the world (issue 23).
+    """An object an earlier release of a plan left in the world.
 
     It is a dynamic body at rest at ``position`` (m) and ``orientation``
     (quaternion x, y, z, w) whenever object1 is released.  ``model`` (a
@@ -195,7 +195,7 @@ class Scene:
 
     #: go on with an example that did not go right (``--accept-unsettled``)
     accept_unsettled: bool = False
-    #: objects earlier releases of a plan left (dynamic, at rest; issue 23);
+    #: objects earlier releases of a plan left (dynamic, at rest);
     #: like clutter, only the updated model (sampling) holds them
     placed: tuple[Placed, ...] = ()
 

@@ -1,5 +1,5 @@
 """One pybullet world holding a whole task: every surface, the clutter and
-every object to place (issue 23).
+every object to place.
 
 A plan is executed in it from the start: every object waits parked (its
 collisions off) until its release; then it is put at its release state

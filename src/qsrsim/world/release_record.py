@@ -30,7 +30,7 @@ class Rollout:
     reason: str = ""
     trajectory: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
     end_penetration: float = 0.0
-    #: the final states of the scene's ``placed`` objects (issue 23), in order
+    #: the final states of the scene's ``placed`` objects, in order
     others: tuple = ()
 
     @property

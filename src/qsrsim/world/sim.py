@@ -247,7 +247,7 @@ class Simulator(BodyBuilder):
         return Rollout(initial, final, steps, settled, reason, traj,
                        others=self.placed_states())
 
-    # -- placed objects (issue 23) -------------------------------------
+    # -- placed objects -------------------------------------
     def _reset_placed(self) -> None:
         """Put every placed object back at its rest pose, at rest."""
         c = self.client

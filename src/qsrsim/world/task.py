@@ -1,4 +1,4 @@
-"""Task files (``scenes/tasks/*.toml``): several releases towards one goal (issue 23).
+"""Task files (``scenes/tasks/*.toml``): several releases towards one goal.
 
 A task is a world (surfaces, which are supports or containers, and
 clutter), the objects to place, each with its model, its target and an
