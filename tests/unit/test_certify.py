@@ -400,6 +400,7 @@ def guarantee_runs():
     return out[:GUARANTEE_SEEDS], out[GUARANTEE_SEEDS:]
 
 
+@pytest.mark.slow           # a study of 220 runs (about 35 s): the whole suite runs it
 def test_certified_precision_holds_in_at_least_95_percent_of_runs(guarantee_runs):
     right, _ = guarantee_runs
     below = sum(1 for prec, _ in right if prec is not None and prec < TARGET)
@@ -408,12 +409,14 @@ def test_certified_precision_holds_in_at_least_95_percent_of_runs(guarantee_runs
     assert below <= 16, below
 
 
+@pytest.mark.slow           # a study of 220 runs (about 35 s): the whole suite runs it
 def test_certified_regions_are_useful(guarantee_runs):
     right, _ = guarantee_runs
     useful = sum(1 for _, cov in right if cov >= 0.5)
     assert useful >= 0.8 * GUARANTEE_SEEDS, useful
 
 
+@pytest.mark.slow           # a study of 220 runs (about 35 s): the whole suite runs it
 def test_certifying_on_the_exploration_data_breaks_the_guarantee(guarantee_runs):
     _, wrong = guarantee_runs
     below = sum(1 for prec, _ in wrong if prec is not None and prec < TARGET)
