@@ -213,7 +213,13 @@ def fit_and_write(world: World, lp):
     return result, lp, other
 
 
-@pytest.fixture(scope="module", params=sorted(WORLDS))
+#: the clutter world's fit takes about 30 s: its tests run in the whole suite only
+SLOW_WORLDS = {"clear"}
+
+
+@pytest.fixture(scope="module", params=[
+    pytest.param(name, marks=pytest.mark.slow) if name in SLOW_WORLDS else name
+    for name in sorted(WORLDS)])
 def results(request, tmp_path_factory):
     """(world name, result, lp, the other model) of each world, fitted once."""
     name = request.param
@@ -222,7 +228,8 @@ def results(request, tmp_path_factory):
 
 def one_world(name):
     """Run a test on the results of world ``name`` only."""
-    return pytest.mark.parametrize("results", [name], indirect=True)
+    param = pytest.param(name, marks=pytest.mark.slow) if name in SLOW_WORLDS else name
+    return pytest.mark.parametrize("results", [param], indirect=True)
 
 
 # ------------------------------------------------------- every world alike
