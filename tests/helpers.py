@@ -1,6 +1,7 @@
 """Plain helpers that tests in every folder share: the repository's paths,
 the command line in a child process, process groups, the die world of the
-ASP tests, a scene model of one body, and rerun recordings read back.
+ASP tests, a scene model of one body, a scene and a task with an input of
+every kind (:func:`keyed_world`), and rerun recordings read back.
 
 ``[tool.pytest.ini_options] pythonpath`` puts tests/ on ``sys.path``, so a
 test in any subfolder writes ``from helpers import run_cli``.  Fixtures and
@@ -168,6 +169,117 @@ def model_for(body=CUBE, table=None):
     sc = Scene(path=None, name="t", action="release", object1=body, object2=table,
                clutter=(), example=Example((0.0,) * 12), physics=Physics())
     return SceneModel.from_scene(sc)
+
+
+# ------------------------------------- a scene and a task of every input kind
+def box_obj(sx: float, sy: float, sz: float) -> str:
+    """An OBJ box of extents sx, sy, sz about the origin, faces outwards."""
+    vs = [(x * sx / 2, y * sy / 2, z * sz / 2) for x in (-1, 1) for y in (-1, 1)
+          for z in (-1, 1)]
+    faces = [(1, 2, 4), (1, 4, 3), (5, 8, 6), (5, 7, 8), (1, 5, 6), (1, 6, 2),
+             (3, 8, 7), (3, 4, 8), (1, 3, 7), (1, 7, 5), (2, 8, 4), (2, 6, 8)]
+    return ("".join(f"v {x:g} {y:g} {z:g}\n" for x, y, z in vs)
+            + "".join(f"f {a} {b} {c}\n" for a, b, c in faces))
+
+
+KEYED_SCENE = """name = "keyed"
+logic = ["mine.lp"]
+
+[consts]
+my_tol = 3
+
+[object1]
+name = "cube"
+mass = 0.05
+friction = 0.6
+shapes = [ { type = "urdf", file = "cube.urdf" } ]
+
+[object2]
+name = "slab"
+shapes = [ { type = "mesh", file = "slab.obj", offset = [0.0, 0.0, 0.73] } ]
+
+[example]
+z = 0.8
+"""
+KEYED_TASK = """name = "tiny"
+goal = ["on(cube,table)", "on(die,table)"]
+k = 1
+
+[[surface]]
+name = "table"
+shapes = [ { type = "box", size = [1.0, 0.6, 0.04], offset = [0.0, 0.0, 0.73] } ]
+
+[[object]]
+name = "cube"
+target = "table"
+mass = 0.05
+shapes = [ { type = "urdf", file = "cube.urdf" } ]
+[object.example]
+x = -0.2
+z = 0.8
+
+[[object]]
+name = "die"
+target = "table"
+mass = 0.02
+shapes = [ { type = "box", size = [0.04, 0.04, 0.04] } ]
+[object.example]
+x = 0.2
+z = 0.8
+"""
+KEYED_URDF = """<?xml version="1.0"?>
+<robot name="cube">
+  <link name="base">
+    <collision>
+      <origin xyz="0 0 0"/>
+      <geometry><mesh filename="cube.obj"/></geometry>
+    </collision>
+  </link>
+</robot>
+"""
+#: one edit of each kind of input: kind -> (file, text before, text after);
+#: the scene reads all but the task file, the task the task file, the URDF
+#: and the mesh under it
+KEYED_EDITS = {
+    "scene file": ("keyed.toml", "friction = 0.6", "friction = 0.5"),
+    "task file": ("tiny.toml", "mass = 0.02", "mass = 0.03"),
+    "URDF": ("cube.urdf", '<origin xyz="0 0 0"/>', '<origin xyz="0 0 0.001"/>'),
+    "mesh under the URDF": ("cube.obj", "0.02", "0.0205"),
+    "mesh": ("slab.obj", "0.3", "0.31"),
+    "logic file": ("mine.lp", "my_tol_is(my_tol).", "my_tol_is(my_tol).  % edited"),
+    "const": ("keyed.toml", "my_tol = 3", "my_tol = 4"),
+}
+SCENE_INPUTS = ("scene file", "URDF", "mesh under the URDF", "mesh", "logic file", "const")
+TASK_INPUTS = ("task file", "URDF", "mesh under the URDF")
+
+
+def keyed_world(folder: Path) -> tuple[Path, Path]:
+    """Write ``keyed.toml`` (a scene) and ``tiny.toml`` (a task of two
+    objects) into ``folder`` with every kind of input of
+    :data:`KEYED_EDITS`: a URDF naming a mesh, a mesh, a logic file and
+    a const; returns (scene, task)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "cube.obj").write_text(box_obj(0.04, 0.04, 0.04))
+    (folder / "slab.obj").write_text(box_obj(1.0, 0.6, 0.04))
+    (folder / "cube.urdf").write_text(KEYED_URDF)
+    (folder / "mine.lp").write_text("#const my_tol = 3.\nmy_tol_is(my_tol).\n")
+    (folder / "keyed.toml").write_text(KEYED_SCENE)
+    (folder / "tiny.toml").write_text(KEYED_TASK)
+    return folder / "keyed.toml", folder / "tiny.toml"
+
+
+@contextmanager
+def edited(folder: Path, kind: str):
+    """The input of ``kind`` (:data:`KEYED_EDITS`) edited, then put back."""
+    name, old, new = KEYED_EDITS[kind]
+    path = folder / name
+    before = path.read_text()
+    assert old in before, (kind, name)
+    path.write_text(before.replace(old, new))
+    try:
+        yield path
+    finally:
+        path.write_text(before)
 
 
 # ------------------------------------------ the die world of the ASP tests

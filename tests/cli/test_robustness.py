@@ -184,8 +184,11 @@ def test_robustness_bad_input_exits_2(fitted_uncertain, cli, tmp_path):
     assert r.returncode == 2 and "results are for release(die, table)" in r.stderr
     fresh = tmp_path / "fresh.lp"
     fresh.write_text((d / "die.lp").read_text())
+    # results as written before the robust pick (and before results had a
+    # content hash: a hashed pair edited by hand would be refused)
     (tmp_path / "fresh.json").write_text(json.dumps(
-        {k: v for k, v in json.loads((d / "die.json").read_text()).items() if k != "robust"}))
+        {k: v for k, v in json.loads((d / "die.json").read_text()).items()
+         if k not in ("robust", "qsrsim_sha256")}))
     r = cli("robustness", fresh, scene, "--state", "robust_sval")
     assert r.returncode == 2 and "--pick" in r.stderr
 

@@ -12,6 +12,7 @@ import pytest
 import trimesh
 from helpers import run_cli
 
+from qsrsim.core.errors import CacheWarning
 from qsrsim.world import decompose
 from qsrsim.world.mass import GeometryWarning
 from qsrsim.world.mesh_pieces import union_mass_properties
@@ -71,6 +72,31 @@ def test_child_under_small_caps_decomposes_a_small_concave_mesh(tmp_path, monkey
     assert len(list((tmp_path / "coacd").glob("*.npz"))) == 1
     again = decompose.convex_parts(m.vertices, m.faces, decompose.Caps(64, 0.001))
     assert all(np.array_equal(a, b) for a, b in zip(parts, again))
+
+
+def test_a_damaged_cache_entry_is_decomposed_again_with_one_warning(tmp_path, monkeypatch):
+    monkeypatch.setenv("QSRSIM_CACHE", str(tmp_path))
+    m = u_solid()
+    parts = decompose.convex_parts(m.vertices, m.faces, SMALL)
+    entry, = (tmp_path / "coacd").glob("*.npz")
+    good = entry.read_bytes()
+    damaged = {"truncated": good[:len(good) // 2], "not npz": b"junk",
+               "no part": decompose._pack({"n": np.array(0)}),
+               "not finite": decompose._pack({"n": np.array(1),
+                                              "p0": np.full((4, 3), np.nan)}),
+               "not 3-D": decompose._pack({"n": np.array(1), "p0": np.zeros((4, 2))})}
+    for what, data in damaged.items():
+        entry.write_bytes(data)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            again = decompose.convex_parts(m.vertices, m.faces, SMALL)
+        said = [str(w.message) for w in caught if issubclass(w.category, CacheWarning)]
+        assert len(said) == 1 and str(entry) in said[0], (what, said)
+        assert "damaged" in said[0] and "decomposes the mesh again" in said[0]
+        assert len(again) == len(parts), what
+        # the entry was replaced by a whole one: read back without a child
+        back = decompose.convex_parts(m.vertices, m.faces, decompose.Caps(64, 0.001))
+        assert all(np.array_equal(a, b) for a, b in zip(again, back)), what
 
 
 def test_child_past_its_caps_fails_within_them(tmp_path, monkeypatch):

@@ -25,7 +25,7 @@ from pathlib import Path
 from qsrsim.core.errors import InputError
 from qsrsim.core.params import PARAMETERS
 from qsrsim.learn.asp_numbers import asp_term
-from qsrsim.learn.result_files import read_results, twin_paths, write_atomic
+from qsrsim.learn.result_files import read_results, sealed_json, twin_paths, write_atomic
 
 BEGIN = "% --- robust sVal (qsrsim robustness --pick) ---"
 END = "% --- end of robust sVal ---"
@@ -74,7 +74,8 @@ def _strip(text: str) -> str:
 def add_robust(path, robust: dict) -> None:
     """Add (or replace) the robust sVal in ``RESULTS.lp`` and its JSON twin.
 
-    Both files are replaced only once both are written.
+    Both files are replaced only once both are written; the JSON twin's
+    content hash is that of the new pair.
     """
     result = read_results(path)
     lp, js = twin_paths(path)
@@ -87,8 +88,8 @@ def add_robust(path, robust: dict) -> None:
     lp_text = _strip(lp_text)
     if not lp_text.endswith("\n"):
         lp_text += "\n"
-    write_atomic([(lp, lp_text + robust_facts(result, robust)),
-                   (js, json.dumps(doc, indent=1) + "\n")])
+    lp_text += robust_facts(result, robust)
+    write_atomic([(lp, lp_text), (js, sealed_json(lp_text, doc))])
 
 
 def read_robust(path) -> dict | None:

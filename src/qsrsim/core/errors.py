@@ -1,6 +1,9 @@
-"""Errors that the command line turns into exit status 2."""
+"""Errors that the command line turns into exit status 2, and the warning of
+a damaged cache entry."""
 
 from __future__ import annotations
+
+import warnings
 
 
 class InputError(Exception):
@@ -20,3 +23,22 @@ class SceneError(InputError):
         self.problem = problem
         where = f"{self.path}: {key}" if key else self.path
         super().__init__(f"{where}: {problem}")
+
+
+class CacheWarning(UserWarning):
+    """A cache entry or resumable output that is truncated, damaged or of
+    another version: it is computed again, never trusted.  The command
+    line prints it as one ``qsrsim: warning:`` line."""
+
+
+def warn_cache(path, what: str, then: str) -> None:
+    """One :class:`CacheWarning` line, ``PATH: WHAT; THEN`` (e.g. ``damaged
+    (not JSON); the pair is learnt again``).  Issued from this one place, so
+    the same entry found twice in one process is shown once."""
+    warnings.warn(f"{path}: {what}; {then}", CacheWarning, stacklevel=1)
+
+
+def why(exc: BaseException) -> str:
+    """A short reason for a damaged entry: the error's own words, on one line."""
+    text = getattr(exc, "strerror", None) or " ".join(str(exc).split())
+    return (text or exc.__class__.__name__)[:160]

@@ -10,7 +10,8 @@ artefacts of :mod:`qsrsim.pipeline.knowledge` (``kb.lp``, ``domain.pddl``,
 ``problem.pddl``, ``campaign.md``).
 
 A campaign resumes: a pair whose folder holds a finished run of the same
-scene content, n, seed and vocabulary (``pair.json``) is not run again,
+scene content, n, seed, vocabulary and qsrsim version (``pair.json``) is
+not run again (one of another version is run again from the start),
 and every interrupted dataset (training, calibration or fresh) resumes
 chunk by chunk.
 """
@@ -22,8 +23,10 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from qsrsim.core.errors import InputError, warn_cache, why
 from qsrsim.core.util import output_lock, prepare_folder, write_text_atomic
 from qsrsim.describe.example import conjunction
+from qsrsim.learn.result_files import read_results
 from qsrsim.pipeline import safety as safety_mod
 from qsrsim.pipeline.catalog import Catalog, pair_name
 from qsrsim.pipeline.knowledge import write_knowledge
@@ -38,6 +41,7 @@ from qsrsim.pipeline.run import (
 from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.sample.dataset import load_training
 from qsrsim.sample.dataset_run import LabelRun
+from qsrsim.sample.resume import dataset_version
 from qsrsim.sample.sampling import Sampling, run_chunks
 from qsrsim.sample.worker import client_identity
 from qsrsim.world.model import Scene
@@ -85,17 +89,42 @@ def _identity(scene: Scene, n: int, seed: int) -> dict:
 
 
 def _finished(folder: Path, ident: dict) -> PairOutcome | None:
+    """The pair's outcome when ``folder`` holds a finished run of identity
+    ``ident``, else None.  A damaged ``pair.json`` (or results failing their
+    content hash) is run again, with one warning line; one of another
+    qsrsim version is run again from the start (:func:`_old_version`)."""
     marker = folder / "pair.json"
     if not marker.exists() or not (folder / "nbins.lp").exists():
         return None
+    again = "the pair is run again"
     try:
-        data = json.loads(marker.read_text())
+        data = json.loads(marker.read_bytes())
+        if not isinstance(data, dict):
+            raise ValueError("not a JSON table")
         outcome = PairOutcome(**data)
-    except (OSError, ValueError, TypeError):
+        if all(getattr(outcome, k) == v for k, v in ident.items()):
+            read_results(folder / "nbins.lp")       # its content hash checked
+            return outcome
+    except (OSError, ValueError, TypeError, RecursionError, InputError) as exc:
+        warn_cache(marker, f"damaged ({why(exc)})", again)
+    return None
+
+
+def _old_version(folder: Path) -> str | None:
+    """The qsrsim version that ran the pair in ``folder`` (its ``pair.json``,
+    else its dataset) when it is not this one, else None; one warning line
+    then, and all the pair's datasets are labelled again."""
+    try:
+        version = json.loads((folder / "pair.json").read_bytes()).get("version")
+    except (OSError, ValueError, RecursionError, AttributeError):
+        version = None
+    if version is None:
+        version = dataset_version(folder / "dataset.parquet")
+    if version is None or version == client_identity()[0]:
         return None
-    if any(getattr(outcome, k) != v for k, v in ident.items()):
-        return None
-    return outcome
+    warn_cache(folder, f"run by qsrsim {version or 'of an unknown version'}",
+               "the pair is run again from the start")
+    return version
 
 
 def safety_figures(safety: dict | None) -> dict | None:
@@ -133,6 +162,7 @@ class _Pending:
     files: list
     seconds: float        # description and limits
     todo: int = 0         # instances its datasets still needed
+    stale: bool = False   # its files are of another qsrsim version: all labelled anew
 
 
 #: the datasets of one pair: (file, role); sizes and seeds as ``qsrsim run``'s
@@ -178,14 +208,16 @@ def _campaign_locked(catalog, out, executor, record, progress, fresh, log) -> Ca
                 log(f"[{name}] already done ({done.desired} desired, {done.undesired} "
                     "undesired): kept")
                 continue
+            stale = not fresh and _old_version(folder) is not None
             started = time.perf_counter()
             log(f"[{name}] {scene.path}")
             prepare_folder(folder)
             d, limits, files = start_run(scene, folder, log=lambda m: log(f"  {m}"))
-            runs = _open_runs(scene, folder, d, limits, catalog.n, catalog.seed, fresh)
+            runs = _open_runs(scene, folder, d, limits, catalog.n, catalog.seed,
+                              fresh or stale)
             pending.append(_Pending(scene, folder, d, limits, runs, files,
                                     time.perf_counter() - started,
-                                    sum(len(r.todo) for r in runs.values())))
+                                    sum(len(r.todo) for r in runs.values()), stale))
         return _label_and_finish(catalog, out, executor, record, progress, log, t0,
                                  outcomes, pending)
     finally:
@@ -223,7 +255,7 @@ def _label_and_finish(catalog, out, executor, record, progress, log, t0, outcome
                                least=safety_mod.MIN_FRESH, executor=executor,
                                limits=p.limits)
         settings = RunSettings(seed=catalog.seed, record=record,
-                               sampling=Sampling(2, executor=executor,
+                               sampling=Sampling(2, executor=executor, fresh=p.stale,
                                                  log=lambda m: log(f"  {m}")))
         rr = finish_run(scene, d, p.limits, lab, folder, settings, files=p.files,
                         fresh_releases=test)

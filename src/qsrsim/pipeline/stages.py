@@ -20,7 +20,6 @@ holds the usable rows asked for.
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -35,8 +34,8 @@ from qsrsim.learn.certify import Stages, plan_stages
 from qsrsim.pipeline.fitting import touchdown_at_of
 from qsrsim.pipeline.seeds import derived_seed
 from qsrsim.sample.dataset import TrainingData, load_training, read_meta
-from qsrsim.sample.dataset_run import _parts_dir
 from qsrsim.sample.limits import clutter_edges
+from qsrsim.sample.resume import parts_dir, parts_identity
 from qsrsim.sample.sampling import Sampling, label_dataset
 
 __all__ = ["Stages", "plan_stages", "run_seeds", "label_region", "scene_touchdown_at",
@@ -90,9 +89,10 @@ def _drawn_for_other(path: Path, digest: str) -> bool:
     try:
         if path.exists():
             return read_meta(path).get("region") != digest
-        manifest = _parts_dir(path) / "manifest.json"
-        if manifest.exists():
-            return json.loads(manifest.read_text()).get("region") != digest
+        parts = parts_dir(path)
+        if parts.exists():
+            ident = parts_identity(parts)
+            return ident is not None and ident.get("region") != digest
     except (InputError, OSError, ValueError):
         return False        # unreadable: the labelling refuses it with its own message
     return False

@@ -3,10 +3,10 @@
 A :class:`LabelRun` is one dataset being labelled: it draws every state up
 front (the scene's sampler, or a given draw such as one inside a region),
 resumes what an interrupted run finished (its identity in the dataset's
-metadata must be this run's), cuts the rest into chunks
-(:mod:`qsrsim.sample.chunks`) and appends the rows of each finished chunk
-to the dataset's part folder; when all are in, it merges them into the
-dataset.  An interrupted run keeps every finished batch; the same command
+metadata must be this run's, :mod:`qsrsim.sample.resume`), cuts the rest
+into chunks (:mod:`qsrsim.sample.chunks`) and appends the rows of each
+finished chunk to the dataset's part folder; when all are in, it merges
+them into the dataset.  An interrupted run keeps every finished batch; the same command
 resumes it.  Same seed, same rows, whatever the executor and the number of
 workers.  :mod:`qsrsim.sample.sampling` runs the chunks on an executor.
 """
@@ -24,20 +24,23 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from qsrsim import __version__
 from qsrsim.core.errors import InputError
-from qsrsim.core.params import SAMPLER_VERSION, UNIT_SCALE
 from qsrsim.core.util import output_lock, refuse_overwriting_inputs, write_text_atomic
 from qsrsim.describe.example import describe
-from qsrsim.describe.vocabulary import vocabulary_hash
 from qsrsim.sample.chunks import ChunkTask, guided_chunks
 from qsrsim.sample.dataset import read_meta, read_verified, rows_to_table, write_table
 from qsrsim.sample.dataset import schema as dataset_schema
-from qsrsim.sample.limits import Limits, clutter_edges, compute_limits
+from qsrsim.sample.limits import Limits, compute_limits
+from qsrsim.sample.resume import (
+    manifest_identity,
+    parts_dir,
+    read_parts,
+    run_meta,
+    same_run,
+)
 from qsrsim.sample.uncertainty import draw_factors, factor_names
 from qsrsim.sample.worker import SceneRef, scene_ref
 from qsrsim.world.scene import Scene
-from qsrsim.world.touchdown import outline_edges
 
 #: instances per clingo grounding and per part file
 BATCH = 500
@@ -68,11 +71,6 @@ class LabelResult:
     redraws: int = 0
 
 
-def _parts_dir(out: Path) -> Path:
-    """The folder of ``out``'s part files while its run is unfinished."""
-    return out.with_name(out.name + ".parts")
-
-
 def _check_output(out: Path) -> None:
     """InputError for an output that is a folder or lies in one that cannot
     be created or written."""
@@ -87,60 +85,6 @@ def _check_output(out: Path) -> None:
         raise InputError(f"-o {out}: folder {parent} is not writable")
 
 
-def run_meta(scene: Scene, n: int, seed: int, limits: Limits) -> dict:
-    """The metadata of a dataset of ``scene``: its identity (scene, seed,
-    vocabulary, sampler, ...), the limits, and what the safe default's
-    touchdown features and the domain randomisation need."""
-    return {"scene": scene.name, "scene_path": str(scene.path), "scene_hash": scene.digest,
-            "vocabulary_hash": vocabulary_hash(), "seed": seed, "n": n,
-            "version": __version__, "action": scene.action,
-            "object1": scene.object1.name, "object2": scene.object2.name,
-            "label_aspects": list(scene.label_aspects), "limits": limits.as_dict(),
-            "consts": scene.consts, "sampler": SAMPLER_VERSION,
-            **({"touchdown": _touchdown_meta(scene, limits)}
-               if limits.surface_height is not None and scene.physics.gravity < 0 else {}),
-            **({"uncertainty": scene.uncertainty.as_dict()} if scene.uncertainty else {})}
-
-
-def _touchdown_meta(scene: Scene, limits: Limits) -> dict:
-    """What the safe default's touchdown features need: object2's surface
-    height and the gravity, the half-planes of the surface's outline and,
-    with the outline, per clutter body the half-planes of its footprint
-    (key ``clutter``, only when the scene has clutter with footprints).
-
-    The content hash of a dataset covers its values only, so the keys
-    stored here do not change it."""
-    out = {"height": limits.surface_height,
-           "gravity": int(round(abs(scene.physics.gravity) * UNIT_SCALE))}
-    if limits.surface_outline is not None and len(limits.surface_outline) >= 3:
-        out["edges"] = outline_edges(limits.surface_outline).tolist()
-        clutter = clutter_edges(scene) if getattr(scene, "clutter", ()) else []
-        if clutter:
-            out["clutter"] = clutter
-    return out
-
-
-_IDENTITY = ("scene_hash", "region", "sampler", "seed", "vocabulary_hash", "label_aspects",
-             "consts")
-
-
-def _same_run(old: dict, new: dict, where: Path) -> None:
-    """InputError when ``old`` (what ``where`` holds) is not a run of the
-    identity of ``new`` (:data:`_IDENTITY`)."""
-    for key in _IDENTITY:
-        if old.get(key) != new.get(key):
-            what = {"scene_hash": "another scene (or an edited scene file)",
-                    "seed": f"seed {old.get('seed')}", "vocabulary_hash": "another vocabulary",
-                    "label_aspects": f"label aspects {old.get('label_aspects')}",
-                    "consts": f"constants {old.get('consts')}",
-                    "sampler": f"sampler version {old.get('sampler', 1)}",
-                    "region": (f"releases drawn for region {old.get('region')}"
-                               if old.get("region") else "releases drawn over the limits")
-                    }[key]
-            raise InputError(f"{where}: holds a run of {what}; refusing to mix it with "
-                             f"this one (use another output, or --fresh to start over)")
-
-
 def _redraws_of(table: pa.Table) -> int:
     """The redraw count a dataset or part file records in its metadata."""
     md = table.schema.metadata or {}
@@ -148,17 +92,6 @@ def _redraws_of(table: pa.Table) -> int:
         return int(json.loads(md.get(b"qsrsim", b"{}")).get("redraws", 0))
     except (ValueError, TypeError):
         return 0
-
-
-def _read_parts(parts: Path) -> list[pa.Table]:
-    """The verified part files of ``parts``; a damaged one is removed."""
-    tables = []
-    for f in sorted(parts.glob("part-*.parquet")):
-        try:
-            tables.append(read_verified(f))
-        except InputError:
-            f.unlink()  # a part cut short by a kill: redo its instances
-    return tables
 
 
 class LabelRun:
@@ -186,7 +119,7 @@ class LabelRun:
         self.scene, self.seed = scene, seed
         self.out = out = Path(out)
         _check_output(out)
-        refuse_overwriting_inputs([("-o", out), ("-o", _parts_dir(out))],
+        refuse_overwriting_inputs([("-o", out), ("-o", parts_dir(out))],
                                   getattr(scene, "input_files", ()))   # stand-ins have none
         # ``out`` is locked from here until finish() or close(): a second run on
         # the same output stops at once and touches nothing, even with fresh
@@ -210,7 +143,7 @@ class LabelRun:
         self.limits = compute_limits(d) if limits is None else limits
         meta = run_meta(scene, n, seed, self.limits)
         meta.update(extra_meta or {})
-        self.parts = parts = _parts_dir(out)
+        self.parts = parts = parts_dir(out)
         if fresh:
             out.unlink(missing_ok=True)
             shutil.rmtree(parts, ignore_errors=True)
@@ -218,15 +151,16 @@ class LabelRun:
         done_tables: list[pa.Table] = []
         if out.exists():
             old = read_meta(out)
-            _same_run(old, meta, out)
+            same_run(old, meta, out)
             done_tables.append(read_verified(out))
         if parts.exists():
-            manifest = parts / "manifest.json"
             # a part folder with no part holds nothing to mix with (a run that
             # stopped before its first batch): its manifest is replaced
-            if manifest.exists() and any(parts.glob("part-*.parquet")):
-                _same_run(json.loads(manifest.read_text()), meta, parts)
-            done_tables += _read_parts(parts)
+            vouched = manifest_identity(parts) if any(parts.glob("part-*.parquet")) else {}
+            if vouched:
+                same_run(vouched, meta, parts)
+            # no manifest, or a damaged one: each part's own metadata must match
+            done_tables += read_parts(parts, None if vouched else meta)
         parts.mkdir(exist_ok=True)
         write_text_atomic(parts / "manifest.json", json.dumps(meta, sort_keys=True))
 

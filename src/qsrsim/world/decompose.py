@@ -12,9 +12,10 @@ the caller decides between the convex hull and an error.
 
 Results are cached on disk by the mesh's digest (vertices and faces),
 CoACD's version and the settings, written atomically, so a second command
-on the same model does not decompose again.  The parts themselves travel
-inside the scene (``Shape.parts``), so workers (local or Dask) need
-neither CoACD nor the cache folder.
+on the same model does not decompose again; an entry that cannot be read
+back as convex parts is decomposed again and replaced, with one warning.
+The parts themselves travel inside the scene (``Shape.parts``), so
+workers (local or Dask) need neither CoACD nor the cache folder.
 
 Caps: ``DEFAULT_MEMORY_MB`` and ``DEFAULT_TIME_S``, overridden by the
 environment variables ``QSRSIM_DECOMPOSE_MEMORY_MB`` and
@@ -37,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from qsrsim.core.errors import warn_cache, why
 from qsrsim.core.util import atomic_output
 
 #: address-space cap of the CoACD child (MB); CoACD on the small meshes of
@@ -110,9 +112,19 @@ def _pack(arrays: dict) -> bytes:
 
 
 def _unpack_parts(data: bytes) -> tuple:
-    with np.load(io.BytesIO(data)) as z:
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
         n = int(z["n"])
         return tuple(np.asarray(z[f"p{i}"], dtype=float) for i in range(n))
+
+
+def _cached_parts(data: bytes) -> tuple:
+    """The convex parts of a cache entry; ValueError (or numpy's own error)
+    unless they are at least one array of finite 3-D points."""
+    parts = _unpack_parts(data)
+    if not parts or any(p.ndim != 2 or p.shape[0] == 0 or p.shape[1] != 3
+                        or not np.isfinite(p).all() for p in parts):
+        raise ValueError("not a list of convex parts")
+    return parts
 
 
 def _limit_child(memory_mb: float, time_s: float):
@@ -177,9 +189,9 @@ def convex_parts(vertices: np.ndarray, faces: np.ndarray, caps: Caps | None = No
     path = cache_folder() / f"{key}.npz"
     if use_cache and path.is_file():
         try:
-            return _unpack_parts(path.read_bytes())
-        except Exception:   # a damaged entry: decompose again and replace it
-            pass
+            return _cached_parts(path.read_bytes())
+        except Exception as exc:   # a damaged entry: decompose again and replace it
+            warn_cache(path, f"damaged ({why(exc)})", "CoACD decomposes the mesh again")
     parts = run_child(vertices, faces, caps)
     if use_cache:
         try:

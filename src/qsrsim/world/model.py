@@ -98,6 +98,8 @@ class Body:
     color: tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
     #: object1 only: centre of mass and inertia (see :mod:`qsrsim.world.mass`)
     inertial: object = field(default=None, compare=False, hash=False, repr=False)
+    #: the URDF files its shapes came from (resolved), for the input digest
+    models: tuple[Path, ...] = field(default=(), compare=False, hash=False, repr=False)
 
 
 @dataclass(frozen=True)

@@ -147,6 +147,7 @@ def read_body(path: Path, r: TomlReader, dynamic: bool, default_color, caps=None
     container; ``caps`` bound a concave mesh's convex decomposition."""
     name = r.string("name", required=True, ident=True)
     raw_shapes, urdfs = _shapes(path, r, dynamic)
+    models = tuple(u.file for u in urdfs)
     # Bullet multiplies the coefficients of the two bodies in contact, so
     # static bodies default to 1 and object1's values are the effective ones.
     common = dict(
@@ -181,14 +182,14 @@ def read_body(path: Path, r: TomlReader, dynamic: bool, default_color, caps=None
                                            mass_source=mass_source,
                                            keep_urdf_inertia=keep_inertia)
         body = Body(name=name, shapes=shapes, mass=mass, markers=markers,
-                    inertial=inertial, **common)
+                    inertial=inertial, models=models, **common)
     else:
         shapes = tuple(Shape(**d) for d in raw_shapes)
         surface = r.string("surface", "top", choices=("top",))
         kind = r.string("kind", "support", choices=KINDS)
         markers = r.integer("markers", 200, minimum=20)
         body = Body(name=name, shapes=shapes, surface=surface, kind=kind,
-                    markers=markers, **common)
+                    markers=markers, models=models, **common)
     r.finish()
     return body
 
@@ -231,13 +232,14 @@ def clutter_body(path: Path, table: dict, i: int) -> Body:
     body (name, shapes, colour, friction, restitution)."""
     cr = TomlReader(path, table, f"clutter[{i}]")
     cname = cr.string("name", f"clutter{i}", ident=True)
-    shapes = tuple(Shape(**d) for d in _shapes(path, cr)[0])
+    raw_shapes, urdfs = _shapes(path, cr)
+    shapes = tuple(Shape(**d) for d in raw_shapes)
     color = _color(cr, (0.3, 0.45, 0.8, 1.0))
     friction = cr.number("friction", 1.0, nonnegative=True)
     restitution = cr.number("restitution", 1.0, nonnegative=True)
     cr.finish()
     return Body(name=cname, shapes=shapes, color=color, friction=friction,
-                restitution=restitution)
+                restitution=restitution, models=tuple(u.file for u in urdfs))
 
 
 def read_physics(ph: TomlReader | None) -> Physics:

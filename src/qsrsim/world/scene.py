@@ -92,13 +92,11 @@ def load_scene(path: str | Path) -> Scene:
     # a misspelt constant is refused like an unknown key; 32-bit range checked
     check_consts(top, "consts", consts, logic)
 
-    referenced = sorted({s.file for body in (o1, o2, *clutter) for s in body.shapes
-                         if s.file is not None} | _urdf_files(raw, path)) + logic
     return Scene(path=path, name=name, action=action, object1=o1, object2=o2,
                  clutter=tuple(clutter), example=example,
                  physics=physics, operator=op_path, problem=pr_path,
                  label_aspects=tuple(aspects), consts=consts,
-                 logic=tuple(logic), digest=input_digest(data, referenced),
+                 logic=tuple(logic), digest=input_digest(data, (o1, o2, *clutter), logic),
                  uncertainty=uncertainty)
 
 
@@ -148,13 +146,3 @@ def _logic_files(path: Path, top: TomlReader) -> list[Path]:
         logic.append(lp)
     return logic
 
-
-def _urdf_files(raw: dict, path: Path) -> set:
-    """The URDF files a scene names (hashed with the scene, like meshes)."""
-    out = set()
-    tables = [raw.get("object1"), raw.get("object2"), *raw.get("clutter", [])]
-    for t in tables:
-        for s in (t or {}).get("shapes", []) if isinstance(t, dict) else []:
-            if isinstance(s, dict) and s.get("type") == "urdf":
-                out.add((path.parent / s["file"]).resolve())
-    return out

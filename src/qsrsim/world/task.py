@@ -245,11 +245,10 @@ def load_task(path: str | Path, vocabulary: Iterable) -> Task:
     uncertainty = read_uncertainty(ur) if ur is not None else None
     consts = read_consts(top, "consts", strict=False)
     check_consts(top, "consts", consts)
-    files = sorted({s.file for b in (*surfaces, *clutter, *(o.body for o in objects))
-                    for s in b.shapes if s.file is not None})
     return Task(path=path, name=name, action=action, surfaces=tuple(surfaces),
                 clutter=tuple(clutter), objects=tuple(objects), goal=goal, k=k,
-                uncertainty=uncertainty, physics=physics, digest=input_digest(data, files),
+                uncertainty=uncertainty, physics=physics,
+                digest=input_digest(data, (*surfaces, *clutter, *(o.body for o in objects))),
                 consts=dict(consts))
 
 

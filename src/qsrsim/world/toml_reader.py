@@ -4,7 +4,8 @@
 typed access to one of its tables, every problem a
 :class:`~qsrsim.core.errors.SceneError` naming the file, the key and what
 was expected; :func:`input_digest` is the identity of a file and of the
-files it names.  Scene files and task files share all three.
+files it names (:func:`model_files` and its logic files).  Scene files
+and task files share all three.
 """
 
 from __future__ import annotations
@@ -41,16 +42,26 @@ def read_toml(path: Path, what: str) -> tuple[dict, bytes]:
         raise SceneError(path, None, f"invalid TOML: {exc}") from None
 
 
-def input_digest(data: bytes, files: Iterable[Path]) -> str:
-    """The input digest of a scene or task file (sha256, hex).
+def model_files(bodies: Iterable) -> list[Path]:
+    """Every model file of ``bodies`` (objects of :class:`~qsrsim.world.model.Body`):
+    the meshes of their shapes (those a URDF names included) and the URDF
+    files themselves (``Body.models``), each once, sorted."""
+    files = {s.file for b in bodies for s in b.shapes if s.file is not None}
+    return sorted(files | {u for b in bodies for u in b.models})
 
-    The digest of the file's bytes ``data``, then, for each of ``files`` in
-    the order given (the meshes, URDFs and logic files it names), the
-    digest of the digest so far joined with that file's own digest: the
-    one identity of a file and everything it reads.
+
+def input_digest(data: bytes, bodies: Iterable, logic: Iterable[Path] = ()) -> str:
+    """The input digest of a scene or task file (sha256, hex): the one
+    identity of a file and everything it reads.
+
+    The digest of the file's bytes ``data``, then, for each file in turn
+    (the model files of ``bodies``, :func:`model_files`, then the user's
+    ``logic`` files in the order the file lists them), the digest of the
+    digest so far joined with that file's own digest.  qsrsim's version
+    and the vocabulary are not in it: the keys that need them add them.
     """
     digest = hashlib.sha256(data).hexdigest()
-    for f in files:
+    for f in [*model_files(bodies), *logic]:
         digest = hashlib.sha256((digest + hashlib.sha256(f.read_bytes()).hexdigest())
                                 .encode()).hexdigest()
     return digest

@@ -24,13 +24,14 @@ import numpy as np
 import qsrsim
 from qsrsim.allow.query import query
 from qsrsim.core import asp
+from qsrsim.core.errors import InputError, warn_cache, why
 from qsrsim.core.params import PARAMETERS, UNIT_SCALE
 from qsrsim.core.util import write_text_atomic
 from qsrsim.describe import schema
 from qsrsim.describe.example import describe, holds_by_state
 from qsrsim.describe.vocabulary import LABEL_FILES, vocabulary_hash
 from qsrsim.learn.certify import Region
-from qsrsim.learn.result_files import write_result
+from qsrsim.learn.result_files import read_results, write_result
 from qsrsim.learn.result_format import NBinsResult
 from qsrsim.pipeline.fitting import fit_training
 from qsrsim.pipeline.plan.digests import listify, placed_items, round_pose, world_digest, world_name
@@ -40,6 +41,7 @@ from qsrsim.sample.batch_labels import Simulated, label_facts
 from qsrsim.sample.dataset import load_training
 from qsrsim.sample.kept import kept_facts
 from qsrsim.sample.limits import compute_limits
+from qsrsim.sample.resume import dataset_version
 from qsrsim.sample.sampling import Sampling, label_dataset
 from qsrsim.world.sim import Simulator
 
@@ -153,6 +155,10 @@ def learn_pair(task, name: str, placed: list, out: Path, *, budget: int, precisi
         log(f"    {name} -> {target} in {world_name(digest)}: learnt before "
             f"({'allowed' if before.allowed else 'refused'}; {folder.relative_to(out)})")
         return before
+    old = _old_version(cached, folder / "dataset.parquet")
+    if old is not None:
+        warn_cache(folder, f"learnt by qsrsim {old or 'of an unknown version'}",
+                   "the pair is learnt again from the start")
     folder.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     items = placed_items(task, placed)
@@ -162,7 +168,8 @@ def learn_pair(task, name: str, placed: list, out: Path, *, budget: int, precisi
     write_description(folder / "description.lp", d)
     limits = compute_limits(d)
     stages = plan_stages(budget, None, None)
-    quiet = Sampling(jobs, executor=executor, progress=False, log=lambda *a, **k: None)
+    quiet = Sampling(jobs, executor=executor, progress=False, log=lambda *a, **k: None,
+                     fresh=old is not None)
     kn = PairKnowledge(world=digest, object1=name, object2=target, allowed=False, key=key)
     data = _explore(kn, scene, d, limits, stages, folder, seed, quiet)
     if kn.desired == 0 or kn.desired == kn.explored:
@@ -182,16 +189,40 @@ def learn_pair(task, name: str, placed: list, out: Path, *, budget: int, precisi
 
 
 def _learnt_before(cached: Path, key: dict) -> PairKnowledge | None:
-    """What ``pair.json`` says an earlier run learnt with the same ``key``, else None."""
+    """What ``pair.json`` says an earlier run learnt with the same ``key``,
+    else None.  A damaged entry (not JSON, not a pair's, its results
+    failing their content hash) is learnt again, with one warning line."""
     if not cached.exists():
         return None
+    again = "the pair is learnt again"
     try:
-        raw = json.loads(cached.read_text())
-        if raw.get("key") == key:
-            return PairKnowledge(**raw)
-    except (ValueError, TypeError):
-        pass                # a damaged cache is learnt again
-    return None
+        raw = json.loads(cached.read_bytes())
+        if not isinstance(raw, dict):
+            raise ValueError("not a JSON table")
+        if raw.get("key") != key:
+            return None         # another budget, ... (another version: _old_version)
+        kn = PairKnowledge(**raw)
+        results = cached.parent / "nbins.lp"
+        if results.exists() or kn.allowed:
+            read_results(results)       # its content hash checked
+    except (OSError, ValueError, TypeError, RecursionError, InputError) as exc:
+        warn_cache(cached, f"damaged ({why(exc)})", again)
+        return None
+    return kn
+
+
+def _old_version(cached: Path, dataset: Path) -> str | None:
+    """The qsrsim version that learnt the pair in ``cached``'s folder (its
+    ``pair.json`` key, else its first dataset) when it is not this one,
+    else None: that pair's files are all labelled again."""
+    try:
+        key = json.loads(cached.read_bytes()).get("key")
+        version = key.get("version") if isinstance(key, dict) else None
+    except (OSError, ValueError, RecursionError, AttributeError):
+        version = None
+    if version is None:
+        version = dataset_version(dataset)
+    return None if version is None or version == qsrsim.__version__ else version
 
 
 def _explore(kn: PairKnowledge, scene, d, limits, stages, folder: Path, seed: int,
