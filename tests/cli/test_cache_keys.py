@@ -11,7 +11,6 @@ Real commands on real files (``qsrsim.cli.main`` in this process, ``python
 from __future__ import annotations
 
 import json
-import re
 
 import pyarrow.parquet as pq
 import pytest
@@ -131,6 +130,11 @@ def _plan(task, out):
     return proc.stdout, pairs
 
 
+def _worlds(pairs) -> set[str]:
+    """The world folders (``w_<digest>``) of pair folders ``worlds/w_.../o_t``."""
+    return {p.split("/")[1] for p in pairs}
+
+
 @pytest.mark.slow
 def test_plan_learns_every_pair_again_after_a_urdf_under_its_task_is_edited(tmp_path):
     _, task = keyed_world(tmp_path / "in")
@@ -144,14 +148,14 @@ def test_plan_learns_every_pair_again_after_a_urdf_under_its_task_is_edited(tmp_
             said, now = _plan(task, out)
         assert "learnt before" not in said, (kind, said)
         new = now - again                         # new worlds: the task digest changed
-        assert len(new) == len(first) and {re.sub(r"/.*", "", p) for p in new}.isdisjoint(
-            {re.sub(r"/.*", "", p) for p in first}), (kind, sorted(now))
+        assert len(new) == len(first) and _worlds(new).isdisjoint(_worlds(again)), \
+            (kind, sorted(now))
         again = now
     said, _ = _plan(task, out)                    # put back: the first worlds again
     assert said.count("learnt before") == len(first), said
     # a pair learnt by another qsrsim version: learnt again from the start
     # with one warning (its dataset, of that version, is not refused)
-    pair = out / "worlds" / sorted(first)[0]
+    pair = out / sorted(first)[0]
     doc = json.loads((pair / "pair.json").read_text())
     doc["key"]["version"] = "0.0.1"
     (pair / "pair.json").write_text(json.dumps(doc))

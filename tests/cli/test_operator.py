@@ -23,7 +23,7 @@ from pddl.parser.domain import DomainParser
 from pddl.parser.problem import ProblemParser
 
 from qsrsim.allow.pddl import add_allowed, add_allowed_file, add_init_facts, edit_domain
-from qsrsim.core.errors import InputError
+from qsrsim.core.errors import CacheWarning, InputError
 
 DOMAIN = ROOT / "scenes" / "release.pddl"
 PROBLEM = ROOT / "scenes" / "release_problem.pddl"
@@ -386,7 +386,8 @@ def test_the_grammar_cache_is_written_read_back_and_survives_damage(tmp_path, mo
         assert pddl.parse_domain_text(text) == expected       # read from the cache
         cache.write_bytes(cache.read_bytes()[:500])          # cut short
         pddl._grammar.cache_clear()
-        assert pddl.parse_domain_text(text) == expected
+        with pytest.warns(CacheWarning, match="damaged or not readable"):   # one line
+            assert pddl.parse_domain_text(text) == expected
         (tmp_path / "file").write_text("")
         monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "file"))
         assert pddl.grammar_cache() is None

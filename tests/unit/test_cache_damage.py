@@ -14,7 +14,7 @@ import warnings
 from dataclasses import asdict
 
 import pytest
-from helpers import LIM, synthetic
+from helpers import LIM, ROOT, synthetic
 
 import qsrsim
 from qsrsim import PARAMETERS
@@ -26,7 +26,8 @@ from qsrsim.learn.result_files import HASH_KEY, read_results, results_hash, writ
 from qsrsim.pipeline import campaign
 from qsrsim.pipeline.plan import pair_in_world
 
-DOMAIN = "(define (domain d) (:predicates (p)) (:action a :parameters () :effect (p)))"
+#: a PDDL domain the grammar parses
+DOMAIN = (ROOT / "scenes" / "release.pddl").read_text()
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +104,7 @@ def _build_grammar(monkeypatch, tmp_path):
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            assert pddl_grammar.parse_domain_text(DOMAIN).name == "d"
+            assert pddl_grammar.parse_domain_text(DOMAIN).actions
     finally:
         pddl_grammar._grammar.cache_clear()
     return _cache_warnings(caught)

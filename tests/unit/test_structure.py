@@ -115,6 +115,10 @@ ONE_PLACE = {
     "index to mask of the boxes": r"np\.maximum\(box, 0\)",
     "the stages of a budget": r"^def plan_stages\b",
     "the parameter table": r"^PARAMETERS\s*=",
+    "the input digest of scene and task files": r"^def input_digest\b",
+    "a label run's identity": r"^IDENTITY\s*=",
+    "a results pair's content hash": r"^def results_hash\b",
+    "the warning of a damaged cache entry": r"CacheWarning, stacklevel",
 }
 
 
